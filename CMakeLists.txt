@@ -34,6 +34,52 @@ endif()
 
 set(PHASESYNC_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
+# Install and export (after nlohmann/json): the config package and the pkg-config file go under the
+# architecture-independent DATADIR, since the library is header-only.
+if(PHASESYNC_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(PHASESYNC_CMAKE_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/cmake/phasesync" CACHE STRING
+      "Install directory of phasesyncConfig.cmake, relative to the prefix")
+  set(PHASESYNC_PKGCONFIG_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/pkgconfig" CACHE STRING
+      "Install directory of phasesync.pc, relative to the prefix")
+  set(PHASESYNC_DATA_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/phasesync/data")
+
+  install(TARGETS phasesync EXPORT phasesyncTargets)
+  install(DIRECTORY include/ DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+  install(EXPORT phasesyncTargets NAMESPACE phasesync:: DESTINATION "${PHASESYNC_CMAKE_INSTALL_DIR}")
+
+  configure_package_config_file(cmake/phasesyncConfig.cmake.in
+    "${PROJECT_BINARY_DIR}/phasesyncConfig.cmake"
+    INSTALL_DESTINATION "${PHASESYNC_CMAKE_INSTALL_DIR}"
+    PATH_VARS CMAKE_INSTALL_INCLUDEDIR PHASESYNC_DATA_INSTALL_DIR)
+  write_basic_package_version_file("${PROJECT_BINARY_DIR}/phasesyncConfigVersion.cmake"
+    COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+  install(FILES "${PROJECT_BINARY_DIR}/phasesyncConfig.cmake"
+    "${PROJECT_BINARY_DIR}/phasesyncConfigVersion.cmake"
+    DESTINATION "${PHASESYNC_CMAKE_INSTALL_DIR}")
+
+  # The .pc file finds its prefix from its own location (${pcfiledir}), so it stays right when the
+  # install is relocated with `cmake --install --prefix`, just as the CMake config does.
+  if(IS_ABSOLUTE "${PHASESYNC_PKGCONFIG_INSTALL_DIR}")
+    set(PHASESYNC_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
+  else()
+    file(RELATIVE_PATH PHASESYNC_PC_UP "/prefix/${PHASESYNC_PKGCONFIG_INSTALL_DIR}" "/prefix")
+    string(REGEX REPLACE "/$" "" PHASESYNC_PC_UP "${PHASESYNC_PC_UP}")
+    set(PHASESYNC_PC_PREFIX "\${pcfiledir}/${PHASESYNC_PC_UP}")
+  endif()
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
+    set(PHASESYNC_PC_INCLUDEDIR "${CMAKE_INSTALL_INCLUDEDIR}")
+  else()
+    set(PHASESYNC_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
+  endif()
+  configure_file(cmake/phasesync.pc.in "${PROJECT_BINARY_DIR}/phasesync.pc" @ONLY)
+  install(FILES "${PROJECT_BINARY_DIR}/phasesync.pc" DESTINATION "${PHASESYNC_PKGCONFIG_INSTALL_DIR}")
+
+  if(EXISTS "${PHASESYNC_DATA_DIR}")
+    install(DIRECTORY "${PHASESYNC_DATA_DIR}/" DESTINATION "${PHASESYNC_DATA_INSTALL_DIR}")
+  endif()
+endif()
+
 if(PHASESYNC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
