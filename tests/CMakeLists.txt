@@ -11,3 +11,5 @@ target_compile_definitions(phasesync_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC PHASE
 
 include(Catch)
 catch_discover_tests(phasesync_tests)
+
+include(consumer.cmake)

@@ -1,0 +1,52 @@
+# A stand-alone project that consumes phasesync the way a firmware tree would. Driven by the CTest
+# jobs in tests/consumer.cmake; it can also be configured by hand:
+#   cmake -S tests/consumer -B /tmp/c -DCMAKE_PREFIX_PATH=<prefix>            # installed package
+#   cmake -S tests/consumer -B /tmp/c -DPHASESYNC_CONSUMER_MODE=subdirectory \
+#         -DPHASESYNC_SOURCE_DIR=<phasesync checkout>                         # add_subdirectory
+cmake_minimum_required(VERSION 3.21)
+project(phasesync_consumer LANGUAGES CXX)
+
+set(PHASESYNC_CONSUMER_MODE "installed" CACHE STRING "How to get phasesync: installed or subdirectory")
+set_property(CACHE PHASESYNC_CONSUMER_MODE PROPERTY STRINGS installed subdirectory)
+get_filename_component(_phasesync_default_source "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+set(PHASESYNC_SOURCE_DIR "${_phasesync_default_source}" CACHE PATH
+    "phasesync source tree for PHASESYNC_CONSUMER_MODE=subdirectory")
+option(PHASESYNC_CONSUMER_NO_EXCEPTIONS "Build with -fno-exceptions -fno-rtti" OFF)
+
+if(PHASESYNC_CONSUMER_MODE STREQUAL "installed")
+  find_package(phasesync 0.1 CONFIG REQUIRED)
+  message(STATUS "phasesync ${phasesync_VERSION} from ${phasesync_DIR}")
+elseif(PHASESYNC_CONSUMER_MODE STREQUAL "subdirectory")
+  add_subdirectory("${PHASESYNC_SOURCE_DIR}" phasesync)
+  # As a subproject phasesync must add nothing but its interface target: no tests, examples,
+  # benchmarks (no subdirectories at all) and no install rules.
+  if(TARGET phasesync_tests)
+    message(FATAL_ERROR "add_subdirectory(phasesync) built its test suite")
+  endif()
+  get_property(_phasesync_subdirs DIRECTORY "${PHASESYNC_SOURCE_DIR}" PROPERTY SUBDIRECTORIES)
+  if(_phasesync_subdirs)
+    message(FATAL_ERROR "add_subdirectory(phasesync) added subdirectories: ${_phasesync_subdirs}")
+  endif()
+  if(PHASESYNC_BUILD_TESTS OR PHASESYNC_BUILD_EXAMPLES OR PHASESYNC_BUILD_BENCHMARKS
+     OR PHASESYNC_INSTALL)
+    message(FATAL_ERROR "phasesync options default ON as a subproject")
+  endif()
+else()
+  message(FATAL_ERROR "PHASESYNC_CONSUMER_MODE must be installed or subdirectory, "
+                      "not '${PHASESYNC_CONSUMER_MODE}'")
+endif()
+
+if(NOT TARGET phasesync::phasesync)
+  message(FATAL_ERROR "phasesync::phasesync is not defined")
+endif()
+
+add_executable(phasesync_consumer main.cpp)
+target_link_libraries(phasesync_consumer PRIVATE phasesync::phasesync)
+# A consumer holding itself to -Werror must not be broken by phasesync's headers.
+target_compile_options(phasesync_consumer PRIVATE -Wall -Wextra -Wpedantic -Werror)
+if(PHASESYNC_CONSUMER_NO_EXCEPTIONS)
+  target_compile_options(phasesync_consumer PRIVATE -fno-exceptions -fno-rtti)
+endif()
+
+enable_testing()
+add_test(NAME phasesync_consumer COMMAND phasesync_consumer)
