@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The test command (README, .ci/run). On a fresh Debian 12 machine, as root:  ./scripts/test.sh
+#  1. build-test:    Debug, -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
+#                    the Catch2 suite and the consumer package builds.
+#  2. build-release: Release, -Werror, no sanitizers, everything (tests, examples, benchmarks);
+#                    runs the suite again plus the examples, which register themselves as tests.
+# Environment: PHASESYNC_PROPERTY_CASES (random cases per property test, default 100000),
+#              PHASESYNC_JOBS (parallel build and test jobs, default 2).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+./scripts/install-deps.sh
+
+export PHASESYNC_PROPERTY_CASES="${PHASESYNC_PROPERTY_CASES:-100000}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
+jobs="${PHASESYNC_JOBS:-2}"
+
+echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
+cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug -DPHASESYNC_WERROR=ON \
+  -DPHASESYNC_SANITIZE=address,undefined
+cmake --build build-test -j "$jobs"
+ctest --test-dir build-test --output-on-failure -j "$jobs"
+
+echo "== build-release: Release, -Werror, examples and benchmarks =="
+cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
+  -DPHASESYNC_SANITIZE= -DPHASESYNC_BUILD_TESTS=ON -DPHASESYNC_BUILD_EXAMPLES=ON \
+  -DPHASESYNC_BUILD_BENCHMARKS=ON
+cmake --build build-release -j "$jobs"
+# The consumer builds do not depend on the build type and already ran in build-test.
+ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude consumer
+
+echo "== all tests passed =="
