@@ -22,6 +22,8 @@ add_test(NAME phasesync_consumer_install_configure
                  -DPHASESYNC_BUILD_BENCHMARKS=OFF)
 add_test(NAME phasesync_consumer_install
          COMMAND ${CMAKE_COMMAND} --install "${_consumer_bin}/package" --prefix "${_consumer_prefix}")
+set_tests_properties(phasesync_consumer_install_clean phasesync_consumer_install_configure
+                     phasesync_consumer_install PROPERTIES LABELS consumer)
 set_tests_properties(phasesync_consumer_install_clean PROPERTIES
                      FIXTURES_SETUP phasesync_consumer_clean)
 set_tests_properties(phasesync_consumer_install_configure PROPERTIES
