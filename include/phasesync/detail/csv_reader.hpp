@@ -1,0 +1,115 @@
+// Small, strict CSV reading helpers shared by the file loaders (nominal_gait.hpp,
+// motion_bank_io.hpp). Not real-time: they allocate. They build with -fno-exceptions -fno-rtti:
+// numbers go through std::from_chars (locale-independent, no exceptions, rejects trailing junk),
+// and every failure is reported as "<file>:<line>: field '<name>': <reason>" so a user can go
+// straight to the offending cell.
+#pragma once
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+namespace phasesync::detail {
+
+// Reads a text file line by line and keeps the 1-based line number for error messages.
+class CsvLineReader {
+ public:
+  explicit CsvLineReader(const std::string& path) : path_(path), in_(path) {}
+  bool is_open() const { return in_.is_open(); }
+  const std::string& path() const { return path_; }
+  int line_number() const { return line_number_; }
+
+  // Next line without its terminator ('\n' or "\r\n"); false at end of file.
+  bool next(std::string& line) {
+    if (!std::getline(in_, line)) return false;
+    ++line_number_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return true;
+  }
+
+ private:
+  std::string path_;
+  std::ifstream in_;
+  int line_number_ = 0;
+};
+
+inline std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+inline bool is_blank(std::string_view s) {
+  return trim(s).empty();
+}
+
+// Splits on ',' (no quoting: none of the project's formats has text cells that need it).
+inline void split_fields(std::string_view line, std::vector<std::string_view>& fields) {
+  fields.clear();
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = line.find(',', start);
+    if (comma == std::string_view::npos) {
+      fields.push_back(trim(line.substr(start)));
+      return;
+    }
+    fields.push_back(trim(line.substr(start, comma - start)));
+    start = comma + 1;
+  }
+}
+
+enum class NumberStatus { Ok, NotANumber, NonFinite };
+
+// Whole-cell parse: "1.5x", "", "1e999" (out of range) are all rejected.
+inline NumberStatus parse_double(std::string_view cell, double& value) {
+  cell = trim(cell);
+  if (!cell.empty() && cell.front() == '+') cell.remove_prefix(1);  // from_chars refuses '+'
+  if (cell.empty()) return NumberStatus::NotANumber;
+  const char* end = cell.data() + cell.size();
+  const std::from_chars_result r = std::from_chars(cell.data(), end, value);
+  if (r.ec == std::errc::result_out_of_range) return NumberStatus::NonFinite;
+  if (r.ec != std::errc() || r.ptr != end) return NumberStatus::NotANumber;
+  return std::isfinite(value) ? NumberStatus::Ok : NumberStatus::NonFinite;
+}
+
+inline bool parse_int(std::string_view cell, long& value) {
+  cell = trim(cell);
+  if (cell.empty()) return false;
+  const char* end = cell.data() + cell.size();
+  const std::from_chars_result r = std::from_chars(cell.data(), end, value);
+  return r.ec == std::errc() && r.ptr == end;
+}
+
+// "<file>:<line>: field '<field>': <reason>" (line 0 = the file as a whole).
+inline std::string located_error(const std::string& path, int line, std::string_view field,
+                                 std::string_view reason) {
+  std::string msg = path;
+  if (line > 0) msg += ":" + std::to_string(line);
+  msg += ": field '";
+  msg += field;
+  msg += "': ";
+  msg += reason;
+  return msg;
+}
+
+inline std::string number_error_reason(NumberStatus s, std::string_view cell) {
+  std::string reason =
+      s == NumberStatus::NonFinite ? "value is NaN, Inf or out of range: '" : "not a number: '";
+  reason += cell.substr(0, 40);
+  reason += "'";
+  return reason;
+}
+
+// Writes an error message if the caller asked for one; always returns false so loaders can
+// `return fail(...)`.
+inline bool fail(std::string* error, std::string message) {
+  if (error != nullptr) *error = std::move(message);
+  return false;
+}
+
+}  // namespace phasesync::detail
