@@ -12,4 +12,9 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_EXAMPLES=ON \
   -DPHASESYNC_BUILD_TESTS=OFF -DPHASESYNC_BUILD_BENCHMARKS=OFF
 cmake --build build -j "${PHASESYNC_JOBS:-2}"
 
-exec ./build/examples/01_kinematic_signal_test "$@"
+main_job=./build/examples/01_kinematic_signal_test
+if [ ! -x "$main_job" ]; then
+  echo "run.sh: $main_job was not built (is examples/CMakeLists.txt present?)" >&2
+  exit 1
+fi
+exec "$main_job" "$@"
