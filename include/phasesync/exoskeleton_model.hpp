@@ -7,10 +7,10 @@
 // Frames: world x forward, y left, z up; the model moves in the sagittal (x-z) plane. Every body
 // orientation is a rotation by an angle psi about +y (positive psi pitches +x towards -z, i.e. the
 // torso leans forward). Joint angles follow the clinical convention of the source data: positive
-// hip = flexion, positive knee = flexion, positive ankle = dorsiflexion. A joint's axis is therefore
-// sign * y with sign = -1 (hip), +1 (knee), -1 (ankle): psi_child = psi_parent + sign * q.
-// Each body frame sits at its proximal joint (torso: midpoint between the hip joints); the centre
-// of mass is an offset in that frame.
+// hip = flexion, positive knee = flexion, positive ankle = dorsiflexion. A joint's axis is
+// therefore sign * y with sign = -1 (hip), +1 (knee), -1 (ankle): psi_child = psi_parent + sign *
+// q. Each body frame sits at its proximal joint (torso: midpoint between the hip joints); the
+// centre of mass is an offset in that frame.
 #pragma once
 
 #include <Eigen/Core>
@@ -37,14 +37,30 @@ inline constexpr int kPadsPerFoot = 6;
 // The paper's joint order (Section III).
 enum class Joint : int { LeftHip = 0, RightHip, LeftKnee, RightKnee, LeftAnkle, RightAnkle };
 // The seven tracked bodies.
-enum class Body : int { Torso = 0, LeftThigh, RightThigh, LeftShank, RightShank, LeftFoot, RightFoot };
+enum class Body : int {
+  Torso = 0,
+  LeftThigh,
+  RightThigh,
+  LeftShank,
+  RightShank,
+  LeftFoot,
+  RightFoot
+};
 enum class Side : int { Left = 0, Right = 1 };
 enum class JointGroup : int { Hip = 0, Knee = 1, Ankle = 2 };
 
-constexpr int index(Joint j) noexcept { return static_cast<int>(j); }
-constexpr int index(Body b) noexcept { return static_cast<int>(b); }
-constexpr JointGroup joint_group(int joint) noexcept { return static_cast<JointGroup>(joint / 2); }
-constexpr Side joint_side(int joint) noexcept { return static_cast<Side>(joint % 2); }
+constexpr int index(Joint j) noexcept {
+  return static_cast<int>(j);
+}
+constexpr int index(Body b) noexcept {
+  return static_cast<int>(b);
+}
+constexpr JointGroup joint_group(int joint) noexcept {
+  return static_cast<JointGroup>(joint / 2);
+}
+constexpr Side joint_side(int joint) noexcept {
+  return static_cast<Side>(joint % 2);
+}
 constexpr int joint_index(JointGroup g, Side s) noexcept {
   return 2 * static_cast<int>(g) + static_cast<int>(s);
 }
@@ -53,17 +69,20 @@ constexpr int joint_axis_sign(int joint) noexcept {
   return joint_group(joint) == JointGroup::Knee ? 1 : -1;
 }
 // Body driven by a joint, and its parent (the torso is the root).
-constexpr int joint_child_body(int joint) noexcept { return joint + 1; }
-constexpr int body_parent(int body) noexcept { return body <= 2 ? 0 : body - 2; }
+constexpr int joint_child_body(int joint) noexcept {
+  return joint + 1;
+}
+constexpr int body_parent(int body) noexcept {
+  return body <= 2 ? 0 : body - 2;
+}
 constexpr const char* joint_name(int joint) noexcept {
-  constexpr const char* names[kNumJoints] = {"left_hip",  "right_hip",   "left_knee",
+  constexpr const char* names[kNumJoints] = {"left_hip",   "right_hip",  "left_knee",
                                              "right_knee", "left_ankle", "right_ankle"};
   return (joint >= 0 && joint < kNumJoints) ? names[joint] : "invalid";
 }
 constexpr const char* body_name(int body) noexcept {
-  constexpr const char* names[kNumBodies] = {"torso",       "left_thigh", "right_thigh",
-                                             "left_shank",  "right_shank", "left_foot",
-                                             "right_foot"};
+  constexpr const char* names[kNumBodies] = {
+      "torso", "left_thigh", "right_thigh", "left_shank", "right_shank", "left_foot", "right_foot"};
   return (body >= 0 && body < kNumBodies) ? names[body] : "invalid";
 }
 
@@ -71,7 +90,7 @@ constexpr const char* body_name(int body) noexcept {
 template <typename S>
 struct SegmentParameters {
   S mass_kg = S(1);
-  Vec3<S> com_m = Vec3<S>::Zero();                  // centre of mass in the body frame
+  Vec3<S> com_m = Vec3<S>::Zero();                   // centre of mass in the body frame
   Vec3<S> principal_inertia_kgm2 = Vec3<S>::Ones();  // about the COM, body axes
   Vec3<S> box_size_m = Vec3<S>::Constant(S(0.1));    // collision/visual box, centred on the COM
 };
@@ -96,7 +115,7 @@ struct ExoskeletonModel {
   S heel_length_m = S(0.06);     // ankle to heel, along the foot
   S toe_length_m = S(0.18);      // ankle to toe, along the foot
   S foot_width_m = S(0.10);
-  S pad_radius_m = S(0.012);     // sphere contact pads (Section VII-B: six per foot)
+  S pad_radius_m = S(0.012);  // sphere contact pads (Section VII-B: six per foot)
 
   // Segments in Body order. Masses of the device alone (no wearer): the paper's human is kinematic.
   std::array<SegmentParameters<S>, kNumBodies> segments{};

@@ -43,8 +43,8 @@ template <typename S>
 struct MotionFrame {
   JointVector<S> joint_position_rad = JointVector<S>::Zero();
   JointVector<S> joint_velocity_radps = JointVector<S>::Zero();  // at cadence scale 1
-  Quat<S> torso_orientation = Quat<S>::Identity();                // R*
-  BodyStates<S> bodies{};                                         // velocities at cadence 1
+  Quat<S> torso_orientation = Quat<S>::Identity();               // R*
+  BodyStates<S> bodies{};                                        // velocities at cadence 1
 };
 
 template <typename S>

@@ -7,36 +7,37 @@
 namespace phasesync::paper {
 
 // --- Section VI-A / III: motion bank timing ------------------------------------------------------
-inline constexpr int kFramesPerCycle = 62;        // "The motion bank contains 62 frames per cycle."
-inline constexpr double kFrameRateHz = 60.0;      // library sampled at 60 Hz (Section III)
-inline constexpr double kControlRateHz = 60.0;    // policy / synchronizer step (Section VI-F)
-inline constexpr double kPhysicsRateHz = 240.0;   // joint PD and physics (Section VI-F, VII-A)
-inline constexpr int kPreviewSteps[2] = {2, 5};   // previews at +2 and +5 policy steps (VI-D)
+inline constexpr int kFramesPerCycle = 62;       // "The motion bank contains 62 frames per cycle."
+inline constexpr double kFrameRateHz = 60.0;     // library sampled at 60 Hz (Section III)
+inline constexpr double kControlRateHz = 60.0;   // policy / synchronizer step (Section VI-F)
+inline constexpr double kPhysicsRateHz = 240.0;  // joint PD and physics (Section VI-F, VII-A)
+inline constexpr int kPreviewSteps[2] = {2, 5};  // previews at +2 and +5 policy steps (VI-D)
 
-// --- Section VI-B: proprioceptive robot-phase estimator -------------------------------------------
-inline constexpr int kEstimatorCandidates = 29;              // 29 candidate offsets ...
+// --- Section VI-B: proprioceptive robot-phase estimator
+// -------------------------------------------
+inline constexpr int kEstimatorCandidates = 29;                  // 29 candidate offsets ...
 inline constexpr double kEstimatorSearchHalfWidthCycles = 0.22;  // ... within +-0.22 cycle
-inline constexpr double kEstimatorHipWeight = 1.0;           // hip/knee/ankle weights 1.0/1.25/0.5
+inline constexpr double kEstimatorHipWeight = 1.0;  // hip/knee/ankle weights 1.0/1.25/0.5
 inline constexpr double kEstimatorKneeWeight = 1.25;
 inline constexpr double kEstimatorAnkleWeight = 0.5;
-inline constexpr double kEstimatorPositionScaleRad = 0.30;   // 0.30 rad normalisation
+inline constexpr double kEstimatorPositionScaleRad = 0.30;      // 0.30 rad normalisation
 inline constexpr double kEstimatorVelocityScaleRadPerS = 2.50;  // 2.50 rad/s normalisation
-inline constexpr double kEstimatorEmaCoefficient = 0.2;      // EMA coefficient 0.2
+inline constexpr double kEstimatorEmaCoefficient = 0.2;         // EMA coefficient 0.2
 
 // --- Section VI-C: reference-rate rules (Eqs. 1-5) -----------------------------------------------
-inline constexpr double kRrcGain = 1.5;           // Eq. 1: delta = clip(1.5 * e_r_bar, -b, b)
-inline constexpr double kHcaHumanGain = 6.0;      // Eq. 5: k_h
-inline constexpr double kHcaRobotGain = 1.5;      // Eq. 5: k_r
-inline constexpr double kBoundWfcDynamics = 0.10; // b = 0.10 in WFC dynamics and for HCA
+inline constexpr double kRrcGain = 1.5;                // Eq. 1: delta = clip(1.5 * e_r_bar, -b, b)
+inline constexpr double kHcaHumanGain = 6.0;           // Eq. 5: k_h
+inline constexpr double kHcaRobotGain = 1.5;           // Eq. 5: k_r
+inline constexpr double kBoundWfcDynamics = 0.10;      // b = 0.10 in WFC dynamics and for HCA
 inline constexpr double kBoundAccAndKinematic = 0.25;  // b = 0.25 in ACC and the kinematic test
 
 // --- Section V / Table II: exact-FK motion family ------------------------------------------------
-inline constexpr int kNumAmplitudeVariants = 17;  // IDs 0-16
+inline constexpr int kNumAmplitudeVariants = 17;    // IDs 0-16
 inline constexpr int kNumAccTrainingVariants = 13;  // IDs 0-12 train ACC, 13-16 held out
 inline constexpr double kHipScaleMin = 0.85, kHipScaleMax = 1.15;
 inline constexpr double kKneeScaleMin = 0.80, kKneeScaleMax = 1.20;
 inline constexpr double kAnkleScaleMin = 0.90, kAnkleScaleMax = 1.10;
-inline constexpr double kRootForwardHipShare = 0.6;   // root x scaled by 0.6*s_h + 0.4*s_k
+inline constexpr double kRootForwardHipShare = 0.6;  // root x scaled by 0.6*s_h + 0.4*s_k
 inline constexpr double kRootForwardKneeShare = 0.4;
 inline constexpr double kEvaluationCadences[7] = {0.50, 0.65, 0.80, 1.00, 1.20, 1.40, 1.60};
 inline constexpr int kGridStartFrames[3] = {0, 20, 41};  // Section VIII-B starting offsets

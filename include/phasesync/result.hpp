@@ -22,7 +22,9 @@ enum class Result : int {
   ErrorNotInitialized = -7,       // object used before a successful init()/reset().
 };
 
-constexpr bool is_error(Result r) noexcept { return static_cast<int>(r) < 0; }
+constexpr bool is_error(Result r) noexcept {
+  return static_cast<int>(r) < 0;
+}
 
 constexpr const char* to_string(Result r) noexcept {
   switch (r) {

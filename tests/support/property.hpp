@@ -15,7 +15,9 @@ inline long property_cases(long fallback = 100000) {
   return fallback;
 }
 
-inline std::mt19937_64 seeded_rng(unsigned long long seed) { return std::mt19937_64(seed); }
+inline std::mt19937_64 seeded_rng(unsigned long long seed) {
+  return std::mt19937_64(seed);
+}
 
 template <typename S>
 S uniform(std::mt19937_64& rng, S lo, S hi) {

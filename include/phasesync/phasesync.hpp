@@ -1,0 +1,21 @@
+// phasesync: human-clock-anchored reference synchronization for exoskeleton gait
+// (PhaseSync-Exo, Sections III, V and VI). The headers are listed in the order data flows
+// through one control step; docs/architecture.md walks through it.
+#pragma once
+
+// Foundations: result codes, the paper's figures, circular phase math.
+#include "phasesync/circular_phase.hpp"
+#include "phasesync/paper_defaults.hpp"
+#include "phasesync/result.hpp"
+
+// The robot and its reference library (Sections III and V).
+#include "phasesync/exoskeleton_model.hpp"
+#include "phasesync/motion_bank.hpp"
+
+// One control step (Section VI): cursor, robot-phase estimate, rate rule, frame query, and the
+// per-step object that ties them together.
+#include "phasesync/frame_query.hpp"
+#include "phasesync/phase_cursor.hpp"
+#include "phasesync/phase_synchronizer.hpp"
+#include "phasesync/reference_rate.hpp"
+#include "phasesync/robot_phase_estimator.hpp"

@@ -1,0 +1,217 @@
+// Proprioceptive robot-phase estimate (Section VI-B).
+//
+// The robot's phase is found by matching the encoder joint positions and velocities against the
+// reference around the delivered cursor: 29 candidate offsets evenly spread over +-0.22 cycle, a
+// weighted, normalized squared error per candidate (hip/knee/ankle weights 1.0/1.25/0.5, 0.30 rad
+// and 2.50 rad/s normalisation), the winning offset in cycles, and an EMA with coefficient 0.2.
+// Candidates are queried at local unwrapped frame positions (delivered cursor + offset), and the
+// joint query wraps frame indices, so the search is seamless across the cycle boundary.
+//
+// Decision (docs/decisions.md): candidate reference velocities are scaled by the playback scale
+// s_omega (1 + delta) at which the reference was being played, because that is the velocity the
+// robot was asked to track (Eq. 6); matching unscaled library velocities would bias the estimate
+// at any cadence other than 1. Set scale_reference_velocity = false for the unscaled variant.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "phasesync/circular_phase.hpp"
+#include "phasesync/frame_query.hpp"
+#include "phasesync/motion_bank.hpp"
+#include "phasesync/paper_defaults.hpp"
+#include "phasesync/result.hpp"
+
+namespace phasesync {
+
+template <typename S>
+struct RobotPhaseEstimatorConfig {
+  int num_candidates = paper::kEstimatorCandidates;
+  S search_half_width_cycles = S(paper::kEstimatorSearchHalfWidthCycles);
+  S hip_weight = S(paper::kEstimatorHipWeight);
+  S knee_weight = S(paper::kEstimatorKneeWeight);
+  S ankle_weight = S(paper::kEstimatorAnkleWeight);
+  S position_scale_rad = S(paper::kEstimatorPositionScaleRad);
+  S velocity_scale_radps = S(paper::kEstimatorVelocityScaleRadPerS);
+  S ema_coefficient = S(paper::kEstimatorEmaCoefficient);  // weight of the newest winner
+  bool scale_reference_velocity = true;
+  // Off (paper): the winner is a candidate offset. On: a parabola through the winner and its two
+  // neighbours refines it below the candidate spacing.
+  bool refine_parabolic = false;
+
+  S joint_weight(int joint) const noexcept {
+    switch (joint_group(joint)) {
+      case JointGroup::Hip:
+        return hip_weight;
+      case JointGroup::Knee:
+        return knee_weight;
+      case JointGroup::Ankle:
+      default:
+        return ankle_weight;
+    }
+  }
+  // Spacing of the candidate offsets: 0.44 / 28 = 0.0157 cycle (0.97 frame) by default.
+  S candidate_spacing_cycles() const noexcept {
+    return num_candidates > 1 ? S(2) * search_half_width_cycles / static_cast<S>(num_candidates - 1)
+                              : S(0);
+  }
+};
+
+template <typename S>
+struct RobotPhaseEstimatorInput {
+  int variant = 0;
+  PhaseCursor<S> delivered_cursor{};
+  S playback_scale = S(1);  // s_omega (1 + delta) at which the reference was being played
+  JointVector<S> joint_position_rad = JointVector<S>::Zero();
+  JointVector<S> joint_velocity_radps = JointVector<S>::Zero();
+};
+
+template <typename S>
+struct RobotPhaseEstimatorOutput {
+  S raw_offset_cycles = S(0);       // winning candidate offset, robot minus delivered
+  S filtered_offset_cycles = S(0);  // e_r bar of Eqs. 1 and 5
+  S robot_phase_cycles = S(0);      // phi_r hat = wrap(phi_d + e_r bar), [0, 1)
+  S best_cost = S(0);
+  int best_candidate = 0;
+};
+
+template <typename S, int MaxCandidates = 64>
+class ProprioceptiveRobotPhaseEstimator {
+ public:
+  static constexpr int kMaxCandidates = MaxCandidates;
+
+  // Set-up validation with an explanation.
+  static Validation validate(const RobotPhaseEstimatorConfig<S>& c) noexcept {
+    if (c.num_candidates < 1 || c.num_candidates > MaxCandidates) {
+      return {Result::ErrorInvalidConfig,
+              "estimator: num_candidates must be in [1, MaxCandidates]"};
+    }
+    if (!(c.search_half_width_cycles >= S(0)) || !(c.search_half_width_cycles < S(0.5))) {
+      return {Result::ErrorInvalidConfig,
+              "estimator: search_half_width_cycles must be in [0, 0.5) cycle"};
+    }
+    if (!(c.hip_weight >= S(0)) || !(c.knee_weight >= S(0)) || !(c.ankle_weight >= S(0)) ||
+        !is_finite(c.hip_weight + c.knee_weight + c.ankle_weight) ||
+        !(c.hip_weight + c.knee_weight + c.ankle_weight > S(0))) {
+      return {Result::ErrorInvalidConfig,
+              "estimator: joint weights must be finite, non-negative and not all zero"};
+    }
+    if (!(c.position_scale_rad > S(0)) || !(c.velocity_scale_radps > S(0)) ||
+        !is_finite(c.position_scale_rad) || !is_finite(c.velocity_scale_radps)) {
+      return {Result::ErrorInvalidConfig, "estimator: normalisation scales must be positive"};
+    }
+    if (!(c.ema_coefficient > S(0)) || !(c.ema_coefficient <= S(1))) {
+      return {Result::ErrorInvalidConfig, "estimator: ema_coefficient must be in (0, 1]"};
+    }
+    return {};
+  }
+
+  Result configure(const RobotPhaseEstimatorConfig<S>& config) noexcept {
+    const Validation v = validate(config);
+    if (!v) return v.result;
+    config_ = config;
+    const S spacing = config_.candidate_spacing_cycles();
+    for (int k = 0; k < config_.num_candidates; ++k) {
+      offsets_cycles_[static_cast<std::size_t>(k)] =
+          config_.num_candidates > 1 ? -config_.search_half_width_cycles + spacing * S(k) : S(0);
+    }
+    for (int j = 0; j < kNumJoints; ++j) {
+      const S w = config_.joint_weight(j);
+      position_weight_[j] = w / (config_.position_scale_rad * config_.position_scale_rad);
+      velocity_weight_[j] = w / (config_.velocity_scale_radps * config_.velocity_scale_radps);
+    }
+    reset();
+    return Result::Ok;
+  }
+
+  // Forget the filter state; the next update initializes the EMA with its raw winner.
+  void reset(S filtered_offset_cycles = S(0), bool initialized = false) noexcept {
+    filtered_offset_cycles_ = filtered_offset_cycles;
+    initialized_ = initialized;
+  }
+
+  const RobotPhaseEstimatorConfig<S>& config() const noexcept { return config_; }
+  S filtered_offset_cycles() const noexcept { return filtered_offset_cycles_; }
+  bool initialized() const noexcept { return initialized_; }
+  S candidate_offset_cycles(int k) const noexcept {
+    return offsets_cycles_[static_cast<std::size_t>(k)];
+  }
+
+  // Pure part of the estimate: the winning offset for one measurement; no state is touched.
+  // Input must be valid (finite, variant in range): the caller validates.
+  void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
+             S& cost, int& best) const noexcept {
+    const S n = static_cast<S>(bank.frames_per_cycle());
+    const S vel_scale = config_.scale_reference_velocity ? in.playback_scale : S(1);
+    std::array<S, MaxCandidates> costs{};
+    best = 0;
+    for (int k = 0; k < config_.num_candidates; ++k) {
+      JointVector<S> q_ref, qd_ref;
+      const S local_frame = in.delivered_cursor.frame + offsets_cycles_[std::size_t(k)] * n;
+      interpolate_joints(bank, in.variant, local_frame, vel_scale, q_ref, qd_ref);
+      const S c = (position_weight_.array() * (in.joint_position_rad - q_ref).array().square() +
+                   velocity_weight_.array() * (in.joint_velocity_radps - qd_ref).array().square())
+                      .sum();
+      costs[std::size_t(k)] = c;
+      // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
+      const S cb = costs[std::size_t(best)];
+      if (c < cb || (c == cb && std::fabs(offsets_cycles_[std::size_t(k)]) <
+                                    std::fabs(offsets_cycles_[std::size_t(best)]))) {
+        best = k;
+      }
+    }
+    offset = offsets_cycles_[std::size_t(best)];
+    cost = costs[std::size_t(best)];
+    if (config_.refine_parabolic && best > 0 && best + 1 < config_.num_candidates) {
+      const S cm = costs[std::size_t(best - 1)], c0 = cost, cp = costs[std::size_t(best + 1)];
+      const S denom = cm - S(2) * c0 + cp;
+      if (denom > S(0)) {
+        const S shift = S(0.5) * (cm - cp) / denom;  // in candidate spacings, |shift| <= 0.5
+        offset += shift * config_.candidate_spacing_cycles();
+      }
+    }
+  }
+
+  // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
+  S filtered(S raw_offset_cycles) const noexcept {
+    return initialized_
+               ? filtered_offset_cycles_ +
+                     config_.ema_coefficient * (raw_offset_cycles - filtered_offset_cycles_)
+               : raw_offset_cycles;
+  }
+
+  // One estimator step: match, then EMA-filter the winning offset (Section VI-B).
+  Result update(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
+                RobotPhaseEstimatorOutput<S>& out) noexcept {
+    if (bank.empty()) return Result::ErrorNotInitialized;
+    if (!bank.has_variant(in.variant)) return Result::ErrorIndexOutOfRange;
+    if (!in.delivered_cursor.is_finite() || !is_finite(in.playback_scale) ||
+        !in.joint_position_rad.allFinite() || !in.joint_velocity_radps.allFinite()) {
+      return Result::ErrorNonFinite;
+    }
+    S offset, cost;
+    int best;
+    match(bank, in, offset, cost, best);
+    filtered_offset_cycles_ = filtered(offset);
+    initialized_ = true;
+    out.raw_offset_cycles = offset;
+    out.filtered_offset_cycles = filtered_offset_cycles_;
+    out.robot_phase_cycles = wrap_unit_cycles(
+        in.delivered_cursor.phase_cycles(bank.frames_per_cycle()) + filtered_offset_cycles_);
+    out.best_cost = cost;
+    out.best_candidate = best;
+    return Result::Ok;
+  }
+
+  ProprioceptiveRobotPhaseEstimator() noexcept { configure(RobotPhaseEstimatorConfig<S>{}); }
+
+ private:
+  RobotPhaseEstimatorConfig<S> config_{};
+  std::array<S, MaxCandidates> offsets_cycles_{};
+  JointVector<S> position_weight_ = JointVector<S>::Zero();
+  JointVector<S> velocity_weight_ = JointVector<S>::Zero();
+  S filtered_offset_cycles_ = S(0);
+  bool initialized_ = false;
+};
+
+}  // namespace phasesync

@@ -1,0 +1,150 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "phasesync/robot_phase_estimator.hpp"
+#include "support/property.hpp"
+#include "support/synthetic_bank.hpp"
+
+using namespace phasesync;
+using phasesync_test::make_synthetic_bank;
+using phasesync_test::property_cases;
+using phasesync_test::seeded_rng;
+using phasesync_test::SyntheticGait;
+using phasesync_test::uniform;
+
+TEMPLATE_TEST_CASE("estimator defaults are the paper's figures", "[robot_phase_estimator]", float,
+                   double) {
+  using S = TestType;
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  const auto& c = est.config();
+  CHECK(c.num_candidates == 29);
+  CHECK(c.search_half_width_cycles == S(0.22));
+  CHECK(c.joint_weight(index(Joint::LeftHip)) == S(1.0));
+  CHECK(c.joint_weight(index(Joint::RightKnee)) == S(1.25));
+  CHECK(c.joint_weight(index(Joint::LeftAnkle)) == S(0.5));
+  CHECK(c.position_scale_rad == S(0.30));
+  CHECK(c.velocity_scale_radps == S(2.50));
+  CHECK(c.ema_coefficient == S(0.2));
+  CHECK(est.candidate_offset_cycles(0) == Approx(-0.22));
+  CHECK(est.candidate_offset_cycles(14) == Approx(0.0).margin(1e-7));
+  CHECK(est.candidate_offset_cycles(28) == Approx(0.22));
+  CHECK(c.candidate_spacing_cycles() == Approx(0.44 / 28));
+}
+
+TEMPLATE_TEST_CASE("estimator recovers a known robot offset at every cursor position",
+                   "[robot_phase_estimator]", float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  const auto view = bank->view();
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  const S spacing = est.config().candidate_spacing_cycles();
+  auto rng = seeded_rng(41);
+  const long n = property_cases() / 4;
+  for (long k = 0; k < n; ++k) {
+    const int variant = int(k % 3);
+    SyntheticGait<S> g;
+    g.amplitude_scale = variant == 0 ? 1.0 : (variant == 1 ? 1.2 : 0.8);
+    // Cursor positions cover the whole cycle; every 8th case sits within a frame of the boundary.
+    PhaseCursor<S> cursor;
+    cursor.cycle = long(k % 1000);
+    cursor.frame = (k % 8 == 0) ? (k % 16 == 0 ? uniform<S>(rng, S(0), S(1))
+                                               : uniform<S>(rng, S(61), S(61.999)))
+                                : uniform<S>(rng, S(0), S(61.999));
+    const double truth = uniform<double>(rng, -0.21, 0.21);
+    const double playback = uniform<double>(rng, 0.5, 1.6);
+    MotionFrame<S> robot;
+    g.state(double(cursor.frame) / 62.0 + truth, 60.0, robot);
+    RobotPhaseEstimatorInput<S> in;
+    in.variant = variant;
+    in.delivered_cursor = cursor;
+    in.playback_scale = S(playback);
+    in.joint_position_rad = robot.joint_position_rad;
+    in.joint_velocity_radps = S(playback) * robot.joint_velocity_radps;
+    RobotPhaseEstimatorOutput<S> out;
+    est.reset();
+    REQUIRE(est.update(view, in, out) == Result::Ok);
+    INFO("frame " << cursor.frame << " truth " << truth << " got " << out.raw_offset_cycles);
+    REQUIRE(std::fabs(double(out.raw_offset_cycles) - truth) <= double(spacing));
+    REQUIRE(std::fabs(double(circular_difference_cycles(
+                out.robot_phase_cycles, S(cursor.frame / S(62) + S(truth))))) <= double(spacing));
+  }
+}
+
+TEMPLATE_TEST_CASE("parabolic refinement narrows the error below the spacing",
+                   "[robot_phase_estimator]", float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  RobotPhaseEstimatorConfig<S> cfg;
+  cfg.refine_parabolic = true;
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  REQUIRE(est.configure(cfg) == Result::Ok);
+  auto rng = seeded_rng(42);
+  double worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    PhaseCursor<S> cursor;
+    cursor.frame = uniform<S>(rng, S(0), S(61.99));
+    const double truth = uniform<double>(rng, -0.2, 0.2);
+    MotionFrame<S> robot;
+    SyntheticGait<S>().state(double(cursor.frame) / 62.0 + truth, 60.0, robot);
+    RobotPhaseEstimatorInput<S> in;
+    in.delivered_cursor = cursor;
+    in.joint_position_rad = robot.joint_position_rad;
+    in.joint_velocity_radps = robot.joint_velocity_radps;
+    S off, cost;
+    int best;
+    est.match(bank->view(), in, off, cost, best);
+    worst = std::max(worst, std::fabs(double(off) - truth));
+  }
+  CHECK(worst < 0.5 * double(cfg.candidate_spacing_cycles()));
+}
+
+TEMPLATE_TEST_CASE("EMA filters the winning offset with coefficient 0.2", "[robot_phase_estimator]",
+                   float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  const S target = est.candidate_offset_cycles(20);  // an exact candidate
+  RobotPhaseEstimatorInput<S> in;
+  in.delivered_cursor.frame = S(30);
+  MotionFrame<S> robot;
+  SyntheticGait<S>().state(30.0 / 62.0 + double(target), 60.0, robot);
+  in.joint_position_rad = robot.joint_position_rad;
+  in.joint_velocity_radps = robot.joint_velocity_radps;
+  est.reset(S(0), true);  // filter starts at 0
+  RobotPhaseEstimatorOutput<S> out;
+  S expect = S(0);
+  for (int k = 0; k < 30; ++k) {
+    REQUIRE(est.update(bank->view(), in, out) == Result::Ok);
+    REQUIRE(out.raw_offset_cycles == target);
+    expect = expect + S(0.2) * (target - expect);
+    REQUIRE(out.filtered_offset_cycles == Approx(expect).epsilon(1e-5));
+  }
+}
+
+TEMPLATE_TEST_CASE("estimator rejects bad input and keeps its state", "[robot_phase_estimator]",
+                   float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  est.reset(S(0.05), true);
+  RobotPhaseEstimatorInput<S> in;
+  RobotPhaseEstimatorOutput<S> out;
+  out.raw_offset_cycles = S(0.7);
+  in.joint_position_rad[3] = std::numeric_limits<S>::quiet_NaN();
+  CHECK(est.update(bank->view(), in, out) == Result::ErrorNonFinite);
+  in.joint_position_rad[3] = S(0);
+  in.variant = 5;
+  CHECK(est.update(bank->view(), in, out) == Result::ErrorIndexOutOfRange);
+  CHECK(est.filtered_offset_cycles() == S(0.05));
+  CHECK(out.raw_offset_cycles == S(0.7));
+
+  RobotPhaseEstimatorConfig<S> bad;
+  bad.num_candidates = 0;
+  CHECK(est.configure(bad) == Result::ErrorInvalidConfig);
+  bad = {};
+  bad.ema_coefficient = S(0);
+  CHECK_FALSE(ProprioceptiveRobotPhaseEstimator<S>::validate(bad));
+  bad = {};
+  bad.search_half_width_cycles = S(0.5);
+  CHECK_FALSE(ProprioceptiveRobotPhaseEstimator<S>::validate(bad));
+}
