@@ -167,30 +167,16 @@ TEST_CASE("nominal gait: malformed files give file, line, field and reason", "[n
     cases.push_back({"column_count", edited(row10, phasesync_test::join(c, ',')), line10, "row",
                      "wrong column count"});
   }
-  {
-    std::vector<std::string> c = cells(row10);
-    c[3] = "abc";
-    cases.push_back({"non_numeric", edited(row10, phasesync_test::join(c, ',')), line10,
-                     "knee_r_mean", "not a number"});
-  }
-  {
-    std::vector<std::string> c = cells(row10);
-    c[7] = "nan";
-    cases.push_back(
-        {"nan", edited(row10, phasesync_test::join(c, ',')), line10, "hip_l_mean", "NaN"});
-  }
-  {
-    std::vector<std::string> c = cells(row10);
-    c[0] = "8";
-    cases.push_back({"non_monotonic", edited(row10, phasesync_test::join(c, ',')), line10,
-                     "percent_cycle", "non-monotonic"});
-  }
-  {
-    std::vector<std::string> c = cells(header_index);
-    c[5] = "ankle_right";
-    cases.push_back({"missing_column", edited(header_index, phasesync_test::join(c, ',')),
-                     std::to_string(header_index + 1), "ankle_r_mean", "missing"});
-  }
+  const auto with_cell = [&](int index, std::size_t col, const std::string& text) {
+    return phasesync_test::with_cell(lines, index, col, text);
+  };
+  cases.push_back(
+      {"non_numeric", with_cell(row10, 3, "abc"), line10, "knee_r_mean", "not a number"});
+  cases.push_back({"nan", with_cell(row10, 7, "nan"), line10, "hip_l_mean", "NaN"});
+  cases.push_back(
+      {"non_monotonic", with_cell(row10, 0, "8"), line10, "percent_cycle", "non-monotonic"});
+  cases.push_back({"missing_column", with_cell(header_index, 5, "ankle_right"),
+                   std::to_string(header_index + 1), "ankle_r_mean", "missing"});
   {
     std::vector<std::string> c = lines;
     c.pop_back();  // drop the 100 % row

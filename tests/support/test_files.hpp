@@ -52,6 +52,16 @@ inline std::vector<std::string> read_lines(const std::string& path) {
   return split(text, '\n');
 }
 
+// Copy of `lines` with cell `col` (comma-separated) of line `index` replaced by `text`.
+inline std::vector<std::string> with_cell(const std::vector<std::string>& lines, int index,
+                                          std::size_t col, const std::string& text) {
+  std::vector<std::string> out = lines;
+  std::vector<std::string> cells = split(out[std::size_t(index)], ',');
+  cells[col] = text;
+  out[std::size_t(index)] = join(cells, ',');
+  return out;
+}
+
 inline int first_line_starting_with(const std::vector<std::string>& lines,
                                     const std::string& prefix) {
   for (std::size_t i = 0; i < lines.size(); ++i) {

@@ -65,8 +65,10 @@ inline void split_fields(std::string_view line, std::vector<std::string_view>& f
 
 enum class NumberStatus { Ok, NotANumber, NonFinite };
 
-// Whole-cell parse: "1.5x", "", "1e999" (out of range) are all rejected.
-inline NumberStatus parse_double(std::string_view cell, double& value) {
+// Whole-cell parse straight into T (float or double, so a float written in its shortest
+// round-trip form reads back bit-exact): "1.5x", "", "1e999" (out of range) are all rejected.
+template <typename T>
+NumberStatus parse_real(std::string_view cell, T& value) {
   cell = trim(cell);
   if (!cell.empty() && cell.front() == '+') cell.remove_prefix(1);  // from_chars refuses '+'
   if (cell.empty()) return NumberStatus::NotANumber;
@@ -75,6 +77,10 @@ inline NumberStatus parse_double(std::string_view cell, double& value) {
   if (r.ec == std::errc::result_out_of_range) return NumberStatus::NonFinite;
   if (r.ec != std::errc() || r.ptr != end) return NumberStatus::NotANumber;
   return std::isfinite(value) ? NumberStatus::Ok : NumberStatus::NonFinite;
+}
+
+inline NumberStatus parse_double(std::string_view cell, double& value) {
+  return parse_real(cell, value);
 }
 
 inline bool parse_int(std::string_view cell, long& value) {

@@ -1,0 +1,352 @@
+// CSV save and load of a motion bank (Section III library M), in the format of
+// docs/motion-format.md. NOT real-time: allocates; builds with -fno-exceptions -fno-rtti.
+//
+// Numbers are written in the shortest form that reads back to the identical value (std::to_chars
+// without precision, i.e. at most max_digits10 significant digits) and read with std::from_chars
+// straight into S, so save -> load is bit-exact for float and double and independent of the C
+// locale. A malformed file gives false plus "<file>:<line>: field '<name>': <reason>"; the bank is
+// only written once the whole file has been read and checked.
+#pragma once
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "phasesync/detail/csv_reader.hpp"
+#include "phasesync/exoskeleton_model.hpp"
+#include "phasesync/motion_bank.hpp"
+
+namespace phasesync {
+
+inline constexpr const char* kMotionBankMagic = "# phasesync motion bank v1";
+// Tolerance on |‖q‖ - 1| of every stored quaternion: loose enough for hand-edited files at ~7
+// significant digits, tight enough to catch a corrupted component.
+inline constexpr double kMotionBankQuaternionNormTolerance = 1e-6;
+
+namespace detail {
+
+// The frame row's cells in column order; one definition serves the header, the writer and the
+// reader, so they cannot disagree. fn(prefix, suffix, value&) names column prefix + "_" + suffix.
+template <typename Frame, typename Fn>
+void visit_frame_fields(Frame& f, Fn&& fn) {
+  for (int j = 0; j < kNumJoints; ++j) fn("q", joint_name(j), f.joint_position_rad[j]);
+  for (int j = 0; j < kNumJoints; ++j) fn("qd", joint_name(j), f.joint_velocity_radps[j]);
+  auto quaternion = [&](const char* prefix, auto& q) {
+    fn(prefix, "qw", q.w());
+    fn(prefix, "qx", q.x());
+    fn(prefix, "qy", q.y());
+    fn(prefix, "qz", q.z());
+  };
+  quaternion("torso_orientation", f.torso_orientation);
+  for (int b = 0; b < kNumBodies; ++b) {
+    auto& s = f.bodies[std::size_t(b)];
+    const char* name = body_name(b);
+    const char* xyz[3] = {"x", "y", "z"};
+    for (int a = 0; a < 3; ++a) fn(name, std::string("p") + xyz[a], s.position_m[a]);
+    quaternion(name, s.orientation);
+    for (int a = 0; a < 3; ++a) fn(name, std::string("v") + xyz[a], s.linear_velocity_mps[a]);
+    for (int a = 0; a < 3; ++a) fn(name, std::string("w") + xyz[a], s.angular_velocity_radps[a]);
+  }
+}
+
+inline std::vector<std::string> motion_frame_columns() {
+  std::vector<std::string> cols = {"variant", "frame"};
+  MotionFrame<double> dummy;
+  visit_frame_fields(dummy, [&](std::string_view prefix, std::string_view suffix, double&) {
+    cols.push_back(std::string(prefix) + "_" + std::string(suffix));
+  });
+  return cols;
+}
+
+inline const std::vector<std::string>& motion_variant_columns() {
+  static const std::vector<std::string> cols = {"index",      "id",          "scale_hip",
+                                                "scale_knee", "scale_ankle", "stride_length_m"};
+  return cols;
+}
+
+template <typename T>
+void append_number(std::string& out, T value) {
+  char buf[64];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, value);
+  out.append(buf, r.ptr);
+}
+
+inline std::string join_columns(const std::vector<std::string>& cols) {
+  std::string line;
+  for (std::size_t c = 0; c < cols.size(); ++c) line += (c ? "," : "") + cols[c];
+  return line;
+}
+
+// Header row check: the exact column names, in order.
+inline bool check_header(const std::string& path, int line_number, const std::string& line,
+                         const std::vector<std::string>& expected, std::string* error) {
+  std::vector<std::string_view> fields;
+  split_fields(line, fields);
+  for (std::size_t c = 0; c < expected.size() || c < fields.size(); ++c) {
+    if (c >= expected.size()) {
+      return fail(error, located_error(path, line_number, fields[c], "unexpected extra column"));
+    }
+    if (c >= fields.size() || fields[c] != expected[c]) {
+      return fail(
+          error,
+          located_error(path, line_number, expected[c],
+                        "header column " + std::to_string(c + 1) + " should be '" + expected[c] +
+                            "', got '" + (c < fields.size() ? std::string(fields[c]) : "") + "'"));
+    }
+  }
+  return true;
+}
+
+// Next line that is neither blank nor a '#' comment; false at end of file.
+inline bool next_content_line(CsvLineReader& reader, std::string& line) {
+  while (reader.next(line)) {
+    const std::string_view t = trim(line);
+    if (!t.empty() && t.front() != '#') return true;
+  }
+  return false;
+}
+
+}  // namespace detail
+
+template <typename S>
+bool save_motion_bank_csv(const std::string& path, const MotionBankView<S>& bank,
+                          std::string* error) {
+  const Validation v = bank.validate();
+  if (!v) return detail::fail(error, path + ": cannot save: " + v.message);
+  std::string text = std::string(kMotionBankMagic) + "\n";
+  text +=
+      "# frames per cycle, frame rate and variant count; then the variant table and one row\n"
+      "# per (variant, frame). Units: m, rad, m/s, rad/s; velocities at cadence scale 1.\n";
+  text += "frames_per_cycle=" + std::to_string(bank.frames_per_cycle()) + "\n";
+  text += "frame_rate_hz=";
+  detail::append_number(text, bank.frame_rate_hz());
+  text += "\nnum_variants=" + std::to_string(bank.num_variants()) + "\n[variants]\n";
+  text += detail::join_columns(detail::motion_variant_columns()) + "\n";
+  for (int i = 0; i < bank.num_variants(); ++i) {
+    const MotionVariantInfo<S>& info = bank.variant(i);
+    text += std::to_string(i) + "," + std::to_string(info.id);
+    for (const S x : {info.scales.hip, info.scales.knee, info.scales.ankle, info.stride_length_m}) {
+      text += ",";
+      detail::append_number(text, x);
+    }
+    text += "\n";
+  }
+  text += "[frames]\n" + detail::join_columns(detail::motion_frame_columns()) + "\n";
+  for (int vi = 0; vi < bank.num_variants(); ++vi) {
+    for (int i = 0; i < bank.frames_per_cycle(); ++i) {
+      text += std::to_string(vi) + "," + std::to_string(i);
+      detail::visit_frame_fields(bank.frame(vi, i),
+                                 [&](std::string_view, std::string_view, const S& x) {
+                                   text += ",";
+                                   detail::append_number(text, x);
+                                 });
+      text += "\n";
+    }
+  }
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out.is_open()) return detail::fail(error, path + ": cannot open file for writing");
+  out << text;
+  out.flush();
+  if (!out) return detail::fail(error, path + ": write failed");
+  return true;
+}
+
+template <typename S, int MaxVariants, int MaxFrames>
+bool load_motion_bank_csv(const std::string& path, MotionBank<S, MaxVariants, MaxFrames>& bank,
+                          std::string* error) {
+  using detail::fail;
+  using detail::located_error;
+  detail::CsvLineReader reader(path);
+  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", "cannot open file"));
+  std::string line;
+  // Line 1: the magic (also the version).
+  if (!reader.next(line) || detail::trim(line) != kMotionBankMagic) {
+    return fail(error, located_error(path, 1, "magic",
+                                     std::string("first line must be '") + kMotionBankMagic + "'"));
+  }
+  // Metadata up to "[variants]".
+  long frames_per_cycle = -1, num_variants = -1;
+  S frame_rate_hz = S(-1);  // parsed straight into S: bit-exact round trip
+  for (;;) {
+    if (!detail::next_content_line(reader, line)) {
+      return fail(error, located_error(path, reader.line_number(), "[variants]",
+                                       "file ends before the variant table"));
+    }
+    const std::string_view t = detail::trim(line);
+    const int ln = reader.line_number();
+    if (t == "[variants]") break;
+    const std::size_t eq = t.find('=');
+    if (eq == std::string_view::npos) {
+      return fail(error, located_error(path, ln, t.substr(0, 40), "expected key=value metadata"));
+    }
+    const std::string_view key = detail::trim(t.substr(0, eq));
+    const std::string_view value = detail::trim(t.substr(eq + 1));
+    if (key == "frames_per_cycle" || key == "num_variants") {
+      long& target = key == "frames_per_cycle" ? frames_per_cycle : num_variants;
+      const long capacity = key == "frames_per_cycle" ? MaxFrames : MaxVariants;
+      const long minimum = key == "frames_per_cycle" ? 3 : 1;
+      if (target != -1) return fail(error, located_error(path, ln, key, "given twice"));
+      if (!detail::parse_int(value, target)) {
+        return fail(error,
+                    located_error(path, ln, key, "not an integer: '" + std::string(value) + "'"));
+      }
+      if (target < minimum) {
+        return fail(error,
+                    located_error(path, ln, key, "must be at least " + std::to_string(minimum)));
+      }
+      if (target > capacity) {
+        return fail(error, located_error(path, ln, key,
+                                         "capacity exceeded: " + std::string(value) +
+                                             " > bank capacity " + std::to_string(capacity)));
+      }
+    } else if (key == "frame_rate_hz") {
+      if (frame_rate_hz != S(-1)) return fail(error, located_error(path, ln, key, "given twice"));
+      const detail::NumberStatus s = detail::parse_real(value, frame_rate_hz);
+      if (s != detail::NumberStatus::Ok) {
+        return fail(error, located_error(path, ln, key, detail::number_error_reason(s, value)));
+      }
+      if (!(frame_rate_hz > S(0))) return fail(error, located_error(path, ln, key, "must be > 0"));
+    } else {
+      return fail(error, located_error(path, ln, key, "unknown metadata key"));
+    }
+  }
+  const int variants_line = reader.line_number();
+  if (frames_per_cycle < 0) {
+    return fail(error, located_error(path, variants_line, "frames_per_cycle", "missing metadata"));
+  }
+  if (frame_rate_hz < S(0)) {
+    return fail(error, located_error(path, variants_line, "frame_rate_hz", "missing metadata"));
+  }
+  if (num_variants < 0) {
+    return fail(error, located_error(path, variants_line, "num_variants", "missing metadata"));
+  }
+  const int n = int(frames_per_cycle), nv = int(num_variants);
+
+  std::vector<std::string_view> fields;
+  // Reads one data row of `cols.size()` cells; checks the column count and the leading index
+  // cells against their expected values (rows must come in order).
+  const auto read_row = [&](const std::vector<std::string>& cols, const char* what,
+                            const long* expected_index, int index_cells) -> bool {
+    if (!detail::next_content_line(reader, line)) {
+      return fail(error, located_error(path, reader.line_number(), cols[0],
+                                       std::string("file ends early: missing ") + what + " rows"));
+    }
+    detail::split_fields(line, fields);
+    if (fields.size() != cols.size()) {
+      return fail(error, located_error(path, reader.line_number(), what,
+                                       "wrong column count: " + std::to_string(fields.size()) +
+                                           " cells, expected " + std::to_string(cols.size())));
+    }
+    for (int c = 0; c < index_cells; ++c) {
+      long idx = 0;
+      if (!detail::parse_int(fields[std::size_t(c)], idx) || idx != expected_index[c]) {
+        return fail(
+            error,
+            located_error(path, reader.line_number(), cols[std::size_t(c)],
+                          "index out of order: expected " + std::to_string(expected_index[c]) +
+                              ", got '" + std::string(fields[std::size_t(c)].substr(0, 20)) + "'"));
+      }
+    }
+    return true;
+  };
+  const auto read_number = [&](const std::vector<std::string>& cols, std::size_t c,
+                               S& value) -> bool {
+    const detail::NumberStatus s = detail::parse_real(fields[c], value);
+    if (s == detail::NumberStatus::Ok) return true;
+    return fail(error, located_error(path, reader.line_number(), cols[c],
+                                     detail::number_error_reason(s, fields[c])));
+  };
+
+  // Variant table.
+  const std::vector<std::string>& vcols = detail::motion_variant_columns();
+  if (!detail::next_content_line(reader, line)) {
+    return fail(error,
+                located_error(path, reader.line_number(), "index", "missing variant header"));
+  }
+  if (!detail::check_header(path, reader.line_number(), line, vcols, error)) return false;
+  std::vector<MotionVariantInfo<S>> infos(static_cast<std::size_t>(nv));
+  for (int v = 0; v < nv; ++v) {
+    const long expected[1] = {v};
+    if (!read_row(vcols, "variant", expected, 1)) return false;
+    MotionVariantInfo<S>& info = infos[std::size_t(v)];
+    long id = 0;
+    if (!detail::parse_int(fields[1], id) || id < 0 || id > 1000000) {
+      return fail(error, located_error(path, reader.line_number(), "id",
+                                       "not a non-negative integer: '" +
+                                           std::string(fields[1].substr(0, 20)) + "'"));
+    }
+    info.id = int(id);
+    S* targets[4] = {&info.scales.hip, &info.scales.knee, &info.scales.ankle,
+                     &info.stride_length_m};
+    for (std::size_t c = 2; c < 6; ++c) {
+      if (!read_number(vcols, c, *targets[c - 2])) return false;
+      if (c < 5 && !(*targets[c - 2] > S(0))) {
+        return fail(error,
+                    located_error(path, reader.line_number(), vcols[c], "scale must be > 0"));
+      }
+    }
+  }
+
+  // Frame rows.
+  if (!detail::next_content_line(reader, line) || detail::trim(line) != "[frames]") {
+    return fail(error, located_error(path, reader.line_number(), "[frames]",
+                                     "expected the [frames] section after " + std::to_string(nv) +
+                                         " variant rows"));
+  }
+  const std::vector<std::string> fcols = detail::motion_frame_columns();
+  if (!detail::next_content_line(reader, line)) {
+    return fail(error,
+                located_error(path, reader.line_number(), "variant", "missing frame header"));
+  }
+  if (!detail::check_header(path, reader.line_number(), line, fcols, error)) return false;
+  std::vector<MotionFrame<S>> frames(static_cast<std::size_t>(nv) * static_cast<std::size_t>(n));
+  for (int v = 0; v < nv; ++v) {
+    for (int i = 0; i < n; ++i) {
+      const long expected[2] = {v, i};
+      if (!read_row(fcols, "frame", expected, 2)) return false;
+      MotionFrame<S>& f = frames[std::size_t(v) * std::size_t(n) + std::size_t(i)];
+      std::size_t c = 2;
+      bool ok = true;
+      detail::visit_frame_fields(f, [&](std::string_view, std::string_view, S& x) {
+        ok = ok && read_number(fcols, c, x);
+        ++c;
+      });
+      if (!ok) return false;
+      // Quaternion columns: R* and each body's orientation.
+      const auto check_unit = [&](const Quat<S>& q, const std::string& field) {
+        const double norm =
+            std::sqrt(double(q.w()) * double(q.w()) + double(q.x()) * double(q.x()) +
+                      double(q.y()) * double(q.y()) + double(q.z()) * double(q.z()));
+        if (std::fabs(norm - 1.0) <= kMotionBankQuaternionNormTolerance) return true;
+        return fail(error,
+                    located_error(path, reader.line_number(), field,
+                                  "non-unit quaternion (norm " + std::to_string(norm) + ")"));
+      };
+      if (!check_unit(f.torso_orientation, "torso_orientation_qw")) return false;
+      for (int b = 0; b < kNumBodies; ++b) {
+        if (!check_unit(f.bodies[std::size_t(b)].orientation, std::string(body_name(b)) + "_qw")) {
+          return false;
+        }
+      }
+    }
+  }
+  if (detail::next_content_line(reader, line)) {
+    return fail(error, located_error(path, reader.line_number(), "frame",
+                                     "unexpected row after the last frame (num_variants x "
+                                     "frames_per_cycle rows expected)"));
+  }
+  // Commit.
+  if (is_error(bank.reset(n, frame_rate_hz))) {
+    return fail(error, located_error(path, variants_line, "frame_rate_hz", "rejected by the bank"));
+  }
+  for (int v = 0; v < nv; ++v) {
+    bank.add_variant(infos[std::size_t(v)], &frames[std::size_t(v) * std::size_t(n)]);
+  }
+  return true;
+}
+
+}  // namespace phasesync
