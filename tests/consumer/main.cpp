@@ -1,7 +1,8 @@
-// A downstream program that uses phasesync the way a firmware project would: one include, a few
-// calls, and exit code 0 only when every result is right. The CTest jobs in tests/consumer.cmake
-// build it against an installed package, through add_subdirectory, with -fno-exceptions -fno-rtti,
-// and with the flags from pkg-config, so each integration promise of the package is exercised.
+// A downstream program that uses phasesync the way a firmware project would: one include, then
+// the phase math, forward kinematics and the per-step object (so that -fno-exceptions -fno-rtti
+// instantiates the real-time path). It exits with 0 only when every result is right. The CTest
+// jobs in tests/consumer.cmake build it against an installed package, through add_subdirectory,
+// with -fno-exceptions -fno-rtti, and with the flags from pkg-config.
 #include <cmath>
 #include <cstdio>
 #include <phasesync/phasesync.hpp>
@@ -59,6 +60,60 @@ void check_forward_kinematics() {
   check(near(double(foot.orientation.norm()), 1.0, 1e-6), "unit body quaternion");
 }
 
+// A one-variant bank with a sinusoidal joint pattern, built in static storage as firmware
+// would; the synchronizer runs on it with a steady human clock and a robot that reaches each
+// reference frame one control step late.
+template <typename S>
+void check_synchronizer_step() {
+  constexpr int kFrames = phasesync::paper::kFramesPerCycle;
+  static phasesync::MotionBank<S, 1, kFrames> bank;
+  static phasesync::MotionFrame<S> frames[kFrames];
+  const S two_pi = S(2) * phasesync::kPi<S>;
+  const S rate = two_pi * S(phasesync::paper::kFrameRateHz) / S(kFrames);  // d(angle)/dt scale
+  for (int i = 0; i < kFrames; ++i) {
+    const S a = two_pi * S(i) / S(kFrames);
+    for (int j = 0; j < phasesync::kNumJoints; ++j) {
+      const S amplitude = S(0.3) + S(0.1) * S(j / 2);
+      const S shift = (j % 2 == 0) ? S(0) : phasesync::kPi<S>;
+      frames[i].joint_position_rad[j] = amplitude * std::sin(a + shift);
+      frames[i].joint_velocity_radps[j] = amplitude * rate * std::cos(a + shift);
+    }
+  }
+  check(bank.reset(kFrames) == phasesync::Result::Ok, "bank reset");
+  check(bank.add_variant(phasesync::MotionVariantInfo<S>{}, frames) == phasesync::Result::Ok,
+        "bank add_variant");
+
+  phasesync::PhaseSynchronizer<S> sync;
+  const phasesync::SynchronizerConfig<S> config{};
+  check(sync.init(bank.view(), config) == phasesync::Result::Ok, "synchronizer init");
+
+  phasesync::SynchronizerInput<S> in;
+  phasesync::SynchronizerOutput<S> out;
+  const int steps = 3 * kFrames;  // three cycles at cadence 1 (one frame per 60 Hz step)
+  for (int t = 0; t < steps; ++t) {
+    in.human_phase_cycles = S(t) / S(kFrames);
+    const phasesync::Result r = sync.step(in, out);
+    if (r != phasesync::Result::Ok) {
+      std::printf("step %d returned %s\n", t, phasesync::to_string(r));
+      check(false, "synchronizer step returns Ok");
+      return;
+    }
+    in.joint_position_rad = out.current.joint_position_rad;  // reached at the next step
+    in.joint_velocity_radps = out.current.joint_velocity_radps;
+  }
+  // The robot lags the reference by one control step, so e_r bar settles near -1 frame, and HCA
+  // (Eq. 5) balances it with a human error of e_h = -k_r e_r bar / k_h, well inside the bound.
+  const double e_r = double(out.filtered_robot_error_cycles);
+  const double e_h = double(out.human_error_cycles);
+  check(std::fabs(e_r + 1.0 / kFrames) < 0.25 / kFrames, "robot lag of one frame is estimated");
+  check(std::fabs(e_h + double(config.rate.robot_gain / config.rate.human_gain) * e_r) < 1e-4,
+        "HCA settles at e_h = -k_r e_r / k_h");
+  check(std::fabs(double(out.delta)) <= double(config.rate.bound), "delta within its bound");
+
+  in.dt_s = S(0);
+  check(sync.step(in, out) == phasesync::Result::ErrorNonPositiveTimeStep, "dt <= 0 rejected");
+}
+
 }  // namespace
 
 int main() {
@@ -66,6 +121,8 @@ int main() {
   check_phase_math<double>();
   check_forward_kinematics<float>();
   check_forward_kinematics<double>();
+  check_synchronizer_step<float>();
+  check_synchronizer_step<double>();
   check(phasesync::is_error(phasesync::Result::ErrorNonFinite), "negative codes are errors");
   check(!phasesync::is_error(phasesync::Result::HumanPhaseUnavailable),
         "positive codes are not errors");
