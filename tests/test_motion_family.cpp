@@ -278,7 +278,7 @@ TEMPLATE_TEST_CASE("motion family: joint and root scaling as specified", "[motio
 }
 
 // Measured worst cases over the 17 variants (double): weighted foot-height error 2.2 mm, stance
-// foot in single support 3.0 mm, |dz| 18.5 mm. See docs/motion-family.md.
+// foot in single support 2.8 mm, |dz| 18.5 mm. See docs/motion-family.md.
 TEMPLATE_TEST_CASE("motion family: the source foot-height profile is kept", "[motion_family]",
                    float, double) {
   using S = TestType;

@@ -37,9 +37,10 @@ struct MotionFamilyConfig {
   S root_forward_knee_share = S(paper::kRootForwardKneeShare);
   // Standard deviation, in frames, of the periodic Gaussian that smooths the height correction.
   // One frame removes the kink where the weight passes from one foot to the other in double
-  // support, while keeping the stance foot within ~1 mm of the ground (docs/motion-family.md).
+  // support, while keeping the stance foot within 3 mm of its source height
+  // (docs/motion-family.md).
   S height_correction_smoothing_frames = S(1);
-  // Safety bound on |dz|. With the paper's scale ranges the correction stays below ~3 cm, so the
+  // Safety bound on |dz|. With the paper's scale ranges the correction stays below 2 cm, so the
   // bound only catches scales far outside Table II.
   S height_correction_bound_m = S(0.06);
   // Temperature of the softmin over the two source foot heights: 5 mm makes the stance foot carry
