@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "phasesync/robot_phase_estimator.hpp"
+#include "support/paper_bank.hpp"
 #include "support/property.hpp"
 #include "support/synthetic_bank.hpp"
 
@@ -147,4 +148,37 @@ TEMPLATE_TEST_CASE("estimator rejects bad input and keeps its state", "[robot_ph
   bad = {};
   bad.search_half_width_cycles = S(0.5);
   CHECK_FALSE(ProprioceptiveRobotPhaseEstimator<S>::validate(bad));
+}
+
+TEMPLATE_TEST_CASE("estimator recovers offsets on every variant of the paper bank",
+                   "[robot_phase_estimator]", float, double) {
+  using S = TestType;
+  const auto& bank = phasesync_test::paper_bank<S>();
+  const auto view = bank.view();
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  const double spacing = double(est.config().candidate_spacing_cycles());
+  auto rng = seeded_rng(43);
+  const long n = property_cases() / 4;
+  for (long k = 0; k < n; ++k) {
+    const int variant = int(k % view.num_variants());
+    PhaseCursor<S> cursor;
+    cursor.frame = (k % 8 == 0) ? (k % 16 == 0 ? uniform<S>(rng, S(0), S(0.5))
+                                               : uniform<S>(rng, S(61.5), S(61.999)))
+                                : uniform<S>(rng, S(0), S(61.999));
+    const double truth = uniform<double>(rng, -0.21, 0.21);
+    const double playback = uniform<double>(rng, 0.5, 1.6);
+    // The robot plays the same bank, `truth` cycles ahead, at the same rate.
+    RobotPhaseEstimatorInput<S> in;
+    in.variant = variant;
+    in.delivered_cursor = cursor;
+    in.playback_scale = S(playback);
+    interpolate_joints(view, variant, S(double(cursor.frame) + truth * 62.0), S(playback),
+                       in.joint_position_rad, in.joint_velocity_radps);
+    S offset, cost;
+    int best;
+    est.match(view, in, offset, cost, best);
+    INFO("variant " << variant << " frame " << cursor.frame << " truth " << truth << " got "
+                    << offset);
+    REQUIRE(std::fabs(double(offset) - truth) <= spacing);
+  }
 }

@@ -1,0 +1,29 @@
+// The paper's 17-variant bank built from the shipped source gait, once per scalar type, for tests
+// that need real gait data rather than the analytic bank.
+#pragma once
+
+#include <catch2/catch.hpp>
+#include <memory>
+#include <string>
+
+#include "phasesync/motion_family.hpp"
+
+namespace phasesync_test {
+
+template <typename S>
+const phasesync::PaperMotionBank<S>& paper_bank() {
+  static const std::unique_ptr<phasesync::PaperMotionBank<S>> bank = [] {
+    auto b = std::make_unique<phasesync::PaperMotionBank<S>>();
+    phasesync::SourceGait<S> source;
+    std::string error;
+    const std::string path = std::string(PHASESYNC_DATA_DIR) + "/nominal_gait_fukuchi2018.csv";
+    if (!phasesync::load_nominal_gait_csv(path, source, &error)) FAIL(error);
+    const phasesync::Validation v =
+        phasesync::build_paper_motion_bank(phasesync::ExoskeletonModel<S>{}, source, *b);
+    if (!v) FAIL(v.message);
+    return b;
+  }();
+  return *bank;
+}
+
+}  // namespace phasesync_test
