@@ -19,7 +19,7 @@ add_test(NAME phasesync_consumer_install_configure
          COMMAND ${CMAKE_COMMAND} -S "${phasesync_SOURCE_DIR}" -B "${_consumer_bin}/package"
                  -G "${CMAKE_GENERATOR}" ${_consumer_common_options} -DPHASESYNC_INSTALL=ON
                  -DPHASESYNC_BUILD_TESTS=OFF -DPHASESYNC_BUILD_EXAMPLES=OFF
-                 -DPHASESYNC_BUILD_BENCHMARKS=OFF)
+                 -DPHASESYNC_BUILD_BENCHMARKS=OFF -DPHASESYNC_BUILD_SIM=OFF)
 add_test(NAME phasesync_consumer_install
          COMMAND ${CMAKE_COMMAND} --install "${_consumer_bin}/package" --prefix "${_consumer_prefix}")
 set_tests_properties(phasesync_consumer_install_clean phasesync_consumer_install_configure

@@ -19,7 +19,7 @@ if(PHASESYNC_CONSUMER_MODE STREQUAL "installed")
 elseif(PHASESYNC_CONSUMER_MODE STREQUAL "subdirectory")
   add_subdirectory("${PHASESYNC_SOURCE_DIR}" phasesync)
   # As a subproject phasesync must add nothing but its interface target: no tests, examples,
-  # benchmarks (no subdirectories at all) and no install rules.
+  # benchmarks or simulator (no subdirectories at all) and no install rules.
   if(TARGET phasesync_tests)
     message(FATAL_ERROR "add_subdirectory(phasesync) built its test suite")
   endif()
@@ -28,7 +28,7 @@ elseif(PHASESYNC_CONSUMER_MODE STREQUAL "subdirectory")
     message(FATAL_ERROR "add_subdirectory(phasesync) added subdirectories: ${_phasesync_subdirs}")
   endif()
   if(PHASESYNC_BUILD_TESTS OR PHASESYNC_BUILD_EXAMPLES OR PHASESYNC_BUILD_BENCHMARKS
-     OR PHASESYNC_INSTALL)
+     OR PHASESYNC_BUILD_SIM OR PHASESYNC_INSTALL)
     message(FATAL_ERROR "phasesync options default ON as a subproject")
   endif()
 else()
