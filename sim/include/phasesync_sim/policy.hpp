@@ -1,0 +1,68 @@
+// Policies that drive the simulated exoskeleton: reset() at the start of an episode, act(obs) ->
+// a in [-1, 1]^6 once per 60 Hz control step (issue 3, "Policy interface").
+//
+//  - FeedThroughPolicy: a = clip((q_ref - q0) / 0.5, -1, 1), the inverse of Eq. 7 applied to the
+//    current reference frame (read from the observation, whose first six entries are q_ref - q0).
+//    It has no balance of its own: it is for harness mode and tests.
+//  - ActorPolicy: the deployable recurrent actor (include/phasesync/recurrent_actor.hpp) loaded
+//    from a safetensors file.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "phasesync/actor_observation.hpp"
+#include "phasesync/recurrent_actor.hpp"
+#include "phasesync_sim/actuator.hpp"
+
+namespace phasesync_sim {
+
+using ActorObservation = Eigen::Matrix<double, phasesync::paper::kActorObservationDim, 1>;
+
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  virtual void reset() = 0;
+  // Writes the action for one control step; returns false if the policy could not act (the
+  // rollout then counts the step as a policy failure and holds the neutral pose).
+  virtual bool act(const ActorObservation& obs, JointVector& action) = 0;
+  virtual std::string name() const = 0;
+};
+
+class FeedThroughPolicy final : public Policy {
+ public:
+  explicit FeedThroughPolicy(double action_scale_rad = phasesync::paper::kActionScaleRad)
+      : action_scale_rad_(action_scale_rad) {}
+  void reset() override {}
+  bool act(const ActorObservation& obs, JointVector& action) override;
+  std::string name() const override { return "feed-through"; }
+
+ private:
+  double action_scale_rad_;
+};
+
+class ActorPolicy final : public Policy {
+ public:
+  // Loads the actor; throws std::runtime_error with the loader's message on failure.
+  explicit ActorPolicy(const std::string& path);
+  void reset() override { actor_.reset(); }
+  bool act(const ActorObservation& obs, JointVector& action) override;
+  std::string name() const override { return "actor:" + path_; }
+
+ private:
+  std::string path_;
+  phasesync::RecurrentActor<double> actor_;
+  phasesync::VectorX<double> obs_;
+  phasesync::VectorX<double> action_;
+};
+
+// Makes a fresh policy per rollout worker (policies hold recurrent state, so workers never share).
+using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
+
+// "feed-through" or a path to a .safetensors actor. Loads once to validate (throws with the
+// loader's message), then returns a factory.
+PolicyFactory make_policy_factory(const std::string& spec);
+
+}  // namespace phasesync_sim

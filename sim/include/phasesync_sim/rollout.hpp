@@ -1,0 +1,132 @@
+// One closed-loop rollout: human clock -> PhaseSynchronizer (the library) -> actor observation ->
+// policy -> Eq. 7 -> PD under the torque-speed envelope in Bullet, at 60 Hz control / 240 Hz
+// physics. Every evaluation (docs/protocols.md) is a set of rollouts with different configs.
+//
+// Timeline:
+//   t in [0, warmup): FC continuation at the human cadence with human and delivered clocks
+//                     aligned, so every rule starts from the same walking state ("2 s common
+//                     warmup", Section VIII-C);
+//   t = warmup (onset): the rule under test takes over. A common shift moves the human clock and
+//                     the delivered cursor together (consistency test); a human offset moves the
+//                     human clock only (reacquisition test: "the ongoing reference instead starts
+//                     +-0.15 or +-0.25 cycle away from an independent human source");
+//   t in [warmup, warmup + duration): evaluation. Statistics use this window only, less
+//                     `stats_skip_s` at its start (the grid's "exclude the first second").
+// A fall ends the rollout; it is then not completed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "phasesync/motion_bank.hpp"
+#include "phasesync/phase_synchronizer.hpp"
+#include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/policy.hpp"
+
+namespace phasesync_sim {
+
+// Human cadence s_omega(t): `initial` until `step_time_s` (from t = 0), then `after`.
+struct CadenceProfile {
+  double initial = 1.0;
+  double after = 1.0;
+  double step_time_s = 0.0;
+  double at(double t_s) const { return t_s < step_time_s ? initial : after; }
+};
+
+// Torque capability of every joint drops to `scale` during [start_s, end_s) (from t = 0).
+struct DeratingProfile {
+  bool enabled = false;
+  double start_s = 0.0;
+  double end_s = 0.0;
+  JointVector scale = JointVector::Constant(1.0);
+};
+
+struct RolloutConfig {
+  int variant = 0;
+  double start_phase_cycles = 0.0;  // delivered, human and robot phase at t = 0
+  double warmup_s = 2.0;
+  double duration_s = 20.0;
+  double stats_skip_s = 0.0;
+  double steady_window_s = 10.0;      // steady MAE: the last part of the evaluation window
+  double acquisition_window_s = 2.0;  // "0-2 s hip RMSE to ref": the first part after onset
+  phasesync::SynchronizerConfig<double> synchronizer{};  // the rule under test
+  double onset_common_shift_cycles = 0.0;
+  double onset_human_offset_cycles = 0.0;
+  CadenceProfile cadence{};
+  DeratingProfile derating{};
+  SimConfig sim{};     // harness, gains, randomization (off), seed
+  bool record = true;  // keep the per-step time series
+};
+
+// One control step of the time series (angles in rad, phases in cycles).
+struct RolloutSample {
+  double time_s = 0;
+  double human_phase = 0;
+  double delivered_phase = 0;
+  double robot_phase_observer = 0;  // NaN until the observer has one cycle of history
+  double robot_phase_adapter = 0;   // the synchronizer's own phi_r hat
+  double delta = 0;
+  double human_error = 0;  // e_h of the synchronizer (after onset)
+  double filtered_robot_error = 0;
+  double lag_cycles = 0;  // unwrapped human - unwrapped delivered
+  bool jumped = false;
+  bool evaluating = false;  // inside the statistics window
+  double torque_capability = 1;
+  JointVector q_robot = JointVector::Zero();
+  JointVector q_ref = JointVector::Zero();
+  JointVector q_human = JointVector::Zero();  // the bank at the human phase
+  JointVector action = JointVector::Zero();
+  double torso_x_m = 0, torso_z_m = 0, torso_pitch_rad = 0;
+};
+
+struct RolloutMetrics {
+  bool completed = false;
+  bool fell = false;
+  double fall_time_s = 0;
+  std::string fall_reason = "none";
+  long steps = 0;
+  long evaluated_steps = 0;
+  long policy_failures = 0;
+  double phase_mae_deg = 0;         // |wrap(observer - human)|, evaluation window
+  double steady_phase_mae_deg = 0;  // same, last steady_window_s
+  double hip_rmse_to_human_deg = 0;
+  double hip_rmse_to_ref_deg = 0;
+  double ref0to2s_hip_rmse_deg = 0;
+  double knee_rmse_to_ref_deg = 0;
+  double ankle_rmse_to_ref_deg = 0;
+  double hip_correlation = 0;  // Pearson, robot vs delivered reference, both sides averaged
+  double knee_correlation = 0;
+  double ankle_correlation = 0;
+  double hip_amplitude_ratio = 0;  // realized / reference peak-to-peak, both sides averaged
+  double final_lag_cycles = 0;
+  long onset_jumps = 0;
+  long backward_jumps = 0;
+  double max_abs_delta = 0;
+};
+
+struct RolloutResult {
+  RolloutConfig config;
+  RolloutMetrics metrics;
+  std::vector<RolloutSample> samples;  // empty unless config.record
+};
+
+// Runs one rollout. The bank view must outlive the call. Throws std::invalid_argument for a bad
+// configuration (with the synchronizer's validation message).
+RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy& policy,
+                          const RolloutConfig& config);
+
+// Metrics over the samples with time in [t0, t1) (for derating windows); phase MAE uses only
+// samples where the observer has an estimate.
+struct WindowMetrics {
+  long samples = 0;
+  double phase_mae_deg = 0;
+  double hip_rmse_to_ref_deg = 0;
+  double hip_rmse_to_human_deg = 0;
+};
+WindowMetrics window_metrics(const std::vector<RolloutSample>& samples, double t0_s, double t1_s);
+
+// Writes the time series as CSV (one row per control step, degrees for angles).
+void write_rollout_csv(const std::string& path, const RolloutResult& result);
+
+}  // namespace phasesync_sim

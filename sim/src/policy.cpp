@@ -1,0 +1,42 @@
+#include "phasesync_sim/policy.hpp"
+
+#include <stdexcept>
+
+namespace phasesync_sim {
+
+namespace obs = phasesync::actor_obs;
+
+bool FeedThroughPolicy::act(const ActorObservation& o, JointVector& action) {
+  // o[kReferenceJointPosition ...] holds q_ref - q0, so the inverse of Eq. 7 is a division.
+  action = (o.segment<phasesync::kNumJoints>(obs::kReferenceJointPosition) / action_scale_rad_)
+               .cwiseMax(-1.0)
+               .cwiseMin(1.0);
+  return true;
+}
+
+ActorPolicy::ActorPolicy(const std::string& path) : path_(path) {
+  std::string error;
+  phasesync::RecurrentActorLoadOptions options;
+  options.expected_observation_size = phasesync::paper::kActorObservationDim;
+  if (!actor_.load(path, &error, options)) throw std::runtime_error(error);
+  obs_.resize(actor_.observation_size());
+  action_.resize(actor_.action_size());
+}
+
+bool ActorPolicy::act(const ActorObservation& o, JointVector& action) {
+  obs_ = o;
+  if (phasesync::is_error(actor_.act(obs_, action_))) return false;
+  action = action_;
+  return true;
+}
+
+PolicyFactory make_policy_factory(const std::string& spec) {
+  if (spec == "feed-through") {
+    return [] { return std::make_unique<FeedThroughPolicy>(); };
+  }
+  // Validate once (clear message for a bad file), then load per worker.
+  ActorPolicy probe(spec);
+  return [spec] { return std::make_unique<ActorPolicy>(spec); };
+}
+
+}  // namespace phasesync_sim

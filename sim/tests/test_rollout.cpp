@@ -1,0 +1,80 @@
+// End-to-end rollouts in CI: harness mode with the reference feed-through policy must not fall,
+// and HCA's human-clock error must come out below RRC's (issue 3, Tests).
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/rollout.hpp"
+
+using namespace phasesync_sim;
+
+namespace {
+const phasesync::PaperMotionBank<double>& bank() {
+  static const auto b = build_paper_bank();
+  return *b;
+}
+
+RolloutConfig harness_config(phasesync::RateRule rule) {
+  RolloutConfig c;
+  c.warmup_s = 2.0;
+  c.duration_s = 8.0;
+  c.steady_window_s = 4.0;
+  c.synchronizer.rate.rule = rule;
+  c.cadence = {1.0, 1.1, 2.0};  // cadence step at onset, as in the consistency test
+  c.onset_common_shift_cycles = 0.15;
+  c.sim.harness.enabled = true;
+  return c;
+}
+}  // namespace
+
+TEST_CASE("harness feed-through rollouts complete; HCA beats RRC on the human clock",
+          "[rollout][e2e]") {
+  FeedThroughPolicy policy;
+  const RolloutResult hca =
+      run_rollout(bank().view(), policy, harness_config(phasesync::RateRule::HumanClockAnchored));
+  const RolloutResult rrc =
+      run_rollout(bank().view(), policy, harness_config(phasesync::RateRule::RobotRelative));
+  const RolloutResult fc =
+      run_rollout(bank().view(), policy, harness_config(phasesync::RateRule::FixedClock));
+  for (const RolloutResult* r : {&hca, &rrc, &fc}) {
+    INFO("fell: " << r->metrics.fall_reason << " at " << r->metrics.fall_time_s);
+    CHECK(r->metrics.completed);
+    CHECK(r->metrics.policy_failures == 0);
+  }
+  INFO("HCA " << hca.metrics.phase_mae_deg << " RRC " << rrc.metrics.phase_mae_deg << " FC "
+              << fc.metrics.phase_mae_deg);
+  CHECK(hca.metrics.phase_mae_deg < rrc.metrics.phase_mae_deg);
+  CHECK(std::fabs(hca.metrics.final_lag_cycles) < std::fabs(rrc.metrics.final_lag_cycles));
+  CHECK(hca.metrics.onset_jumps == 0);
+  CHECK(hca.metrics.max_abs_delta <= 0.10 + 1e-12);
+}
+
+TEST_CASE("FC reset jumps once at a misaligned onset; HCA does not", "[rollout][e2e]") {
+  FeedThroughPolicy policy;
+  RolloutConfig c = harness_config(phasesync::RateRule::FixedClockReset);
+  c.onset_common_shift_cycles = 0.0;
+  c.onset_human_offset_cycles = -0.25;
+  c.cadence = {0.9, 0.9, 0.0};
+  c.duration_s = 4.0;
+  c.steady_window_s = 2.0;
+  const RolloutResult reset = run_rollout(bank().view(), policy, c);
+  c.synchronizer.rate.rule = phasesync::RateRule::HumanClockAnchored;
+  const RolloutResult hca = run_rollout(bank().view(), policy, c);
+  CHECK(reset.metrics.onset_jumps == 1);
+  CHECK(reset.metrics.backward_jumps == 1);
+  CHECK(hca.metrics.onset_jumps == 0);
+  CHECK(std::fabs(reset.metrics.final_lag_cycles) < 0.02);
+}
+
+TEST_CASE("rollouts are deterministic", "[rollout]") {
+  FeedThroughPolicy policy;
+  RolloutConfig c = harness_config(phasesync::RateRule::HumanClockAnchored);
+  c.duration_s = 2.0;
+  const RolloutResult a = run_rollout(bank().view(), policy, c);
+  const RolloutResult b = run_rollout(bank().view(), policy, c);
+  REQUIRE(a.samples.size() == b.samples.size());
+  for (std::size_t i = 0; i < a.samples.size(); ++i) {
+    REQUIRE(a.samples[i].q_robot == b.samples[i].q_robot);
+    REQUIRE(a.samples[i].delivered_phase == b.samples[i].delivered_phase);
+  }
+}
