@@ -1,0 +1,868 @@
+// A strict reader and a small writer for the safetensors format (https://github.com/huggingface/
+// safetensors), used to ship the deployable recurrent actor (recurrent_actor.hpp,
+// docs/policy-format.md).
+//
+// File layout: an 8-byte little-endian unsigned header length N, then N bytes of a UTF-8 JSON
+// object, then the byte buffer. Each key of the object except "__metadata__" names a tensor:
+//   "name": {"dtype": "F32", "shape": [rows, cols], "data_offsets": [begin, end]}
+// with offsets relative to the start of the byte buffer; "__metadata__" is a string->string map.
+//
+// Not real-time: loading reads the whole file into memory and allocates. It builds with
+// -fno-exceptions -fno-rtti: no throw, no try, no typeid; numbers go through std::from_chars. Every
+// check that can fail reports "<file>: <where>: <reason>" through the `error` out-parameter and
+// returns false; a malformed file never crashes the reader (tests/test_safetensors.cpp truncates,
+// corrupts and fuzzes files under AddressSanitizer). Checks, in order:
+//   - the file exists and is at most kSafetensorsMaxFileBytes (1 GiB);
+//   - the header length N is at most kSafetensorsMaxHeaderBytes (100 MB) and 8 + N <= file size;
+//   - the header is one JSON object: strings with escapes, numbers, arrays and objects only,
+//     nesting depth at most kJsonMaxDepth, no duplicate keys, nothing but whitespace after it;
+//   - per tensor: exactly the fields dtype, shape and data_offsets; dtype one of F32, F64, F16,
+//     BF16; shape non-negative integers with an overflow-checked product; data_offsets two integers
+//     with end - begin == numel * dtype size;
+//   - all tensors together cover the byte buffer exactly: sorted by offset they start at 0, follow
+//     each other without gap or overlap, and the last one ends at file size - 8 - N.
+#pragma once
+
+#include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+namespace phasesync {
+
+inline constexpr std::uint64_t kSafetensorsMaxFileBytes = std::uint64_t(1) << 30;  // 1 GiB
+inline constexpr std::uint64_t kSafetensorsMaxHeaderBytes = 100'000'000;           // 100 MB
+
+// ------------------------------------------------------------------------------------------------
+// A small, strict JSON reader (the subset a safetensors header needs, plus general numbers so the
+// tests can read their expected-value files with it).
+namespace detail {
+
+inline constexpr int kJsonMaxDepth = 8;
+
+struct JsonValue {
+  enum class Kind { Object, Array, String, Number };
+  Kind kind = Kind::Object;
+  std::string text;               // String: the decoded string; Number: the lexeme as written
+  std::vector<std::string> keys;  // Object keys, in file order (values in `items`)
+  std::vector<JsonValue> items;   // Object values or Array elements
+  std::size_t offset = 0;         // byte offset of the value in the parsed text
+
+  const JsonValue* get(std::string_view key) const {
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i] == key) return &items[i];
+    }
+    return nullptr;
+  }
+  // An integer lexeme (optional '-', digits, no fraction or exponent) that fits the type.
+  bool as_uint64(std::uint64_t& v) const {
+    if (kind != Kind::Number || text.empty() || text[0] == '-') return false;
+    const char* end = text.data() + text.size();
+    const auto r = std::from_chars(text.data(), end, v);
+    return r.ec == std::errc() && r.ptr == end;
+  }
+  template <typename T>
+  bool as_real(T& v) const {
+    if (kind != Kind::Number) return false;
+    const char* end = text.data() + text.size();
+    const auto r = std::from_chars(text.data(), end, v);
+    return r.ec == std::errc() && r.ptr == end;
+  }
+};
+
+inline const char* json_kind_name(JsonValue::Kind k) {
+  switch (k) {
+    case JsonValue::Kind::Object:
+      return "an object";
+    case JsonValue::Kind::Array:
+      return "an array";
+    case JsonValue::Kind::String:
+      return "a string";
+    case JsonValue::Kind::Number:
+      return "a number";
+  }
+  return "a value";
+}
+
+class JsonParser {
+ public:
+  explicit JsonParser(std::string_view text) : s_(text) {}
+
+  // Parses the whole text as one value followed only by whitespace. On failure `error` holds
+  // "byte <offset>: <reason>".
+  bool parse(JsonValue& out, std::string& error) {
+    skip_ws();
+    if (!value(out, 1)) {
+      error = error_;
+      return false;
+    }
+    skip_ws();
+    if (pos_ != s_.size()) {
+      fail("unexpected '" + printable(s_[pos_]) + "' after the end of the JSON value");
+      error = error_;
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  static std::string printable(char c) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7f) return std::string(1, c);
+    static const char* hex = "0123456789abcdef";
+    return std::string("\\x") + hex[u >> 4] + hex[u & 15];
+  }
+  bool fail(const std::string& reason) {
+    if (error_.empty()) error_ = "byte " + std::to_string(pos_) + ": " + reason;
+    return false;
+  }
+  void skip_ws() {
+    while (pos_ < s_.size() &&
+           (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n' || s_[pos_] == '\r')) {
+      ++pos_;
+    }
+  }
+  bool expect(char c) {
+    if (pos_ < s_.size() && s_[pos_] == c) {
+      ++pos_;
+      return true;
+    }
+    if (pos_ >= s_.size()) return fail(std::string("expected '") + c + "', found end of text");
+    return fail(std::string("expected '") + c + "', found '" + printable(s_[pos_]) + "'");
+  }
+
+  bool value(JsonValue& v, int depth) {
+    v = JsonValue{};
+    if (pos_ >= s_.size()) return fail("expected a value, found end of text");
+    v.offset = pos_;
+    const char c = s_[pos_];
+    if (c == '{' || c == '[') {
+      if (depth > kJsonMaxDepth) {
+        return fail("nesting deeper than " + std::to_string(kJsonMaxDepth) + " levels");
+      }
+      return container(v, depth);
+    }
+    if (c == '"') {
+      v.kind = JsonValue::Kind::String;
+      return string(v.text);
+    }
+    if (c == '-' || (c >= '0' && c <= '9')) return number(v);
+    return fail("unsupported JSON value starting with '" + printable(c) +
+                "' (expected an object, array, string or number)");
+  }
+
+  // Objects and arrays share one loop: elements separated by ',' up to the closing bracket; an
+  // object's elements are "key": value pairs with unique keys.
+  bool container(JsonValue& v, int depth) {
+    const bool is_object = s_[pos_] == '{';
+    const char close = is_object ? '}' : ']';
+    v.kind = is_object ? JsonValue::Kind::Object : JsonValue::Kind::Array;
+    ++pos_;
+    skip_ws();
+    if (pos_ < s_.size() && s_[pos_] == close) {
+      ++pos_;
+      return true;
+    }
+    std::set<std::string> seen;
+    for (;;) {
+      skip_ws();
+      if (is_object) {
+        if (pos_ >= s_.size()) return fail("expected an object key, found end of text");
+        if (s_[pos_] != '"') {
+          return fail("expected an object key in double quotes, found '" + printable(s_[pos_]) +
+                      "'");
+        }
+        const std::size_t key_pos = pos_;
+        std::string key;
+        if (!string(key)) return false;
+        if (!seen.insert(key).second) {
+          pos_ = key_pos;
+          return fail("duplicate key '" + key + "'");
+        }
+        skip_ws();
+        if (!expect(':')) return false;
+        skip_ws();
+        v.keys.push_back(std::move(key));
+      }
+      v.items.emplace_back();
+      if (!value(v.items.back(), depth + 1)) return false;
+      skip_ws();
+      if (pos_ < s_.size() && s_[pos_] == ',') {
+        ++pos_;
+        continue;
+      }
+      return expect(close);
+    }
+  }
+
+  bool hex4(unsigned& cp) {
+    if (s_.size() - pos_ < 4) return fail("truncated \\u escape");
+    cp = 0;
+    for (int i = 0; i < 4; ++i) {
+      const char h = s_[pos_++];
+      cp <<= 4;
+      if (h >= '0' && h <= '9') {
+        cp |= unsigned(h - '0');
+      } else if (h >= 'a' && h <= 'f') {
+        cp |= unsigned(h - 'a' + 10);
+      } else if (h >= 'A' && h <= 'F') {
+        cp |= unsigned(h - 'A' + 10);
+      } else {
+        --pos_;
+        return fail("invalid hex digit '" + printable(h) + "' in \\u escape");
+      }
+    }
+    return true;
+  }
+
+  static void append_utf8(std::string& out, unsigned cp) {
+    if (cp < 0x80) {
+      out += char(cp);
+    } else if (cp < 0x800) {
+      out += char(0xc0 | (cp >> 6));
+      out += char(0x80 | (cp & 0x3f));
+    } else if (cp < 0x10000) {
+      out += char(0xe0 | (cp >> 12));
+      out += char(0x80 | ((cp >> 6) & 0x3f));
+      out += char(0x80 | (cp & 0x3f));
+    } else {
+      out += char(0xf0 | (cp >> 18));
+      out += char(0x80 | ((cp >> 12) & 0x3f));
+      out += char(0x80 | ((cp >> 6) & 0x3f));
+      out += char(0x80 | (cp & 0x3f));
+    }
+  }
+
+  bool string(std::string& out) {
+    ++pos_;  // opening quote
+    for (;;) {
+      if (pos_ >= s_.size()) return fail("unterminated string");
+      const char c = s_[pos_];
+      if (c == '"') {
+        ++pos_;
+        return true;
+      }
+      if (static_cast<unsigned char>(c) < 0x20) {
+        return fail("control character " + printable(c) + " inside a string");
+      }
+      if (c != '\\') {
+        out += c;
+        ++pos_;
+        continue;
+      }
+      ++pos_;
+      if (pos_ >= s_.size()) return fail("unterminated escape in string");
+      const char e = s_[pos_++];
+      switch (e) {
+        case '"':
+        case '\\':
+        case '/':
+          out += e;
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
+        case 'u': {
+          unsigned cp = 0;
+          if (!hex4(cp)) return false;
+          if (cp >= 0xdc00 && cp <= 0xdfff) return fail("unpaired low surrogate in \\u escape");
+          if (cp >= 0xd800 && cp <= 0xdbff) {
+            if (s_.size() - pos_ < 2 || s_[pos_] != '\\' || s_[pos_ + 1] != 'u') {
+              return fail("high surrogate not followed by a \\u low surrogate");
+            }
+            pos_ += 2;
+            unsigned lo = 0;
+            if (!hex4(lo)) return false;
+            if (lo < 0xdc00 || lo > 0xdfff) return fail("invalid low surrogate in \\u escape");
+            cp = 0x10000 + ((cp - 0xd800) << 10) + (lo - 0xdc00);
+          }
+          append_utf8(out, cp);
+          break;
+        }
+        default:
+          --pos_;
+          return fail("invalid escape '\\" + printable(e) + "' in string");
+      }
+    }
+  }
+
+  // JSON number grammar: -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?
+  bool number(JsonValue& v) {
+    v.kind = JsonValue::Kind::Number;
+    const std::size_t start = pos_;
+    auto digit = [&] { return pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9'; };
+    if (s_[pos_] == '-') ++pos_;
+    if (!digit()) return fail("expected a digit in number");
+    if (s_[pos_] == '0') {
+      ++pos_;
+      if (digit()) return fail("leading zero in number");
+    } else {
+      while (digit()) ++pos_;
+    }
+    if (pos_ < s_.size() && s_[pos_] == '.') {
+      ++pos_;
+      if (!digit()) return fail("expected a digit after the decimal point");
+      while (digit()) ++pos_;
+    }
+    if (pos_ < s_.size() && (s_[pos_] == 'e' || s_[pos_] == 'E')) {
+      ++pos_;
+      if (pos_ < s_.size() && (s_[pos_] == '+' || s_[pos_] == '-')) ++pos_;
+      if (!digit()) return fail("expected a digit in the exponent");
+      while (digit()) ++pos_;
+    }
+    if (pos_ - start > 64) return fail("number longer than 64 characters");
+    v.text.assign(s_.substr(start, pos_ - start));
+    return true;
+  }
+
+  std::string_view s_;
+  std::size_t pos_ = 0;
+  std::string error_;
+};
+
+// Parses `text` as one JSON value; on failure `error` is "byte <offset>: <reason>".
+inline bool parse_json(std::string_view text, JsonValue& out, std::string& error) {
+  return JsonParser(text).parse(out, error);
+}
+
+inline void append_json_string(std::string& out, std::string_view s) {
+  out += '"';
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20) {
+      static const char* hex = "0123456789abcdef";
+      out += "\\u00";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  out += '"';
+}
+
+inline bool safetensors_fail(std::string* error, std::string message) {
+  if (error != nullptr) *error = std::move(message);
+  return false;
+}
+
+inline std::uint64_t read_le_u64(const unsigned char* p) {
+  std::uint64_t v = 0;
+  for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+inline float half_to_float(std::uint16_t h) {
+  const std::uint32_t sign = std::uint32_t(h & 0x8000u) << 16;
+  std::uint32_t exp = (h >> 10) & 0x1fu;
+  std::uint32_t mant = h & 0x3ffu;
+  std::uint32_t bits;
+  if (exp == 0x1f) {
+    bits = sign | 0x7f800000u | (mant << 13);  // Inf / NaN
+  } else if (exp != 0) {
+    bits = sign | ((exp + 112u) << 23) | (mant << 13);  // normal: rebias 15 -> 127
+  } else if (mant == 0) {
+    bits = sign;  // +-0
+  } else {
+    // Subnormal half: shift the mantissa up until its leading one reaches the implicit bit.
+    exp = 113;
+    while ((mant & 0x400u) == 0) {
+      mant <<= 1;
+      --exp;
+    }
+    bits = sign | (exp << 23) | ((mant & 0x3ffu) << 13);
+  }
+  float f;
+  std::memcpy(&f, &bits, sizeof f);
+  return f;
+}
+
+}  // namespace detail
+
+// ------------------------------------------------------------------------------------------------
+enum class TensorDType : int { F32 = 0, F64 = 1, F16 = 2, BF16 = 3 };
+
+constexpr const char* to_string(TensorDType d) noexcept {
+  switch (d) {
+    case TensorDType::F32:
+      return "F32";
+    case TensorDType::F64:
+      return "F64";
+    case TensorDType::F16:
+      return "F16";
+    case TensorDType::BF16:
+      return "BF16";
+  }
+  return "?";
+}
+
+constexpr std::uint64_t dtype_size(TensorDType d) noexcept {
+  return d == TensorDType::F64 ? 8 : (d == TensorDType::F32 ? 4 : 2);
+}
+
+struct TensorInfo {
+  std::string name;
+  TensorDType dtype = TensorDType::F32;
+  std::vector<std::int64_t> shape;
+  std::uint64_t numel = 1;
+  std::uint64_t begin = 0;  // byte offsets into the data buffer
+  std::uint64_t end = 0;
+};
+
+inline std::string shape_to_string(const std::vector<std::int64_t>& shape) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    if (i > 0) s += ", ";
+    s += shape[i] < 0 ? std::string("*") : std::to_string(shape[i]);
+  }
+  return s + "]";
+}
+
+class SafetensorsFile {
+ public:
+  // Reads and validates a whole file. On failure the object is left empty.
+  bool load(const std::string& path, std::string* error) {
+    clear();
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    if (!in.is_open()) return detail::safetensors_fail(error, path + ": cannot open file");
+    const std::streamoff size = in.tellg();
+    if (size < 0) return detail::safetensors_fail(error, path + ": cannot determine file size");
+    if (std::uint64_t(size) > kSafetensorsMaxFileBytes) {
+      return detail::safetensors_fail(error, path + ": file is " + std::to_string(size) +
+                                                 " bytes, more than the limit of " +
+                                                 std::to_string(kSafetensorsMaxFileBytes));
+    }
+    std::string bytes(static_cast<std::size_t>(size), '\0');
+    in.seekg(0);
+    if (size > 0 && !in.read(bytes.data(), size)) {
+      return detail::safetensors_fail(error, path + ": read failed");
+    }
+    return parse(std::move(bytes), path, error);
+  }
+
+  // Validates an in-memory file image; `label` names it in error messages.
+  bool parse(std::string bytes, const std::string& label, std::string* error) {
+    clear();
+    if (!parse_impl(bytes, label, error)) {
+      clear();
+      return false;
+    }
+    bytes_ = std::move(bytes);
+    path_ = label;
+    return true;
+  }
+
+  void clear() {
+    path_.clear();
+    bytes_.clear();
+    tensors_.clear();
+    metadata_.clear();
+    data_start_ = 0;
+  }
+
+  const std::string& path() const { return path_; }
+  // Tensors in header order.
+  const std::vector<TensorInfo>& tensors() const { return tensors_; }
+  const std::vector<std::pair<std::string, std::string>>& metadata() const { return metadata_; }
+
+  const TensorInfo* find(std::string_view name) const {
+    for (const TensorInfo& t : tensors_) {
+      if (t.name == name) return &t;
+    }
+    return nullptr;
+  }
+
+  // Converts a tensor to S (float or double), row-major, after checking its shape against
+  // `expected_shape`; an entry of -1 matches any extent. The overload without a shape accepts any.
+  template <typename S>
+  bool read_tensor(std::string_view name, const std::vector<std::int64_t>& expected_shape,
+                   std::vector<S>& out, std::string* error) const {
+    const TensorInfo* t = find(name);
+    if (t == nullptr) {
+      return detail::safetensors_fail(error,
+                                      path_ + ": tensor '" + std::string(name) + "': not found");
+    }
+    bool match = t->shape.size() == expected_shape.size();
+    for (std::size_t i = 0; match && i < expected_shape.size(); ++i) {
+      match = expected_shape[i] < 0 || expected_shape[i] == t->shape[i];
+    }
+    if (!match) {
+      return detail::safetensors_fail(error, path_ + ": tensor '" + t->name + "': shape " +
+                                                 shape_to_string(t->shape) + ", expected " +
+                                                 shape_to_string(expected_shape));
+    }
+    convert(*t, out);
+    return true;
+  }
+
+  // Converts a tensor of any shape.
+  template <typename S>
+  bool read_tensor(std::string_view name, std::vector<S>& out, std::string* error) const {
+    const TensorInfo* t = find(name);
+    if (t == nullptr) {
+      return detail::safetensors_fail(error,
+                                      path_ + ": tensor '" + std::string(name) + "': not found");
+    }
+    convert(*t, out);
+    return true;
+  }
+
+ private:
+  template <typename S>
+  void convert(const TensorInfo& t, std::vector<S>& out) const {
+    out.resize(static_cast<std::size_t>(t.numel));
+    const auto* p = reinterpret_cast<const unsigned char*>(bytes_.data()) + data_start_ + t.begin;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      switch (t.dtype) {
+        case TensorDType::F32: {
+          std::uint32_t bits = 0;
+          for (int b = 3; b >= 0; --b) bits = (bits << 8) | p[4 * i + std::size_t(b)];
+          float f;
+          std::memcpy(&f, &bits, sizeof f);
+          out[i] = static_cast<S>(f);
+          break;
+        }
+        case TensorDType::F64: {
+          const std::uint64_t bits = detail::read_le_u64(p + 8 * i);
+          double d;
+          std::memcpy(&d, &bits, sizeof d);
+          out[i] = static_cast<S>(d);
+          break;
+        }
+        case TensorDType::F16:
+          out[i] = static_cast<S>(
+              detail::half_to_float(std::uint16_t(p[2 * i] | (std::uint16_t(p[2 * i + 1]) << 8))));
+          break;
+        case TensorDType::BF16: {
+          const std::uint32_t bits =
+              (std::uint32_t(p[2 * i]) << 16) | (std::uint32_t(p[2 * i + 1]) << 24);
+          float f;
+          std::memcpy(&f, &bits, sizeof f);
+          out[i] = static_cast<S>(f);
+          break;
+        }
+      }
+    }
+  }
+
+  static bool parse_dtype(std::string_view s, TensorDType& d) {
+    if (s == "F32") {
+      d = TensorDType::F32;
+    } else if (s == "F64") {
+      d = TensorDType::F64;
+    } else if (s == "F16") {
+      d = TensorDType::F16;
+    } else if (s == "BF16") {
+      d = TensorDType::BF16;
+    } else {
+      return false;
+    }
+    return true;
+  }
+
+  bool parse_tensor(const std::string& label, const std::string& name, const detail::JsonValue& v,
+                    TensorInfo& t, std::string* error) {
+    using detail::JsonValue;
+    const std::string where = label + ": tensor '" + name + "'";
+    auto fail = [&](const std::string& reason) {
+      return detail::safetensors_fail(error, where + ": " + reason);
+    };
+    if (v.kind != JsonValue::Kind::Object) {
+      return fail(std::string("must be an object, found ") + detail::json_kind_name(v.kind));
+    }
+    for (const std::string& key : v.keys) {
+      if (key != "dtype" && key != "shape" && key != "data_offsets") {
+        return fail("unexpected field '" + key + "' (allowed: dtype, shape, data_offsets)");
+      }
+    }
+    t.name = name;
+    const JsonValue* dtype = v.get("dtype");
+    const JsonValue* shape = v.get("shape");
+    const JsonValue* offsets = v.get("data_offsets");
+    if (dtype == nullptr) return fail("field 'dtype': missing");
+    if (shape == nullptr) return fail("field 'shape': missing");
+    if (offsets == nullptr) return fail("field 'data_offsets': missing");
+    if (dtype->kind != JsonValue::Kind::String) {
+      return fail(std::string("field 'dtype': must be a string, found ") +
+                  detail::json_kind_name(dtype->kind));
+    }
+    if (!parse_dtype(dtype->text, t.dtype)) {
+      return fail("field 'dtype': '" + dtype->text.substr(0, 32) +
+                  "' is not supported (supported: F32, F64, F16, BF16)");
+    }
+    if (shape->kind != JsonValue::Kind::Array) {
+      return fail(std::string("field 'shape': must be an array, found ") +
+                  detail::json_kind_name(shape->kind));
+    }
+    t.numel = 1;
+    for (std::size_t i = 0; i < shape->items.size(); ++i) {
+      std::uint64_t extent = 0;
+      if (!shape->items[i].as_uint64(extent) ||
+          extent > std::uint64_t(std::numeric_limits<std::int64_t>::max())) {
+        const JsonValue& e = shape->items[i];
+        return fail("field 'shape': element " + std::to_string(i) +
+                    " is not a non-negative integer" +
+                    (e.kind == JsonValue::Kind::Number
+                         ? ": " + e.text
+                         : std::string(" (") + detail::json_kind_name(e.kind) + ")"));
+      }
+      t.shape.push_back(std::int64_t(extent));
+      if (extent != 0 && t.numel > std::numeric_limits<std::uint64_t>::max() / extent) {
+        return fail("field 'shape': " + shape_to_string(t.shape) +
+                    "...: element count overflows 64 bits");
+      }
+      t.numel *= extent;
+    }
+    const std::uint64_t elem = dtype_size(t.dtype);
+    if (t.numel > std::numeric_limits<std::uint64_t>::max() / elem) {
+      return fail("field 'shape': byte size overflows 64 bits");
+    }
+    if (offsets->kind != JsonValue::Kind::Array || offsets->items.size() != 2 ||
+        !offsets->items[0].as_uint64(t.begin) || !offsets->items[1].as_uint64(t.end)) {
+      return fail("field 'data_offsets': must be an array of two non-negative integers");
+    }
+    const std::uint64_t bytes = t.numel * elem;
+    if (t.end < t.begin || t.end - t.begin != bytes) {
+      return fail("data_offsets [" + std::to_string(t.begin) + ", " + std::to_string(t.end) +
+                  "] do not match shape " + shape_to_string(t.shape) + " of " + to_string(t.dtype) +
+                  " (" + std::to_string(bytes) + " bytes)");
+    }
+    return true;
+  }
+
+  bool parse_impl(const std::string& bytes, const std::string& label, std::string* error) {
+    using detail::JsonValue;
+    const std::uint64_t size = bytes.size();
+    if (size > kSafetensorsMaxFileBytes) {
+      return detail::safetensors_fail(error, label + ": file is " + std::to_string(size) +
+                                                 " bytes, more than the limit of " +
+                                                 std::to_string(kSafetensorsMaxFileBytes));
+    }
+    if (size < 8) {
+      return detail::safetensors_fail(error, label + ": file is " + std::to_string(size) +
+                                                 " bytes, too short for the 8-byte header length");
+    }
+    const std::uint64_t n =
+        detail::read_le_u64(reinterpret_cast<const unsigned char*>(bytes.data()));
+    if (n > kSafetensorsMaxHeaderBytes) {
+      return detail::safetensors_fail(
+          error, label + ": header length " + std::to_string(n) + " exceeds the limit of " +
+                     std::to_string(kSafetensorsMaxHeaderBytes) + " bytes");
+    }
+    if (n > size - 8) {
+      return detail::safetensors_fail(error, label + ": header length " + std::to_string(n) +
+                                                 " runs past the end of the file (" +
+                                                 std::to_string(size) + " bytes)");
+    }
+    const std::string_view header(bytes.data() + 8, static_cast<std::size_t>(n));
+    JsonValue root;
+    std::string json_error;
+    if (!detail::parse_json(header, root, json_error)) {
+      return detail::safetensors_fail(error, label + ": header JSON: " + json_error);
+    }
+    if (root.kind != JsonValue::Kind::Object) {
+      return detail::safetensors_fail(error, label + ": header JSON: must be an object, found " +
+                                                 detail::json_kind_name(root.kind));
+    }
+    for (std::size_t i = 0; i < root.keys.size(); ++i) {
+      const std::string& key = root.keys[i];
+      const JsonValue& v = root.items[i];
+      if (key == "__metadata__") {
+        if (v.kind != JsonValue::Kind::Object) {
+          return detail::safetensors_fail(error, label +
+                                                     ": field '__metadata__': must be an "
+                                                     "object of strings, found " +
+                                                     detail::json_kind_name(v.kind));
+        }
+        for (std::size_t j = 0; j < v.keys.size(); ++j) {
+          if (v.items[j].kind != JsonValue::Kind::String) {
+            return detail::safetensors_fail(error, label + ": field '__metadata__." + v.keys[j] +
+                                                       "': must be a string, found " +
+                                                       detail::json_kind_name(v.items[j].kind));
+          }
+          metadata_.emplace_back(v.keys[j], v.items[j].text);
+        }
+        continue;
+      }
+      TensorInfo t;
+      if (!parse_tensor(label, key, v, t, error)) return false;
+      tensors_.push_back(std::move(t));
+    }
+
+    // The tensors must tile the byte buffer exactly.
+    const std::uint64_t buffer = size - 8 - n;
+    std::vector<const TensorInfo*> order;
+    for (const TensorInfo& t : tensors_) order.push_back(&t);
+    std::sort(order.begin(), order.end(), [](const TensorInfo* a, const TensorInfo* b) {
+      return a->begin != b->begin ? a->begin < b->begin : a->end < b->end;
+    });
+    std::uint64_t cursor = 0;
+    const TensorInfo* previous = nullptr;
+    for (const TensorInfo* t : order) {
+      if (t->begin != cursor) {
+        const std::string range =
+            "data_offsets [" + std::to_string(t->begin) + ", " + std::to_string(t->end) + "]";
+        const std::string prev =
+            previous == nullptr
+                ? std::string("the start of the buffer (offset 0)")
+                : "tensor '" + previous->name + "' (ends at " + std::to_string(cursor) + ")";
+        return detail::safetensors_fail(
+            error, label + ": tensor '" + t->name + "': " + range +
+                       (t->begin < cursor ? " overlap " : " leave a gap after ") + prev);
+      }
+      cursor = t->end;
+      previous = t;
+    }
+    if (cursor != buffer) {
+      return detail::safetensors_fail(error, label + ": tensors cover " + std::to_string(cursor) +
+                                                 " bytes but the data buffer holds " +
+                                                 std::to_string(buffer) + " bytes (file size " +
+                                                 std::to_string(size) + " - 8 - header length " +
+                                                 std::to_string(n) + ")");
+    }
+    data_start_ = 8 + n;
+    return true;
+  }
+
+  std::string path_;
+  std::string bytes_;
+  std::vector<TensorInfo> tensors_;
+  std::vector<std::pair<std::string, std::string>> metadata_;
+  std::uint64_t data_start_ = 0;
+};
+
+// ------------------------------------------------------------------------------------------------
+// Writer (F32 or F64), for tests and tools. Values are given row-major in double and rounded to the
+// tensor's dtype. The header is padded with spaces to a multiple of 8 bytes, as the reference
+// implementation does.
+struct TensorToSave {
+  std::string name;
+  std::vector<std::int64_t> shape;
+  std::vector<double> values;
+  TensorDType dtype = TensorDType::F32;
+};
+
+inline bool safetensors_bytes(const std::vector<TensorToSave>& tensors,
+                              const std::vector<std::pair<std::string, std::string>>& metadata,
+                              std::string& out, std::string* error) {
+  std::string header = "{";
+  bool first = true;
+  if (!metadata.empty()) {
+    header += "\"__metadata__\":{";
+    for (std::size_t i = 0; i < metadata.size(); ++i) {
+      if (i > 0) header += ',';
+      detail::append_json_string(header, metadata[i].first);
+      header += ':';
+      detail::append_json_string(header, metadata[i].second);
+    }
+    header += '}';
+    first = false;
+  }
+  std::uint64_t offset = 0;
+  for (std::size_t i = 0; i < tensors.size(); ++i) {
+    const TensorToSave& t = tensors[i];
+    if (t.name.empty() || t.name == "__metadata__") {
+      return detail::safetensors_fail(error, "tensor '" + t.name + "': invalid name");
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (tensors[j].name == t.name) {
+        return detail::safetensors_fail(error, "tensor '" + t.name + "': given twice");
+      }
+    }
+    if (t.dtype != TensorDType::F32 && t.dtype != TensorDType::F64) {
+      return detail::safetensors_fail(error, "tensor '" + t.name +
+                                                 "': the writer supports F32 "
+                                                 "and F64 only");
+    }
+    std::uint64_t numel = 1;
+    for (const std::int64_t e : t.shape) {
+      if (e < 0) {
+        return detail::safetensors_fail(error, "tensor '" + t.name + "': negative extent");
+      }
+      numel *= std::uint64_t(e);
+    }
+    if (numel != t.values.size()) {
+      return detail::safetensors_fail(
+          error, "tensor '" + t.name + "': shape " + shape_to_string(t.shape) + " needs " +
+                     std::to_string(numel) + " values, given " + std::to_string(t.values.size()));
+    }
+    const std::uint64_t nbytes = numel * dtype_size(t.dtype);
+    if (!first) header += ',';
+    first = false;
+    detail::append_json_string(header, t.name);
+    header += ":{\"dtype\":\"";
+    header += to_string(t.dtype);
+    header += "\",\"shape\":[";
+    for (std::size_t k = 0; k < t.shape.size(); ++k) {
+      if (k > 0) header += ',';
+      header += std::to_string(t.shape[k]);
+    }
+    header += "],\"data_offsets\":[" + std::to_string(offset) + "," +
+              std::to_string(offset + nbytes) + "]}";
+    offset += nbytes;
+  }
+  header += '}';
+  while (header.size() % 8 != 0) header += ' ';
+
+  out.clear();
+  out.reserve(8 + header.size() + static_cast<std::size_t>(offset));
+  const std::uint64_t n = header.size();
+  for (int b = 0; b < 8; ++b) out += char((n >> (8 * b)) & 0xff);
+  out += header;
+  for (const TensorToSave& t : tensors) {
+    for (const double v : t.values) {
+      if (t.dtype == TensorDType::F32) {
+        const float f = static_cast<float>(v);
+        std::uint32_t bits;
+        std::memcpy(&bits, &f, sizeof bits);
+        for (int b = 0; b < 4; ++b) out += char((bits >> (8 * b)) & 0xff);
+      } else {
+        std::uint64_t bits;
+        std::memcpy(&bits, &v, sizeof bits);
+        for (int b = 0; b < 8; ++b) out += char((bits >> (8 * b)) & 0xff);
+      }
+    }
+  }
+  return true;
+}
+
+inline bool save_safetensors(
+    const std::string& path, const std::vector<TensorToSave>& tensors, std::string* error,
+    const std::vector<std::pair<std::string, std::string>>& metadata = {}) {
+  std::string bytes;
+  std::string why;
+  if (!safetensors_bytes(tensors, metadata, bytes, &why)) {
+    return detail::safetensors_fail(error, path + ": cannot save: " + why);
+  }
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out.is_open()) return detail::safetensors_fail(error, path + ": cannot open for writing");
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) return detail::safetensors_fail(error, path + ": write failed");
+  return true;
+}
+
+}  // namespace phasesync
