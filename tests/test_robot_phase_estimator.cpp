@@ -27,7 +27,7 @@ TEMPLATE_TEST_CASE("estimator defaults are the paper's figures", "[robot_phase_e
   CHECK(c.velocity_scale_radps == S(2.50));
   CHECK(c.ema_coefficient == S(0.2));
   CHECK(est.candidate_offset_cycles(0) == Approx(-0.22));
-  CHECK(est.candidate_offset_cycles(14) == Approx(0.0).margin(1e-7));
+  CHECK(est.candidate_offset_cycles(14) == S(0));  // exactly: a tracking robot gives delta = 0
   CHECK(est.candidate_offset_cycles(28) == Approx(0.22));
   CHECK(c.candidate_spacing_cycles() == Approx(0.44 / 28));
 }

@@ -46,9 +46,12 @@ FramePair<S> frame_pair(S frame, int n) noexcept {
   S fl = std::floor(frame);
   int i = static_cast<int>(fl);
   S w = frame - fl;
-  // frame is in [0, n) for a normalized cursor; stay safe for the edges of local queries.
-  i %= n;
-  if (i < 0) i += n;
+  // frame is in [0, n) for a normalized cursor; local estimator queries reach at most a fraction of
+  // a cycle outside it. The integer division only runs then (it dominated the estimator's cost).
+  if (i < 0 || i >= n) {
+    i %= n;
+    if (i < 0) i += n;
+  }
   const int j = i + 1 == n ? 0 : i + 1;
   return {i, j, w, j == 0};
 }

@@ -112,8 +112,9 @@ class ProprioceptiveRobotPhaseEstimator {
     config_ = config;
     const S spacing = config_.candidate_spacing_cycles();
     for (int k = 0; k < config_.num_candidates; ++k) {
+      // Symmetric about 0, so the middle candidate is exactly 0 for an odd count.
       offsets_cycles_[static_cast<std::size_t>(k)] =
-          config_.num_candidates > 1 ? -config_.search_half_width_cycles + spacing * S(k) : S(0);
+          spacing * (S(k) - S(0.5) * static_cast<S>(config_.num_candidates - 1));
     }
     for (int j = 0; j < kNumJoints; ++j) {
       const S w = config_.joint_weight(j);
@@ -143,7 +144,7 @@ class ProprioceptiveRobotPhaseEstimator {
              S& cost, int& best) const noexcept {
     const S n = static_cast<S>(bank.frames_per_cycle());
     const S vel_scale = config_.scale_reference_velocity ? in.playback_scale : S(1);
-    std::array<S, MaxCandidates> costs{};
+    std::array<S, MaxCandidates> costs;  // entries [0, num_candidates) are written below
     best = 0;
     for (int k = 0; k < config_.num_candidates; ++k) {
       JointVector<S> q_ref, qd_ref;
