@@ -1,0 +1,456 @@
+// The deployable recurrent actor (Section VI-E): observation normalizer -> single-layer GRU ->
+// MLP with ELU between its Linear layers -> mean action, clipped to [-1, 1].
+//
+// Training uses a Gaussian head; at deployment the actor outputs the Gaussian's mean (rsl_rl's
+// act_inference), and the clip to [-1, 1] precedes the action mapping of Eq. 7
+// (q_des = clip(q0 + 0.5 a, q_min, q_max)). The paper's network is a 256-unit GRU on the 70-D
+// observation and ELU layers 512-256-128 before the six actions; all sizes are read from the file,
+// so a small test policy works the same way (docs/policy-format.md).
+//
+// Weights come from a safetensors file holding an rsl_rl ActorCriticRecurrent state dict
+// (tools/convert_rsl_rl_checkpoint.py writes one from a .pt checkpoint):
+//   memory_a.rnn.weight_ih_l0 [3H, obs]   memory_a.rnn.weight_hh_l0 [3H, H]
+//   memory_a.rnn.bias_ih_l0   [3H]        memory_a.rnn.bias_hh_l0   [3H]
+//   actor.0.weight [d0, H], actor.0.bias [d0], actor.2.*, actor.4.*, ... (Linear layers at even
+//   indices of the nn.Sequential, ELU at the odd ones; discovered until the next one is missing)
+//   optional actor_obs_normalizer._mean, actor_obs_normalizer._std, [obs] or [1, obs]
+//
+// GRU, PyTorch gate order r, z, n (rows [0, H), [H, 2H), [2H, 3H) of the stacked matrices), with
+// b_hn inside the reset product:
+//   r  = sigma(W_ir x + b_ir + W_hr h + b_hr)
+//   z  = sigma(W_iz x + b_iz + W_hz h + b_hz)
+//   n  = tanh(W_in x + b_in + r * (W_hn h + b_hn))
+//   h' = (1 - z) * n + z * h
+// Normalizer: rsl_rl's EmpiricalNormalization.forward (rsl_rl/networks/normalization.py in
+// leggedrobotics/rsl_rl) is `(x - self._mean) / (self._std + self.eps)` with eps = 1e-2 by
+// default, i.e. the epsilon is added to the standard deviation, outside any square root.
+//
+// Real-time rules: load() allocates every buffer once; act() and reset() are noexcept and
+// allocation-free (matrix-vector products go with .noalias() into preallocated vectors; the test
+// runs act() under EIGEN_RUNTIME_NO_MALLOC and a counting operator new). Pass act() contiguous
+// vectors: an Eigen::Ref to a strided expression would make the caller build a temporary.
+#pragma once
+
+#include <Eigen/Core>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include "phasesync/paper_defaults.hpp"
+#include "phasesync/result.hpp"
+#include "phasesync/safetensors.hpp"
+
+namespace phasesync {
+
+template <typename S>
+using VectorX = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+template <typename S>
+using MatrixX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+
+// rsl_rl EmpiricalNormalization's default eps, added to the std (see the header comment).
+inline constexpr double kObservationNormalizerEpsilon = 1e-2;
+
+// The weights in memory, for building an actor without a file (tests) or after reading one.
+template <typename S>
+struct RecurrentActorWeights {
+  MatrixX<S> weight_ih;                   // [3H, obs]
+  MatrixX<S> weight_hh;                   // [3H, H]
+  VectorX<S> bias_ih;                     // [3H]
+  VectorX<S> bias_hh;                     // [3H]
+  std::vector<MatrixX<S>> layer_weights;  // Linear layers in order: [d0, H], [d1, d0], ...
+  std::vector<VectorX<S>> layer_biases;
+  VectorX<S> normalizer_mean;  // empty for no normalizer
+  VectorX<S> normalizer_std;
+};
+
+struct RecurrentActorLoadOptions {
+  int expected_observation_size = -1;             // -1: any
+  int expected_action_size = paper::kNumActions;  // -1: any
+  double normalizer_epsilon = kObservationNormalizerEpsilon;
+};
+
+namespace detail {
+
+inline bool actor_fail(std::string* error, std::string message) {
+  if (error != nullptr) *error = std::move(message);
+  return false;
+}
+
+inline std::string shape_text(long rows, long cols) {
+  return "[" + std::to_string(rows) + ", " + std::to_string(cols) + "]";
+}
+
+}  // namespace detail
+
+template <typename S>
+class RecurrentActor {
+ public:
+  RecurrentActor() = default;
+
+  // Reads a safetensors file (see the header comment) and checks every shape.
+  bool load(const std::string& path, std::string* error,
+            const RecurrentActorLoadOptions& options = {}) {
+    SafetensorsFile file;
+    if (!file.load(path, error)) {
+      loaded_ = false;
+      return false;
+    }
+    return load(file, error, options);
+  }
+
+  bool load(const SafetensorsFile& file, std::string* error,
+            const RecurrentActorLoadOptions& options = {}) {
+    loaded_ = false;
+    RecurrentActorWeights<S> w;
+    if (!weights_from_file(file, w, error)) return false;
+    return load_weights(std::move(w), error, options, file.path());
+  }
+
+  // Takes weights built in memory; `label` prefixes error messages.
+  bool load_weights(RecurrentActorWeights<S> w, std::string* error,
+                    const RecurrentActorLoadOptions& options = {},
+                    const std::string& label = "in-memory weights") {
+    loaded_ = false;
+    if (!check(w, error, options, label)) return false;
+    w_ = std::move(w);
+    hidden_ = int(w_.weight_hh.cols());
+    obs_ = int(w_.weight_ih.cols());
+    actions_ = int(w_.layer_weights.back().rows());
+    normalize_ = w_.normalizer_mean.size() > 0;
+    if (normalize_) {
+      denominator_ = w_.normalizer_std.array() + static_cast<S>(options.normalizer_epsilon);
+    } else {
+      denominator_.resize(0);
+    }
+    x_.resize(obs_);
+    gi_.resize(3 * hidden_);
+    gh_.resize(3 * hidden_);
+    h_.setZero(hidden_);
+    h_next_.resize(hidden_);
+    layer_out_.clear();
+    for (const MatrixX<S>& m : w_.layer_weights) layer_out_.emplace_back(m.rows());
+    loaded_ = true;
+    return true;
+  }
+
+  bool is_loaded() const noexcept { return loaded_; }
+  int observation_size() const noexcept { return loaded_ ? obs_ : 0; }
+  int action_size() const noexcept { return loaded_ ? actions_ : 0; }
+  int hidden_size() const noexcept { return loaded_ ? hidden_ : 0; }
+  bool has_normalizer() const noexcept { return loaded_ && normalize_; }
+  // Output sizes of the Linear layers (the last one is the action size).
+  std::vector<int> layer_sizes() const {
+    std::vector<int> sizes;
+    for (const MatrixX<S>& m : w_.layer_weights) sizes.push_back(int(m.rows()));
+    return sizes;
+  }
+  const RecurrentActorWeights<S>& weights() const noexcept { return w_; }
+
+  // Zeroes the GRU state (start of an episode).
+  void reset() noexcept {
+    if (loaded_) h_.setZero();
+  }
+
+  const VectorX<S>& hidden_state() const noexcept { return h_; }
+
+  Result set_hidden_state(const Eigen::Ref<const VectorX<S>>& h) noexcept {
+    if (!loaded_) return Result::ErrorNotInitialized;
+    if (h.size() != hidden_) return Result::ErrorIndexOutOfRange;
+    if (!h.allFinite()) return Result::ErrorNonFinite;
+    h_ = h;
+    return Result::Ok;
+  }
+
+  // One policy step: normalizer, GRU update, MLP, clip to [-1, 1]. On error (not loaded, wrong
+  // size, NaN/Inf in obs or a non-finite result) the hidden state and `action` stay untouched.
+  Result act(const Eigen::Ref<const VectorX<S>>& obs, Eigen::Ref<VectorX<S>> action) noexcept {
+    if (!loaded_) return Result::ErrorNotInitialized;
+    if (obs.size() != obs_ || action.size() != actions_) return Result::ErrorIndexOutOfRange;
+    if (!obs.allFinite()) return Result::ErrorNonFinite;
+    if (normalize_) {
+      x_.array() = (obs.array() - w_.normalizer_mean.array()) / denominator_.array();
+    } else {
+      x_ = obs;
+    }
+    gi_.noalias() = w_.weight_ih * x_;
+    gi_ += w_.bias_ih;
+    gh_.noalias() = w_.weight_hh * h_;
+    gh_ += w_.bias_hh;
+    const int n = hidden_;
+    for (int i = 0; i < n; ++i) {
+      const S r = sigmoid(gi_[i] + gh_[i]);
+      const S z = sigmoid(gi_[n + i] + gh_[n + i]);
+      const S c = std::tanh(gi_[2 * n + i] + r * gh_[2 * n + i]);
+      h_next_[i] = (S(1) - z) * c + z * h_[i];
+    }
+    const std::size_t layers = w_.layer_weights.size();
+    for (std::size_t l = 0; l < layers; ++l) {
+      VectorX<S>& y = layer_out_[l];
+      if (l == 0) {
+        y.noalias() = w_.layer_weights[l] * h_next_;
+      } else {
+        y.noalias() = w_.layer_weights[l] * layer_out_[l - 1];
+      }
+      y += w_.layer_biases[l];
+      if (l + 1 < layers) {
+        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : std::expm1(y[i]);
+      }
+    }
+    const VectorX<S>& mean = layer_out_[layers - 1];
+    if (!mean.allFinite() || !h_next_.allFinite()) return Result::ErrorNonFinite;
+    h_ = h_next_;
+    action = mean.cwiseMax(S(-1)).cwiseMin(S(1));
+    return Result::Ok;
+  }
+
+  // The unclipped mean of the last act() that reached the MLP (for logging and tests); empty
+  // before loading.
+  const VectorX<S>& last_mean_action() const noexcept {
+    static const VectorX<S> empty;
+    return layer_out_.empty() ? empty : layer_out_.back();
+  }
+
+ private:
+  static S sigmoid(S v) noexcept { return S(1) / (S(1) + std::exp(-v)); }
+
+  template <typename M>
+  static bool read_matrix(const SafetensorsFile& f, const std::string& name, M& out,
+                          std::string* error) {
+    const TensorInfo* t = f.find(name);
+    if (t == nullptr)
+      return detail::actor_fail(error, f.path() + ": tensor '" + name + "': missing");
+    if (t->shape.size() != 2) {
+      return detail::actor_fail(error, f.path() + ": tensor '" + name + "': shape " +
+                                           shape_to_string(t->shape) + ", expected 2 dimensions");
+    }
+    std::vector<S> v;
+    if (!f.read_tensor(name, v, error)) return false;
+    const Eigen::Index rows = Eigen::Index(t->shape[0]), cols = Eigen::Index(t->shape[1]);
+    out = Eigen::Map<const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        v.data(), rows, cols);
+    return true;
+  }
+
+  // A vector [n]; with allow_row, also [1, n] (rsl_rl keeps the normalizer as [1, obs]).
+  static bool read_vector(const SafetensorsFile& f, const std::string& name, VectorX<S>& out,
+                          std::string* error, bool allow_row = false) {
+    const TensorInfo* t = f.find(name);
+    if (t == nullptr)
+      return detail::actor_fail(error, f.path() + ": tensor '" + name + "': missing");
+    const bool ok = t->shape.size() == 1 || (allow_row && t->shape.size() == 2 && t->shape[0] == 1);
+    if (!ok) {
+      return detail::actor_fail(
+          error, f.path() + ": tensor '" + name + "': shape " + shape_to_string(t->shape) +
+                     (allow_row ? ", expected [n] or [1, n]" : ", expected [n]"));
+    }
+    std::vector<S> v;
+    if (!f.read_tensor(name, v, error)) return false;
+    out = Eigen::Map<const VectorX<S>>(v.data(), Eigen::Index(v.size()));
+    return true;
+  }
+
+  static bool weights_from_file(const SafetensorsFile& f, RecurrentActorWeights<S>& w,
+                                std::string* error) {
+    const std::string rnn = "memory_a.rnn.";
+    if (f.find(rnn + "weight_ih_l1") != nullptr) {
+      return detail::actor_fail(error, f.path() +
+                                           ": tensor 'memory_a.rnn.weight_ih_l1': a "
+                                           "multi-layer RNN is not supported (one GRU "
+                                           "layer only)");
+    }
+    if (!read_matrix(f, rnn + "weight_ih_l0", w.weight_ih, error) ||
+        !read_matrix(f, rnn + "weight_hh_l0", w.weight_hh, error) ||
+        !read_vector(f, rnn + "bias_ih_l0", w.bias_ih, error) ||
+        !read_vector(f, rnn + "bias_hh_l0", w.bias_hh, error)) {
+      return false;
+    }
+    int index = 0;
+    for (;; index += 2) {
+      const std::string prefix = "actor." + std::to_string(index) + ".";
+      if (f.find(prefix + "weight") == nullptr) break;
+      MatrixX<S> m;
+      VectorX<S> b;
+      if (!read_matrix(f, prefix + "weight", m, error) ||
+          !read_vector(f, prefix + "bias", b, error)) {
+        return false;
+      }
+      w.layer_weights.push_back(std::move(m));
+      w.layer_biases.push_back(std::move(b));
+    }
+    if (w.layer_weights.empty()) {
+      return detail::actor_fail(error, f.path() +
+                                           ": tensor 'actor.0.weight': missing (the actor "
+                                           "MLP needs at least one Linear layer)");
+    }
+    // A Linear layer after the first missing index would be silently ignored: refuse it.
+    for (const TensorInfo& t : f.tensors()) {
+      if (t.name.rfind("actor.", 0) != 0) continue;
+      const std::string rest = t.name.substr(6);
+      const std::size_t dot = rest.find('.');
+      const std::string num = rest.substr(0, dot);
+      if (num.empty() || num.find_first_not_of("0123456789") != std::string::npos) continue;
+      long k = 0;
+      const char* end = num.data() + num.size();
+      if (std::from_chars(num.data(), end, k).ec != std::errc()) k = -1;  // absurdly long
+      if (k < 0 || k >= index || k % 2 != 0) {
+        return detail::actor_fail(error, f.path() + ": tensor '" + t.name +
+                                             "': unexpected; the actor's Linear layers "
+                                             "are actor.0, actor.2, ... and end at actor." +
+                                             std::to_string(index - 2));
+      }
+    }
+    const std::string norm = "actor_obs_normalizer.";
+    const bool has_mean = f.find(norm + "_mean") != nullptr;
+    const bool has_std = f.find(norm + "_std") != nullptr;
+    if (has_mean != has_std) {
+      return detail::actor_fail(error, f.path() + ": tensor 'actor_obs_normalizer." +
+                                           (has_mean ? "_std" : "_mean") +
+                                           "': missing (the normalizer needs both _mean and _std)");
+    }
+    if (has_mean) {
+      if (!read_vector(f, norm + "_mean", w.normalizer_mean, error, true) ||
+          !read_vector(f, norm + "_std", w.normalizer_std, error, true)) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Column-major storage; matrices report [row, col] as in the file, vectors the index.
+  static bool check_finite(const std::string& label, const std::string& name, const S* data,
+                           Eigen::Index rows, Eigen::Index cols, bool matrix, std::string* error) {
+    for (Eigen::Index i = 0; i < rows * cols; ++i) {
+      if (std::isfinite(data[i])) continue;
+      const std::string where =
+          matrix ? "[" + std::to_string(i % rows) + ", " + std::to_string(i / rows) + "]"
+                 : std::to_string(i);
+      return detail::actor_fail(error, label + ": tensor '" + name + "': element " + where +
+                                           " is NaN or Inf (or out of range for the scalar "
+                                           "type)");
+    }
+    return true;
+  }
+
+  static bool check(const RecurrentActorWeights<S>& w, std::string* error,
+                    const RecurrentActorLoadOptions& o, const std::string& label) {
+    auto fail = [&](const std::string& name, const std::string& reason) {
+      return detail::actor_fail(error, label + ": tensor '" + name + "': " + reason);
+    };
+    const std::string rnn = "memory_a.rnn.";
+    const long g = long(w.weight_hh.rows());
+    const long h = long(w.weight_hh.cols());
+    if (h <= 0 || g != 3 * h) {
+      return fail(rnn + "weight_hh_l0", "shape " + detail::shape_text(g, h) +
+                                            ", a GRU needs [3H, H] with H > 0 (an LSTM has 4H "
+                                            "rows and is not supported)");
+    }
+    if (w.weight_ih.rows() != g || w.weight_ih.cols() <= 0) {
+      return fail(rnn + "weight_ih_l0",
+                  "shape " +
+                      detail::shape_text(long(w.weight_ih.rows()), long(w.weight_ih.cols())) +
+                      ", expected [" + std::to_string(g) + ", obs] to match weight_hh_l0");
+    }
+    const long obs = long(w.weight_ih.cols());
+    if (o.expected_observation_size >= 0 && obs != o.expected_observation_size) {
+      return fail(rnn + "weight_ih_l0", "observation size " + std::to_string(obs) + ", expected " +
+                                            std::to_string(o.expected_observation_size));
+    }
+    if (w.bias_ih.size() != g) {
+      return fail(rnn + "bias_ih_l0", "length " + std::to_string(w.bias_ih.size()) +
+                                          ", expected 3H = " + std::to_string(g));
+    }
+    if (w.bias_hh.size() != g) {
+      return fail(rnn + "bias_hh_l0", "length " + std::to_string(w.bias_hh.size()) +
+                                          ", expected 3H = " + std::to_string(g));
+    }
+    if (w.layer_weights.empty() || w.layer_weights.size() != w.layer_biases.size()) {
+      return fail("actor.0.weight",
+                  "the MLP needs one bias per Linear layer and at least one layer");
+    }
+    long in = h;
+    for (std::size_t l = 0; l < w.layer_weights.size(); ++l) {
+      const std::string name = "actor." + std::to_string(2 * l);
+      const MatrixX<S>& m = w.layer_weights[l];
+      if (m.cols() != in || m.rows() <= 0) {
+        return fail(name + ".weight",
+                    "shape " + detail::shape_text(long(m.rows()), long(m.cols())) +
+                        ", expected [out, " + std::to_string(in) + "] (input = " +
+                        (l == 0 ? "GRU hidden size" : "previous layer's output") + ")");
+      }
+      if (w.layer_biases[l].size() != m.rows()) {
+        return fail(name + ".bias", "length " + std::to_string(w.layer_biases[l].size()) +
+                                        ", expected " + std::to_string(m.rows()));
+      }
+      in = long(m.rows());
+    }
+    if (o.expected_action_size >= 0 && in != o.expected_action_size) {
+      return fail("actor." + std::to_string(2 * (w.layer_weights.size() - 1)) + ".weight",
+                  "the last layer gives " + std::to_string(in) + " actions, expected " +
+                      std::to_string(o.expected_action_size));
+    }
+    const bool has_mean = w.normalizer_mean.size() > 0, has_std = w.normalizer_std.size() > 0;
+    if (has_mean != has_std) {
+      return fail(has_mean ? "actor_obs_normalizer._std" : "actor_obs_normalizer._mean",
+                  "missing (the normalizer needs both _mean and _std)");
+    }
+    if (has_mean) {
+      if (w.normalizer_mean.size() != obs) {
+        return fail("actor_obs_normalizer._mean",
+                    "length " + std::to_string(w.normalizer_mean.size()) +
+                        ", expected the observation size " + std::to_string(obs));
+      }
+      if (w.normalizer_std.size() != obs) {
+        return fail("actor_obs_normalizer._std",
+                    "length " + std::to_string(w.normalizer_std.size()) +
+                        ", expected the observation size " + std::to_string(obs));
+      }
+    }
+    if (!(o.normalizer_epsilon >= 0.0) || !std::isfinite(o.normalizer_epsilon)) {
+      return detail::actor_fail(error, label + ": normalizer epsilon must be finite and >= 0");
+    }
+    auto finite_matrix = [&](const std::string& name, const MatrixX<S>& m) {
+      return check_finite(label, name, m.data(), m.rows(), m.cols(), true, error);
+    };
+    auto finite_vector = [&](const std::string& name, const VectorX<S>& v) {
+      return check_finite(label, name, v.data(), v.size(), 1, false, error);
+    };
+    if (!finite_matrix(rnn + "weight_ih_l0", w.weight_ih) ||
+        !finite_matrix(rnn + "weight_hh_l0", w.weight_hh) ||
+        !finite_vector(rnn + "bias_ih_l0", w.bias_ih) ||
+        !finite_vector(rnn + "bias_hh_l0", w.bias_hh) ||
+        !finite_vector("actor_obs_normalizer._mean", w.normalizer_mean) ||
+        !finite_vector("actor_obs_normalizer._std", w.normalizer_std)) {
+      return false;
+    }
+    for (std::size_t l = 0; l < w.layer_weights.size(); ++l) {
+      const std::string name = "actor." + std::to_string(2 * l);
+      if (!finite_matrix(name + ".weight", w.layer_weights[l]) ||
+          !finite_vector(name + ".bias", w.layer_biases[l])) {
+        return false;
+      }
+    }
+    for (Eigen::Index i = 0; i < w.normalizer_std.size(); ++i) {
+      if (!(double(w.normalizer_std[i]) + o.normalizer_epsilon > 0.0)) {
+        return fail("actor_obs_normalizer._std",
+                    "element " + std::to_string(i) + " gives std + eps <= 0");
+      }
+    }
+    return true;
+  }
+
+  RecurrentActorWeights<S> w_{};
+  bool loaded_ = false;
+  bool normalize_ = false;
+  int obs_ = 0;
+  int hidden_ = 0;
+  int actions_ = 0;
+  VectorX<S> denominator_;
+  VectorX<S> x_, gi_, gh_, h_, h_next_;
+  std::vector<VectorX<S>> layer_out_;
+};
+
+}  // namespace phasesync
