@@ -19,3 +19,9 @@
 #include "phasesync/phase_synchronizer.hpp"
 #include "phasesync/reference_rate.hpp"
 #include "phasesync/robot_phase_estimator.hpp"
+
+// Deployable policy (Section VI-E): the 70-D actor observation, the safetensors reader and the
+// recurrent actor (GRU -> MLP) that turns the observation into the six actions.
+#include "phasesync/actor_observation.hpp"
+#include "phasesync/recurrent_actor.hpp"
+#include "phasesync/safetensors.hpp"
