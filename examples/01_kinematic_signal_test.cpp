@@ -12,13 +12,14 @@
 //  * Robot: one kinematic robot per rule, following that rule's DELIVERED reference. Its unwrapped
 //    phase phi_r follows the delivered unwrapped phase phi_d (which advances at
 //    f_d = s_omega (1 + delta) f_nom between steps, and jumps where FC reset assigns it):
-//      first-order (default)  dphi_r/dt = f_d + (phi_d - phi_r) / tau
+//      first-order            dphi_r/dt = f_d + (phi_d - phi_r) / tau
 //                             (velocity feed-forward plus a phase loop: zero steady lag, transient
 //                             lag after offsets or jumps decays with time constant tau);
 //      lowpass                dphi_r/dt = (phi_d - phi_r) / tau
 //                             (no feed-forward: steady lag f_d * tau cycles);
-//      delay                  phi_r(t) = phi_d(t - N dt), N = --delay-steps
-//                             (pure transport delay: steady lag f_d * N * dt cycles).
+//      delay (default)        phi_r(t) = phi_d(t - N dt), N = --delay-steps (6: 100 ms)
+//                             (pure transport delay: steady lag f_d * N * dt cycles, the kind of
+//                             tracking lag that makes RRC drift, Section VI-C).
 //    The first-order and lowpass models are integrated exactly over each step (phi_d is a ramp
 //    there). Before t = 0 the robot has been walking with the reference at the initial cadence, so
 //    each model starts in its own steady state. The encoders read the bank's reference joint
@@ -71,7 +72,7 @@ struct Options {
   double cadence = 1.0;
   double cadence_step_to = 1.15;
   double cadence_step_at_s = 10.0;
-  std::string lag_model = "first-order";
+  std::string lag_model = "delay";
   double tau_s = 0.15;
   int delay_steps = 6;
   double kh = paper::kHcaHumanGain;

@@ -9,17 +9,17 @@ foreach(example 01_kinematic_signal_test 02_firmware_loop)
   target_compile_definitions(${example} PRIVATE PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}")
 endforeach()
 
-# 01: the paper's scenario (offset 0.2 cycle, cadence step at 10 s), shortened to 20 s; then the
-# same with a 100 ms transport delay, where RRC drifts and HCA must still be best.
+# 01: the paper's scenario (offset 0.2 cycle, cadence step at 10 s, 100 ms robot delay so RRC
+# drifts), shortened to 20 s; then a first-order robot with no steady lag, where HCA must still be
+# best.
 add_test(NAME example_01_kinematic_signal_test
   COMMAND 01_kinematic_signal_test --duration 20 --steady-window 5)
-add_test(NAME example_01_kinematic_signal_test_delay
-  COMMAND 01_kinematic_signal_test --duration 20 --steady-window 5 --lag-model delay
-          --delay-steps 6)
+add_test(NAME example_01_kinematic_signal_test_first_order
+  COMMAND 01_kinematic_signal_test --duration 20 --steady-window 5 --lag-model first-order)
 add_test(NAME example_01_kinematic_signal_test_backward
   COMMAND 01_kinematic_signal_test --duration 20 --steady-window 5 --offset -0.2
           --lag-model lowpass)
 add_test(NAME example_02_firmware_loop COMMAND 02_firmware_loop --duration 20)
-set_tests_properties(example_01_kinematic_signal_test example_01_kinematic_signal_test_delay
+set_tests_properties(example_01_kinematic_signal_test example_01_kinematic_signal_test_first_order
   example_01_kinematic_signal_test_backward example_02_firmware_loop PROPERTIES
   LABELS example TIMEOUT 60)
