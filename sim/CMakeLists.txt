@@ -27,11 +27,12 @@ target_link_libraries(phasesync_sim_bench_physics PRIVATE phasesync_sim phasesyn
 
 if(PHASESYNC_BUILD_SIM_TESTS)
   find_package(Catch2 2 REQUIRED)
+  find_package(Threads REQUIRED)
   enable_testing()
   file(GLOB PHASESYNC_SIM_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp")
   add_executable(phasesync_sim_tests tests/main.cpp ${PHASESYNC_SIM_TEST_SOURCES})
   target_link_libraries(phasesync_sim_tests PRIVATE phasesync_sim phasesync_project_options
-    Catch2::Catch2)
+    Catch2::Catch2 Threads::Threads)
   include(Catch)
   catch_discover_tests(phasesync_sim_tests)
 endif()

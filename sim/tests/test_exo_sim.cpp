@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "phasesync_sim/exo_sim.hpp"
@@ -442,4 +443,29 @@ TEST_CASE("initial state from a reference frame", "[exo_sim]") {
       phasesync::foot_sole_height_m(kModel, b[static_cast<std::size_t>(index(Body::LeftFoot))]),
       phasesync::foot_sole_height_m(kModel, b[static_cast<std::size_t>(index(Body::RightFoot))]));
   CHECK(sole == Approx(0.0).margin(1e-12));
+}
+
+TEST_CASE("instances on separate threads reproduce sequential runs", "[exo_sim]") {
+  auto rollout = [](std::uint64_t seed) {
+    SimConfig cfg;
+    cfg.seed = seed;
+    cfg.randomization.enable_all();
+    cfg.harness.enabled = true;
+    ExoSim sim(cfg);
+    std::vector<double> trace;
+    for (int i = 0; i < 240; ++i) {
+      sim.step(gait_targets(kModel, i));
+      const JointVector q = sim.joint_positions();
+      trace.insert(trace.end(), q.data(), q.data() + kNumJoints);
+    }
+    return trace;
+  };
+  const std::vector<double> a = rollout(1), b = rollout(2);
+  std::vector<double> ta, tb;
+  std::thread t1([&] { ta = rollout(1); });
+  std::thread t2([&] { tb = rollout(2); });
+  t1.join();
+  t2.join();
+  CHECK(std::memcmp(a.data(), ta.data(), a.size() * sizeof(double)) == 0);
+  CHECK(std::memcmp(b.data(), tb.data(), b.size() * sizeof(double)) == 0);
 }

@@ -1,5 +1,6 @@
 // Raw physics throughput of ExoSim: physics substeps per second (240 Hz steps) for a walking-like
-// rollout in free mode and in harness mode. Usage: phasesync_sim_bench_physics [seconds_of_sim]
+// rollout in free mode (reset after each fall) and in harness mode.
+// Usage: phasesync_sim_bench_physics [simulated_seconds=60] [solver_iterations=20]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,8 +10,9 @@
 
 namespace {
 
-double run(bool harness, double sim_seconds) {
+double run(bool harness, double sim_seconds, int iterations) {
   phasesync_sim::SimConfig cfg;
+  cfg.solver_iterations = iterations;
   cfg.harness.enabled = harness;
   phasesync_sim::ExoSim sim(cfg);
   const auto& m = sim.model();
@@ -37,9 +39,11 @@ double run(bool harness, double sim_seconds) {
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 60.0;
-  run(false, 2.0);  // warm-up
-  const double free_rate = run(false, seconds);
-  const double harness_rate = run(true, seconds);
+  const int iterations = argc > 2 ? std::atoi(argv[2]) : 20;
+  run(false, 2.0, iterations);  // warm-up
+  const double free_rate = run(false, seconds, iterations);
+  const double harness_rate = run(true, seconds, iterations);
+  std::printf("solver iterations %d, %.0f s simulated per mode\n", iterations, seconds);
   std::printf(
       "physics substeps/s (240 Hz steps): free %.0f (%.0fx real time), harness %.0f (%.0fx)\n",
       free_rate, free_rate / 240.0, harness_rate, harness_rate / 240.0);
