@@ -142,35 +142,40 @@ class ProprioceptiveRobotPhaseEstimator {
   // Input must be valid (finite, variant in range): the caller validates.
   void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
              S& cost, int& best) const noexcept {
-    const S n = static_cast<S>(bank.frames_per_cycle());
-    const S vel_scale = config_.scale_reference_velocity ? in.playback_scale : S(1);
-    std::array<S, MaxCandidates> costs;  // entries [0, num_candidates) are written below
     best = 0;
-    for (int k = 0; k < config_.num_candidates; ++k) {
-      JointVector<S> q_ref, qd_ref;
-      const S local_frame = in.delivered_cursor.frame + offsets_cycles_[std::size_t(k)] * n;
-      interpolate_joints(bank, in.variant, local_frame, vel_scale, q_ref, qd_ref);
-      const S c = (position_weight_.array() * (in.joint_position_rad - q_ref).array().square() +
-                   velocity_weight_.array() * (in.joint_velocity_radps - qd_ref).array().square())
-                      .sum();
-      costs[std::size_t(k)] = c;
+    cost = candidate_cost(bank, in, 0);
+    for (int k = 1; k < config_.num_candidates; ++k) {
+      const S c = candidate_cost(bank, in, k);
       // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
-      const S cb = costs[std::size_t(best)];
-      if (c < cb || (c == cb && std::fabs(offsets_cycles_[std::size_t(k)]) <
-                                    std::fabs(offsets_cycles_[std::size_t(best)]))) {
+      if (c < cost || (c == cost && std::fabs(offsets_cycles_[std::size_t(k)]) <
+                                        std::fabs(offsets_cycles_[std::size_t(best)]))) {
         best = k;
+        cost = c;
       }
     }
     offset = offsets_cycles_[std::size_t(best)];
-    cost = costs[std::size_t(best)];
     if (config_.refine_parabolic && best > 0 && best + 1 < config_.num_candidates) {
-      const S cm = costs[std::size_t(best - 1)], c0 = cost, cp = costs[std::size_t(best + 1)];
-      const S denom = cm - S(2) * c0 + cp;
+      const S cm = candidate_cost(bank, in, best - 1);
+      const S cp = candidate_cost(bank, in, best + 1);
+      const S denom = cm - S(2) * cost + cp;
       if (denom > S(0)) {
         const S shift = S(0.5) * (cm - cp) / denom;  // in candidate spacings, |shift| <= 0.5
         offset += shift * config_.candidate_spacing_cycles();
       }
     }
+  }
+
+  // Weighted, normalized squared error of candidate k (Section VI-B).
+  S candidate_cost(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
+                   int k) const noexcept {
+    const S n = static_cast<S>(bank.frames_per_cycle());
+    const S vel_scale = config_.scale_reference_velocity ? in.playback_scale : S(1);
+    JointVector<S> q_ref, qd_ref;
+    const S local_frame = in.delivered_cursor.frame + offsets_cycles_[std::size_t(k)] * n;
+    interpolate_joints(bank, in.variant, local_frame, vel_scale, q_ref, qd_ref);
+    return (position_weight_.array() * (in.joint_position_rad - q_ref).array().square() +
+            velocity_weight_.array() * (in.joint_velocity_radps - qd_ref).array().square())
+        .sum();
   }
 
   // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
