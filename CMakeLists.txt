@@ -81,8 +81,12 @@ if(PHASESYNC_INSTALL)
   endif()
 endif()
 
-if(PHASESYNC_BUILD_TESTS)
+# Examples, the simulator and the benchmarks register CTest smoke tests of their own, so CTest is
+# enabled for the top-level project whatever PHASESYNC_BUILD_TESTS says.
+if(PROJECT_IS_TOP_LEVEL)
   enable_testing()
+endif()
+if(PHASESYNC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(PHASESYNC_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")
