@@ -12,6 +12,12 @@
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/motion_bank.hpp"
 
+// Set-up, not real-time: the source gait, the exact-FK motion family that builds the bank from it,
+// and the bank's CSV format (Section V). They allocate only while loading and never throw.
+#include "phasesync/motion_bank_io.hpp"
+#include "phasesync/motion_family.hpp"
+#include "phasesync/nominal_gait.hpp"
+
 // One control step (Section VI): cursor, robot-phase estimate, rate rule, frame query, and the
 // per-step object that ties them together.
 #include "phasesync/frame_query.hpp"
