@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run). On a fresh Debian 12 machine, as root:  ./scripts/test.sh
 #  1. build-test:    Debug, -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
-#                    the Catch2 suite and the consumer package builds.
-#  2. build-release: Release, -Werror, no sanitizers, everything (tests, examples, benchmarks);
-#                    runs the suite again plus the examples, which register themselves as tests.
+#                    everything a top-level build enables (the Catch2 suite, the examples, which
+#                    register themselves as tests, the benchmark smoke test) plus the consumer builds.
+#  2. build-release: Release, -Werror, no sanitizers, with tests, examples and benchmarks forced ON;
+#                    the same tests again at optimized speed, except the consumer builds.
 # Environment: PHASESYNC_PROPERTY_CASES (random cases per property test, default 100000),
 #              PHASESYNC_JOBS (parallel build and test jobs, default 2).
 set -euo pipefail
