@@ -36,3 +36,44 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   include(Catch)
   catch_discover_tests(phasesync_sim_tests)
 endif()
+
+# The evaluation program phasesync-sim (docs/protocols.md) and CTest smoke runs of its CLI: a
+# 2-trial consistency run in two shards in harness mode, their merge, and tiny runs of the other
+# subcommands; each finishes in seconds.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+add_executable(phasesync-sim src/main.cpp)
+target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
+  phasesync_project_options)
+target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
+if(PHASESYNC_BUILD_SIM_TESTS)
+  set(PHASESYNC_SIM_SMOKE "${CMAKE_CURRENT_BINARY_DIR}/cli-smoke")
+  set(PHASESYNC_SIM_SMOKE_ARGS --harness --quiet --duration 2)
+  foreach(k 1 2)
+    add_test(NAME sim_cli_consistency_shard${k}
+      COMMAND phasesync-sim consistency ${PHASESYNC_SIM_SMOKE_ARGS} --trials-limit 2
+        --shard ${k}/2 --out ${PHASESYNC_SIM_SMOKE}/shard${k})
+    set_tests_properties(sim_cli_consistency_shard${k} PROPERTIES FIXTURES_SETUP sim_cli_shards)
+  endforeach()
+  add_test(NAME sim_cli_merge COMMAND phasesync-sim merge --quiet ${PHASESYNC_SIM_SMOKE}/shard1
+    ${PHASESYNC_SIM_SMOKE}/shard2 --out ${PHASESYNC_SIM_SMOKE}/merged)
+  set_tests_properties(sim_cli_merge PROPERTIES FIXTURES_REQUIRED sim_cli_shards
+    FIXTURES_SETUP sim_cli_merged)
+  add_test(NAME sim_cli_merged_summary
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/merged/summary.json)
+  set_tests_properties(sim_cli_merged_summary PROPERTIES FIXTURES_REQUIRED sim_cli_merged
+    PASS_REGULAR_EXPRESSION "\"phase_mae_deg\"")
+  add_test(NAME sim_cli_reacquisition COMMAND phasesync-sim reacquisition
+    ${PHASESYNC_SIM_SMOKE_ARGS} --trials-limit 3 --out ${PHASESYNC_SIM_SMOKE}/reacquisition)
+  add_test(NAME sim_cli_grid COMMAND phasesync-sim grid ${PHASESYNC_SIM_SMOKE_ARGS}
+    --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/grid)
+  add_test(NAME sim_cli_derating COMMAND phasesync-sim derating --harness --quiet --duration 3
+    --starts 1 --derate-start 2.5 --derate-end 3.5 --out ${PHASESYNC_SIM_SMOKE}/derating)
+  add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC
+    --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
+  add_test(NAME sim_cli_bad_shard COMMAND phasesync-sim consistency --shard 3/2)
+  set_tests_properties(sim_cli_bad_shard PROPERTIES WILL_FAIL TRUE)
+  set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
+    sim_cli_merged_summary sim_cli_reacquisition sim_cli_grid sim_cli_derating sim_cli_rollout
+    sim_cli_bad_shard PROPERTIES LABELS sim)
+endif()
