@@ -78,3 +78,25 @@ TEST_CASE("rollouts are deterministic", "[rollout]") {
     REQUIRE(a.samples[i].delivered_phase == b.samples[i].delivered_phase);
   }
 }
+
+TEST_CASE("the shipped safetensors GRU test policy loads and drives the exoskeleton",
+          "[rollout][policy]") {
+  const std::string here = __FILE__;
+  const std::string path =
+      here.substr(0, here.rfind("/tests/")) + "/policies/test_policy.safetensors";
+  PolicyFactory factory = make_policy_factory(path);
+  std::unique_ptr<Policy> policy = factory();
+  RolloutConfig c = harness_config(phasesync::RateRule::HumanClockAnchored);
+  c.duration_s = 2.0;
+  const RolloutResult r = run_rollout(bank().view(), *policy, c);
+  CHECK(r.metrics.policy_failures == 0);
+  REQUIRE(r.samples.size() > 10);
+  // The actor's actions reach the joints: they vary over time and differ from feed-through.
+  double spread = 0.0;
+  for (const RolloutSample& s : r.samples) {
+    spread = std::max(spread, (s.action - r.samples.front().action).cwiseAbs().maxCoeff());
+  }
+  CHECK(spread > 1e-3);
+  CHECK_THROWS_WITH(make_policy_factory(here),
+                    Catch::Contains("safetensors") || Catch::Contains(here));
+}
