@@ -546,7 +546,7 @@ Stick stick_figure(const Model& model, const RootState& root, const JointVector&
   BodyStates b;
   phasesync::forward_kinematics(model, root, q, JointVector::Zero().eval(), b);
   Stick s;
-  const double torso_len = 0.5;
+  const double torso_len = 0.45;
   s.hip[0] = root.x_m;
   s.hip[1] = root.z_m;
   // Torso axis: +z of the torso frame, pitched about +y.
@@ -594,7 +594,7 @@ void write_fig8(const std::string& path, const Series& s, const TrialSpec& spec,
   const int n = bank.frames_per_cycle();
   const double period = 1.0 / (spec.cadence_after * bank.nominal_cycle_frequency_hz());
   const int snaps = 6;
-  const double pw = 210, ph = 300, scale = 230;
+  const double pw = 230, ph = 300, scale = 175;
   Document doc(pw * snaps + 20, ph + 90);
   doc.text(doc.width() / 2, 22,
            "Fig. 8  Kinematic human reference (left, grey) and simulated exoskeleton (right) at "
@@ -621,9 +621,9 @@ void write_fig8(const std::string& path, const Series& s, const TrialSpec& spec,
     const svg::Color frame = svg::kLightGrey;
     doc.rect(x0 + 4, 40, pw - 8, ph + 10, svg::kWhite, 1.0, &frame, 1.0);
     doc.line(x0 + 8, ground, x0 + pw - 8, ground, svg::kGrey, 1.5);
-    draw_stick(doc, human, human_root.x_m, 0.0, scale, x0 + pw * 0.3, ground, svg::kGrey,
+    draw_stick(doc, human, human_root.x_m, 0.0, scale, x0 + pw * 0.33, ground, svg::kGrey,
                svg::Color{90, 90, 90});
-    draw_stick(doc, robot, robot_root.x_m, 0.0, scale, x0 + pw * 0.7, ground, svg::palette(3),
+    draw_stick(doc, robot, robot_root.x_m, 0.0, scale, x0 + pw * 0.72, ground, svg::palette(3),
                svg::palette(0));
     char buf[64];
     std::snprintf(buf, sizeof buf, "%s t = %.2f s, phase %.2f", tags[k], s.t[i], s.human_phase[i]);
