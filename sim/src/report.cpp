@@ -621,7 +621,7 @@ void write_fig8(const std::string& path, const Series& s, const TrialSpec& spec,
     const svg::Color frame = svg::kLightGrey;
     doc.rect(x0 + 4, 40, pw - 8, ph + 10, svg::kWhite, 1.0, &frame, 1.0);
     doc.line(x0 + 8, ground, x0 + pw - 8, ground, svg::kGrey, 1.5);
-    draw_stick(doc, human, human_root.x_m, 0.0, scale, x0 + pw * 0.33, ground, svg::kGrey,
+    draw_stick(doc, human, human_root.x_m, 0.0, scale, x0 + pw * 0.37, ground, svg::kGrey,
                svg::Color{90, 90, 90});
     draw_stick(doc, robot, robot_root.x_m, 0.0, scale, x0 + pw * 0.72, ground, svg::palette(3),
                svg::palette(0));
