@@ -206,6 +206,7 @@ std::vector<TrialSpec> make_trials(const EvaluationOptions& o) {
             t.figure = frame == 0 && ((v == 1 && cadence == 0.50) || (v == 0 && cadence == 1.00) ||
                                       (v == 8 && cadence == 1.60));
             t.config.warmup_s = 0.0;
+            t.config.observe_robot_phase = false;  // the grid reports tracking, not timing
             t.config.duration_s = o.duration_s.value_or(10.0);
             t.config.stats_skip_s = std::min(1.0, 0.5 * t.config.duration_s);
             t.config.steady_window_s = t.config.duration_s;

@@ -58,31 +58,41 @@ double HipPhaseObserver::cost(double phase_cycles, int window, double step_cycle
   return c;
 }
 
-bool HipPhaseObserver::estimate(double cycle_frequency_hz, double dt_s,
-                                double& phase_cycles) const {
+bool HipPhaseObserver::estimate(double cycle_frequency_hz, double dt_s, double& phase_cycles,
+                                const double* hint_cycles) const {
   if (!(cycle_frequency_hz > 0.0) || !(dt_s > 0.0)) return false;
   const double step_cycles = cycle_frequency_hz * dt_s;
   const int window = int(std::ceil(1.0 / step_cycles));
   if (window > kHistory || count_ < window) return false;
   double best = std::numeric_limits<double>::infinity();
   double best_phase = 0.0;
-  for (int i = 0; i < kCoarse; ++i) {
-    const double phi = double(i) / kCoarse;
-    const double c = cost(phi, window, step_cycles);
-    if (c < best) {
-      best = c;
-      best_phase = phi;
+  auto scan = [&](double first, int count, double spacing) {
+    int best_i = -1;
+    for (int i = 0; i < count; ++i) {
+      const double phi = first + i * spacing;
+      const double c = cost(phi, window, step_cycles);
+      if (c < best) {
+        best = c;
+        best_phase = phi;
+        best_i = i;
+      }
+    }
+    return best_i;
+  };
+  const double coarse = 1.0 / kCoarse;
+  bool local = hint_cycles != nullptr && std::isfinite(*hint_cycles);
+  if (local) {
+    // +-0.1 cycle around the hint on the coarse grid; an edge winner means the minimum may lie
+    // outside, so search the whole cycle after all.
+    const int half = int(std::ceil(0.1 / coarse));
+    const int i = scan(*hint_cycles - half * coarse, 2 * half + 1, coarse);
+    if (i <= 0 || i >= 2 * half) {
+      local = false;
+      best = std::numeric_limits<double>::infinity();
     }
   }
-  const double centre = best_phase;
-  for (int i = -kFine; i <= kFine; ++i) {
-    const double phi = centre + double(i) / (kFine * kCoarse);
-    const double c = cost(phi, window, step_cycles);
-    if (c < best) {
-      best = c;
-      best_phase = phi;
-    }
-  }
+  if (!local) scan(0.0, kCoarse, coarse);
+  scan(best_phase - coarse, 2 * kFine + 1, coarse / kFine);
   phase_cycles = phasesync::wrap_unit_cycles(best_phase);
   return true;
 }

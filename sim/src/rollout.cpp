@@ -125,6 +125,7 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
   GroupStats to_ref[3], to_human_hip, acq_hip;
   double hip_min[2][2] = {{1e9, 1e9}, {1e9, 1e9}}, hip_max[2][2] = {{-1e9, -1e9}, {-1e9, -1e9}};
   long jumps_at_onset = 0, backward_at_onset = 0;
+  double last_phi_r = std::numeric_limits<double>::quiet_NaN();
 
   for (long k = 0; k < total_steps; ++k) {
     const double t = double(k) * dt;
@@ -193,8 +194,15 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
     s.torso_z_m = root.z_m;
     s.torso_pitch_rad = root.pitch_rad;
     observer.push(s.q_robot[index(Joint::LeftHip)], s.q_robot[index(Joint::RightHip)]);
+    // The observer only feeds the statistics; a whole-cycle search once a second keeps the
+    // tracking search (around the previous estimate) honest.
     double phi_r = std::numeric_limits<double>::quiet_NaN();
-    const bool have_phase = observer.estimate(cadence * f_nominal, dt, phi_r);
+    bool have_phase = false;
+    if (cfg.observe_robot_phase) {
+      const bool full = !std::isfinite(last_phi_r) || k % 60 == 0;
+      have_phase = observer.estimate(cadence * f_nominal, dt, phi_r, full ? nullptr : &last_phi_r);
+      last_phi_r = have_phase ? phi_r : std::numeric_limits<double>::quiet_NaN();
+    }
     s.robot_phase_observer = phi_r;
 
     if (after_onset && out.jumped) {

@@ -176,6 +176,7 @@ TEST_CASE("torque-speed limit holds in every substep of an aggressive rollout", 
 TEST_CASE("harness mode: standing with q_des = neutral holds for 5 s", "[exo_sim]") {
   SimConfig cfg;
   cfg.harness.enabled = true;
+  cfg.harness.weight_support_fraction = 0.5;
   ExoSim sim(cfg);
   for (int i = 0; i < 300; ++i) {
     sim.step(kModel.neutral_pose_rad);
@@ -188,7 +189,7 @@ TEST_CASE("harness mode: standing with q_des = neutral holds for 5 s", "[exo_sim
   const auto feet = sim.foot_contacts();
   CHECK(feet[0].in_contact);
   CHECK(feet[1].in_contact);
-  // Ground carries the weight the harness does not (default: half).
+  // Ground carries the weight the harness does not (half, here).
   const double weight = kModel.total_mass_kg() * 9.81;
   CHECK(feet[0].normal_force_N + feet[1].normal_force_N == Approx(0.5 * weight).epsilon(0.1));
 }

@@ -64,8 +64,11 @@ struct GroundConfig {
 // target pitch. Fore-aft: optional spring-damper to the x at reset (0 = free, walks over ground).
 struct HarnessConfig {
   bool enabled = false;
-  double weight_support_fraction = 0.5;  // constant upward force = fraction * m g
-  std::optional<double> height_m;        // set height; default: straight-leg standing height
+  // Constant upward force = fraction * m g. Full support by default: the feet still touch the
+  // ground (the set height is the standing height), but the rig carries the body, so a policy
+  // without balance (feed-through) shows how the joints track, not how the device falls.
+  double weight_support_fraction = 1.0;
+  std::optional<double> height_m;  // set height; default: straight-leg standing height
   double vertical_stiffness_N_per_m = 3000.0;
   double vertical_damping_Ns_per_m = 300.0;
   double pitch_target_rad = 0.0;

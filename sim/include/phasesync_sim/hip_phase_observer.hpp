@@ -27,7 +27,12 @@ class HipPhaseObserver {
   void reset() { count_ = 0; }
   void push(double left_hip_rad, double right_hip_rad);
   // Robot phase in [0, 1) at the newest sample; false until one whole cycle of history exists.
-  bool estimate(double cycle_frequency_hz, double dt_s, double& phase_cycles) const;
+  // The search covers the whole cycle. With a hint (the previous estimate), it covers +-0.1 cycle
+  // around the hint instead, and falls back to the whole cycle when the best point lies on the
+  // edge of that window; the result is the same whenever the true minimum is inside the window,
+  // at a fraction of the cost (the observer runs every control step).
+  bool estimate(double cycle_frequency_hz, double dt_s, double& phase_cycles,
+                const double* hint_cycles = nullptr) const;
 
  private:
   double reference(int side, double phase_cycles) const;

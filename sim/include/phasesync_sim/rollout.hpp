@@ -57,6 +57,9 @@ struct RolloutConfig {
   DeratingProfile derating{};
   SimConfig sim{};     // harness, gains, randomization (off), seed
   bool record = true;  // keep the per-step time series
+  // Run the independent hip phase observer (the timing studies' phase metrics need it; the
+  // grid's tracking metrics do not).
+  bool observe_robot_phase = true;
 };
 
 // One control step of the time series (angles in rad, phases in cycles).
