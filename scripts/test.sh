@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run). On a fresh Debian 12 machine, as root:  ./scripts/test.sh
-#  1. build-test:    Debug, -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
+#  1. build-test:    Debug (-O1), -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
 #                    everything a top-level build enables (the Catch2 suite, the examples, which
 #                    register themselves as tests, the benchmark smoke test) plus the consumer builds.
 #  2. build-release: Release, -Werror, no sanitizers, with tests, examples and benchmarks forced ON;
@@ -17,8 +17,10 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
 jobs="${PHASESYNC_JOBS:-2}"
 
 echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
-cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug -DPHASESYNC_WERROR=ON \
-  -DPHASESYNC_SANITIZE=address,undefined
+# -O1 keeps Eigen's assertions (no NDEBUG) and the sanitizers' reports exact, at a fraction of
+# -O0's run time for the property tests.
+cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
+  -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined
 cmake --build build-test -j "$jobs"
 ctest --test-dir build-test --output-on-failure -j "$jobs"
 
