@@ -129,6 +129,8 @@ const phasesync::PaperMotionBank<double>& bank() {
 std::vector<TrialRecord> run_evaluation(const EvaluationOptions& o, const PolicyFactory& factory,
                                         RunInfo& info) {
   const auto t0 = std::chrono::steady_clock::now();
+  // Fail before the sweep, not after it, when the output folder cannot be made.
+  std::filesystem::create_directories(o.out_dir);
   std::vector<TrialSpec> all = make_trials(o);
   const long total =
       o.trials_limit >= 0 ? std::min<long>(long(all.size()), o.trials_limit) : long(all.size());
