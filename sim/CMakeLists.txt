@@ -24,6 +24,8 @@ target_compile_features(phasesync_sim PUBLIC cxx_std_17)
 
 add_executable(phasesync_sim_bench_physics tools/bench_physics.cpp)
 target_link_libraries(phasesync_sim_bench_physics PRIVATE phasesync_sim phasesync_project_options)
+add_executable(phasesync_sim_bench_rollout tools/bench_rollout.cpp)
+target_link_libraries(phasesync_sim_bench_rollout PRIVATE phasesync_sim phasesync_project_options)
 
 if(PHASESYNC_BUILD_SIM_TESTS)
   find_package(Catch2 2 REQUIRED)

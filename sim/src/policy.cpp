@@ -1,6 +1,7 @@
 #include "phasesync_sim/policy.hpp"
 
 #include <stdexcept>
+#include <utility>
 
 namespace phasesync_sim {
 
@@ -19,6 +20,15 @@ ActorPolicy::ActorPolicy(const std::string& path) : path_(path) {
   phasesync::RecurrentActorLoadOptions options;
   options.expected_observation_size = phasesync::paper::kActorObservationDim;
   if (!actor_.load(path, &error, options)) throw std::runtime_error(error);
+  obs_.resize(actor_.observation_size());
+  action_.resize(actor_.action_size());
+}
+
+ActorPolicy::ActorPolicy(phasesync::RecurrentActor<double> actor, std::string label)
+    : path_(std::move(label)), actor_(std::move(actor)) {
+  if (actor_.observation_size() != phasesync::paper::kActorObservationDim) {
+    throw std::runtime_error(path_ + ": actor is not loaded or does not take the 70-D observation");
+  }
   obs_.resize(actor_.observation_size());
   action_.resize(actor_.action_size());
 }

@@ -47,6 +47,8 @@ class ActorPolicy final : public Policy {
  public:
   // Loads the actor; throws std::runtime_error with the loader's message on failure.
   explicit ActorPolicy(const std::string& path);
+  // Takes an actor that is already loaded (e.g. built in memory for benchmarks).
+  ActorPolicy(phasesync::RecurrentActor<double> actor, std::string label);
   void reset() override { actor_.reset(); }
   bool act(const ActorObservation& obs, JointVector& action) override;
   std::string name() const override { return "actor:" + path_; }

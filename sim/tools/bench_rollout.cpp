@@ -1,0 +1,86 @@
+// Real-time factor of full closed-loop rollouts (synchronizer + observation + policy + Bullet):
+// the reference feed-through policy and a recurrent actor of the paper's size (70-D -> GRU 256 ->
+// ELU 512-256-128 -> 6, random weights: the cost does not depend on the values), 2 s warm-up +
+// 20 s evaluation, harness mode, one thread. Prints wall and CPU seconds and the real-time factor
+// (simulated seconds per CPU second). Usage: phasesync_sim_bench_rollout [rollouts=5]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <random>
+#include <string>
+
+#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/rollout.hpp"
+
+namespace {
+
+using phasesync::MatrixX;
+using phasesync::VectorX;
+
+phasesync::RecurrentActor<double> paper_size_actor() {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 0.05);
+  auto mat = [&](int r, int c) {
+    MatrixX<double> m(r, c);
+    for (int i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
+    return m;
+  };
+  auto vec = [&](int r) {
+    VectorX<double> v(r);
+    for (int i = 0; i < r; ++i) v[i] = n(rng);
+    return v;
+  };
+  const int obs = phasesync::paper::kActorObservationDim, h = phasesync::paper::kGruHiddenSize;
+  phasesync::RecurrentActorWeights<double> w;
+  w.weight_ih = mat(3 * h, obs);
+  w.weight_hh = mat(3 * h, h);
+  w.bias_ih = vec(3 * h);
+  w.bias_hh = vec(3 * h);
+  int in = h;
+  for (int width : {512, 256, 128, phasesync::paper::kNumActions}) {
+    w.layer_weights.push_back(mat(width, in));
+    w.layer_biases.push_back(vec(width));
+    in = width;
+  }
+  phasesync::RecurrentActor<double> actor;
+  std::string error;
+  if (!actor.load_weights(std::move(w), &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    std::exit(1);
+  }
+  return actor;
+}
+
+void run(const char* name, phasesync_sim::Policy& policy,
+         const phasesync::MotionBankView<double>& bank, int rollouts) {
+  phasesync_sim::RolloutConfig c;
+  c.synchronizer.rate.rule = phasesync::RateRule::HumanClockAnchored;
+  c.sim.harness.enabled = true;
+  c.record = false;
+  const auto w0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
+  for (int i = 0; i < rollouts; ++i) {
+    c.start_phase_cycles = 0.1 * i;
+    phasesync_sim::run_rollout(bank, policy, c);
+  }
+  const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  const double simulated = rollouts * (c.warmup_s + c.duration_s);
+  std::printf(
+      "%-28s %2d rollouts x %.0f s: wall %.2f s, CPU %.2f s, real-time factor %.1f (CPU), "
+      "%.1f (wall)\n",
+      name, rollouts, c.warmup_s + c.duration_s, wall, cpu, simulated / cpu, simulated / wall);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int rollouts = argc > 1 ? std::atoi(argv[1]) : 5;
+  const auto bank = phasesync_sim::build_paper_bank();
+  phasesync_sim::FeedThroughPolicy feed;
+  run("feed-through", feed, bank->view(), rollouts);
+  phasesync_sim::ActorPolicy gru(paper_size_actor(), "paper-size GRU actor");
+  run("GRU 256 + 512-256-128 actor", gru, bank->view(), rollouts);
+  return 0;
+}
