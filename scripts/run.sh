@@ -1,20 +1,29 @@
 #!/usr/bin/env bash
 # The main job (README). On a fresh Debian 12 machine, as root:  ./scripts/run.sh [options]
-# Builds phasesync in Release in build/ and runs the kinematic signal test, which compares FC,
-# FC reset, RRC and HCA side by side (Section VI-C) and prints their table. Options are passed to
-# the example (try --help).
+# Builds phasesync and its Bullet simulator in Release in build/, then runs the simulated timing
+# comparison of the paper (Section VIII-C): FC, RRC and HCA on the 40 human-clock consistency
+# conditions (Table IV), and FC continuation, FC reset and HCA on the 80 + 20 phase-reacquisition
+# conditions (Table V). It prints both tables; summaries, per-rollout CSVs and SVG figures land in
+# out/consistency and out/reacquisition.
+#
+# Until the trained walking policy ships (issue 4) the exoskeleton is driven by the reference
+# feed-through policy in harness mode: a test rig that carries the body, not walking. Extra
+# options go to both phasesync-sim runs (e.g. --threads 2, --seed 1, --policy file.safetensors;
+# see ./build/sim/phasesync-sim consistency --help).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 ./scripts/install-deps.sh
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_EXAMPLES=ON \
-  -DPHASESYNC_BUILD_TESTS=OFF -DPHASESYNC_BUILD_BENCHMARKS=OFF
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_SIM=ON \
+  -DPHASESYNC_BUILD_EXAMPLES=ON -DPHASESYNC_BUILD_TESTS=OFF -DPHASESYNC_BUILD_BENCHMARKS=OFF
 cmake --build build -j "${PHASESYNC_JOBS:-2}"
 
-main_job=./build/examples/01_kinematic_signal_test
-if [ ! -x "$main_job" ]; then
-  echo "run.sh: $main_job was not built (is examples/CMakeLists.txt present?)" >&2
-  exit 1
-fi
-exec "$main_job" "$@"
+sim=./build/sim/phasesync-sim
+for study in consistency reacquisition; do
+  "$sim" "$study" --harness --no-csv --out "out/$study" "$@"
+done
+for study in consistency reacquisition; do
+  echo
+  cat "out/$study/table.md"
+done
