@@ -1,0 +1,582 @@
+#include "phasesync_sim/walk_env.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "phasesync/actor_observation.hpp"
+#include "phasesync/circular_phase.hpp"
+#include "phasesync/frame_query.hpp"
+#include "phasesync_sim/actuator.hpp"
+#include "phasesync_sim/critic_observation.hpp"
+#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/policy.hpp"
+
+namespace phasesync_sim {
+
+namespace {
+
+constexpr const char* kRewardTermNames[kNumRewardTerms] = {"body_position",
+                                                           "body_orientation",
+                                                           "body_linear_velocity",
+                                                           "body_angular_velocity",
+                                                           "joint_tracking",
+                                                           "action_rate",
+                                                           "saturation",
+                                                           "joint_limit",
+                                                           "contact",
+                                                           "torque",
+                                                           "power"};
+
+double wrap_angle(double a) noexcept {
+  return std::remainder(a, 2.0 * kPi);
+}
+double clip01(double x) noexcept {
+  return std::clamp(x, 0.0, 1.0);
+}
+double kernel(double e, double sigma) noexcept {
+  return std::exp(-e / (sigma * sigma));
+}
+
+std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t a, std::uint64_t b) noexcept {
+  // splitmix64 of a combination: independent streams per (seed, env, purpose).
+  std::uint64_t z =
+      seed * 0x9E3779B97F4A7C15ull + a * 0xD1B54A32D192ED03ull + b + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// A fixed set of worker threads running parallel_for(n, fn) over indices [0, n); the caller's
+// thread takes part. Work is claimed index by index, so the assignment of indices to threads
+// varies, but each index's work is independent, so results do not.
+class ThreadPool {
+ public:
+  explicit ThreadPool(int threads) {
+    for (int t = 1; t < threads; ++t) workers_.emplace_back([this] { loop(); });
+  }
+  ~ThreadPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& w : workers_) w.join();
+  }
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  void parallel_for(int n, const std::function<void(int)>& fn) {
+    if (workers_.empty() || n <= 1) {
+      for (int i = 0; i < n; ++i) fn(i);
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      fn_ = &fn;
+      n_ = n;
+      next_.store(0);
+      active_ = int(workers_.size());
+      ++generation_;
+    }
+    wake_.notify_all();
+    run();
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return active_ == 0; });
+    fn_ = nullptr;
+    if (error_) {
+      std::exception_ptr e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+
+ private:
+  void run() {
+    for (int i = next_.fetch_add(1); i < n_; i = next_.fetch_add(1)) {
+      try {
+        (*fn_)(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!error_) error_ = std::current_exception();
+      }
+    }
+  }
+  void loop() {
+    long seen = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+      }
+      run();
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        --active_;
+      }
+      done_.notify_one();
+    }
+  }
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void(int)>* fn_ = nullptr;
+  int n_ = 0;
+  std::atomic<int> next_{0};
+  int active_ = 0;
+  long generation_ = 0;
+  bool stop_ = false;
+  std::exception_ptr error_;
+};
+
+}  // namespace
+
+const char* reward_term_name(int term) noexcept {
+  return term >= 0 && term < kNumRewardTerms ? kRewardTermNames[term] : "?";
+}
+const char* reward_term_name(RewardTerm term) noexcept {
+  return reward_term_name(int(term));
+}
+
+const char* curriculum_name(Curriculum c) noexcept {
+  return c == Curriculum::Wfc ? "WFC" : "ACC";
+}
+
+double RewardTerms::total() const noexcept {
+  double s = 0;
+  for (double v : value) s += v;
+  return s;
+}
+
+double amplitude_distance(const phasesync::AmplitudeScales<double>& s,
+                          const CurriculumConfig& c) noexcept {
+  return std::max({std::fabs(s.hip - 1.0) / c.hip_scale_half_range,
+                   std::fabs(s.knee - 1.0) / c.knee_scale_half_range,
+                   std::fabs(s.ankle - 1.0) / c.ankle_scale_half_range});
+}
+
+RewardTerms evaluate_rewards(const RewardConfig& c, const ExoSim& sim,
+                             const phasesync::ReferenceFrame<double>& reference,
+                             const JointVector& action, const JointVector& previous_action) {
+  using phasesync::kNumBodies;
+  using phasesync::kNumJoints;
+  RewardTerms r;
+  auto set = [&r](RewardTerm t, double v) { r.value[std::size_t(t)] = v; };
+  const BodyStates bodies = sim.body_states();
+  const BodyStates& ref = reference.bodies;
+
+  double e_pos = 0, e_ori = 0, e_lin = 0, e_ang = 0;
+  for (int b = 0; b < kNumBodies; ++b) {
+    const BodyState& x = bodies[std::size_t(b)];
+    const BodyState& y = ref[std::size_t(b)];
+    if (b > 0) {
+      const Vec3 rel = x.position_m - bodies[0].position_m;
+      const Vec3 ref_rel = y.position_m - ref[0].position_m;
+      e_pos += (Vec3(rel.x(), 0, rel.z()) - Vec3(ref_rel.x(), 0, ref_rel.z())).squaredNorm();
+    }
+    e_ori += std::pow(
+        wrap_angle(pitch_from_quaternion(x.orientation) - pitch_from_quaternion(y.orientation)), 2);
+    const Vec3 dv = x.linear_velocity_mps - y.linear_velocity_mps;
+    e_lin += dv.x() * dv.x() + dv.z() * dv.z();
+    e_ang += std::pow(x.angular_velocity_radps.y() - y.angular_velocity_radps.y(), 2);
+  }
+  e_pos = e_pos / double(kNumBodies - 1) +
+          std::pow(bodies[0].position_m.z() - ref[0].position_m.z(), 2);
+  set(RewardTerm::BodyPosition, c.body_position_weight * kernel(e_pos, c.body_position_sigma_m));
+  set(RewardTerm::BodyOrientation,
+      c.body_orientation_weight * kernel(e_ori / kNumBodies, c.body_orientation_sigma_rad));
+  set(RewardTerm::BodyLinearVelocity,
+      c.body_linear_velocity_weight * kernel(e_lin / kNumBodies, c.body_linear_velocity_sigma_mps));
+  set(RewardTerm::BodyAngularVelocity,
+      c.body_angular_velocity_weight *
+          kernel(e_ang / kNumBodies, c.body_angular_velocity_sigma_radps));
+
+  const JointVector q = sim.joint_positions();
+  const Model& model = sim.model();
+  double e_joint = 0, w_sum = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const int group = j / 2;  // hip 0-1, knee 2-3, ankle 4-5
+    const double w = group == 0 ? c.hip_weight : group == 1 ? c.knee_weight : c.ankle_weight;
+    e_joint += w * std::pow(q[j] - reference.joint_position_rad[j], 2);
+    w_sum += w;
+  }
+  set(RewardTerm::JointTracking, c.joint_tracking_weight * kernel(e_joint / std::max(w_sum, 1e-12),
+                                                                  c.joint_tracking_sigma_rad));
+
+  // Penalties, each a cost normalized to [0, 1].
+  const JointVector a = action.cwiseMax(-1.0).cwiseMin(1.0);
+  const JointVector a_prev = previous_action.cwiseMax(-1.0).cwiseMin(1.0);
+  set(RewardTerm::ActionRate,
+      -c.action_rate_weight *
+          clip01((a - a_prev).squaredNorm() / kNumJoints / std::max(c.action_rate_scale, 1e-12)));
+  double sat = 0, lim = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    sat += clip01((std::fabs(a[j]) - c.saturation_threshold) /
+                  std::max(1.0 - c.saturation_threshold, 1e-12));
+    const double distance =
+        std::min(q[j] - model.joint_lower_rad[j], model.joint_upper_rad[j] - q[j]);
+    lim +=
+        clip01((c.joint_limit_margin_rad - distance) / std::max(c.joint_limit_margin_rad, 1e-12));
+  }
+  set(RewardTerm::Saturation, -c.saturation_weight * sat / kNumJoints);
+  set(RewardTerm::JointLimit, -c.joint_limit_weight * lim / kNumJoints);
+  const FallStatus& fall = sim.fall_status();
+  set(RewardTerm::Contact,
+      -c.contact_weight * (fall.fallen && fall.reason == FallReason::NonFootContact ? 1.0 : 0.0));
+
+  const StepRecord& rec = sim.last_step();
+  double torque = 0, power = 0;
+  for (int k = 0; k < kSubsteps; ++k) {
+    double p = 0;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const double tau = rec.torque_Nm[std::size_t(k)][j];
+      const double stall = model.actuators[std::size_t(j / 2)].stall_torque_Nm;
+      torque += std::pow(tau / stall, 2);
+      p += std::max(0.0, tau * rec.velocity_radps[std::size_t(k)][j]);
+    }
+    power += p;
+  }
+  set(RewardTerm::Torque, -c.torque_weight * clip01(torque / (kSubsteps * kNumJoints)));
+  set(RewardTerm::Power,
+      -c.power_weight * clip01(power / kSubsteps / std::max(c.power_scale_W, 1e-12)));
+  return r;
+}
+
+// ------------------------------------------------------------------------------------------------
+
+namespace {
+
+struct Env {
+  ExoSim sim;
+  Rng rng;
+  phasesync::PhaseSynchronizer<double> sync;
+  phasesync::SynchronizerOutput<double> out;
+  JointVector previous_action = JointVector::Zero();
+  double human_phase = 0;  // unwrapped, cycles
+  double cadence = 1;
+  int variant = 0;
+  int steps = 0;
+  double episode_return = 0;
+  // Per-step outputs, copied into the batch matrices by the caller's thread.
+  ActorObservation actor{};
+  CriticObservation critic{};
+  RewardTerms terms{};
+  bool done = false, truncated = false;
+  int end_kind = 0;  // 0 none, 1 fall, 2 tracking, 3 timeout
+  double end_length = 0, end_return = 0;
+
+  Env(const SimConfig& c) : sim(c) {}
+};
+
+}  // namespace
+
+struct WalkEnv::Impl {
+  WalkEnvConfig cfg;
+  std::unique_ptr<phasesync::PaperMotionBank<double>> own_bank;
+  phasesync::MotionBankView<double> bank;
+  std::vector<std::unique_ptr<Env>> envs;
+  ThreadPool pool;
+  double progress = 0;
+  long episode_steps_max = 600;
+  Eigen::MatrixXd actor, critic, terms;
+  Eigen::VectorXd rewards;
+  Eigen::VectorXi dones, truncated, ep_steps;
+  EpisodeStats stats;
+
+  Impl(const WalkEnvConfig& c, const phasesync::MotionBankView<double>* b)
+      : cfg(c), pool(std::max(1, c.num_threads)) {
+    if (b != nullptr) {
+      bank = *b;
+    } else {
+      own_bank = build_paper_bank();
+      bank = own_bank->view();
+    }
+  }
+
+  std::pair<double, double> cadence_range() const noexcept {
+    const CurriculumConfig& c = cfg.curriculum;
+    if (c.kind == Curriculum::Acc) return {c.acc_cadence_min, c.acc_cadence_max};
+    const double g = c.wfc_initial_fraction + (1.0 - c.wfc_initial_fraction) * progress;
+    return {1.0 - g * (1.0 - c.wfc_cadence_min), 1.0 + g * (c.wfc_cadence_max - 1.0)};
+  }
+
+  std::vector<int> allowed_variants() const {
+    const CurriculumConfig& c = cfg.curriculum;
+    if (c.kind == Curriculum::Wfc) return {c.wfc_variant};
+    const double g = c.acc_initial_fraction + (1.0 - c.acc_initial_fraction) * progress;
+    std::vector<int> v;
+    for (int id = 0; id < std::min(c.acc_num_variants, bank.num_variants()); ++id) {
+      if (amplitude_distance(bank.variant(id).scales, c) <= g + 1e-9) v.push_back(id);
+    }
+    if (v.empty()) v.push_back(0);
+    return v;
+  }
+
+  void build_obs(Env& e) {
+    const Model& model = e.sim.model();
+    phasesync::ActorObservationInput<double> oi;
+    oi.reference = &e.out;
+    oi.previous_action = e.previous_action;
+    oi.neutral_pose_rad = model.neutral_pose_rad;
+    oi.stride_length_m = bank.variant(e.variant).stride_length_m;
+    oi.nominal_cycle_frequency_hz = bank.nominal_cycle_frequency_hz();
+    const SensorReading& s = e.sim.sensors();
+    oi.torso_orientation = s.imu_orientation;
+    oi.torso_angular_velocity_radps = s.imu_angular_velocity_radps;
+    oi.joint_position_rad = s.joint_position_rad;
+    oi.joint_velocity_radps = s.joint_velocity_radps;
+    if (phasesync::is_error(phasesync::build_actor_observation(oi, e.actor))) e.actor.setZero();
+    // Clean copy for the critic.
+    oi.torso_orientation = e.sim.imu_orientation();
+    oi.torso_angular_velocity_radps = e.sim.imu_angular_velocity();
+    oi.joint_position_rad = e.sim.joint_positions();
+    oi.joint_velocity_radps = e.sim.joint_velocities();
+    ActorObservation clean;
+    if (phasesync::is_error(phasesync::build_actor_observation(oi, clean))) clean.setZero();
+    build_critic_observation(clean, e.sim, e.out, e.critic);
+    if (!e.actor.allFinite()) e.actor.setZero();
+    if (!e.critic.allFinite()) e.critic.setZero();
+  }
+
+  void sync_step(Env& e) {
+    const SensorReading& s = e.sim.sensors();
+    phasesync::SynchronizerInput<double> in;
+    in.human_phase_cycles = phasesync::wrap_unit_cycles(e.human_phase);
+    in.human_phase_valid = true;
+    in.cadence_scale = e.cadence;
+    in.variant = e.variant;
+    in.joint_position_rad = s.joint_position_rad;
+    in.joint_velocity_radps = s.joint_velocity_radps;
+    in.dt_s = kControlDt;
+    if (phasesync::is_error(e.sync.step(in, e.out))) {
+      throw std::runtime_error("WalkEnv: synchronizer step failed");
+    }
+  }
+
+  void reset_env(Env& e) {
+    const auto [lo, hi] = cadence_range();
+    e.cadence = e.rng.uniform(lo, hi);
+    const std::vector<int> variants = allowed_variants();
+    e.variant = variants[std::size_t(e.rng.uniform_int(0, int(variants.size()) - 1))];
+    const double phase = e.rng.uniform01();
+    const int n = bank.frames_per_cycle();
+    phasesync::ReferenceFrame<double> f0;
+    phasesync::query_frame(bank, e.variant, phasesync::PhaseCursor<double>::from_phase(phase, n),
+                           e.cadence, f0);
+    e.sim.reset(initial_state_from_reference(e.sim.model(), f0, true));
+    phasesync::SynchronizerConfig<double> sc;
+    sc.rate.rule = cfg.rule;
+    sc.initial_phase_cycles = phase;
+    sc.initial_cadence_scale = e.cadence;
+    if (const phasesync::Result r = e.sync.init(bank, sc); phasesync::is_error(r)) {
+      throw std::runtime_error(std::string("WalkEnv: synchronizer init failed: ") +
+                               phasesync::to_string(r));
+    }
+    e.human_phase = phase;
+    e.previous_action.setZero();
+    e.steps = 0;
+    e.episode_return = 0;
+    sync_step(e);
+    build_obs(e);
+  }
+
+  void step_env(Env& e, const JointVector& action_in) {
+    JointVector action = action_in;
+    for (int j = 0; j < phasesync::kNumJoints; ++j) {
+      action[j] = std::isfinite(action[j]) ? std::clamp(action[j], -1.0, 1.0) : 0.0;
+    }
+    e.sim.step(action_to_joint_targets(e.sim.model(), action, cfg.action_scale_rad));
+    e.human_phase += e.cadence * bank.nominal_cycle_frequency_hz() * kControlDt;
+    ++e.steps;
+    sync_step(e);
+    e.terms = evaluate_rewards(cfg.rewards, e.sim, e.out.current, action, e.previous_action);
+    e.previous_action = action;
+    e.episode_return += e.terms.total();
+
+    e.end_kind = 0;
+    if (cfg.termination.on_fall && e.sim.fallen()) {
+      e.end_kind = 1;
+    } else if (tracking_failed(e)) {
+      e.end_kind = 2;
+    } else if (e.steps >= episode_steps_max) {
+      e.end_kind = 3;
+    }
+    e.done = e.end_kind != 0;
+    e.truncated = e.end_kind == 3;
+    if (e.done) {
+      e.end_length = e.steps;
+      e.end_return = e.episode_return;
+      reset_env(e);
+    } else {
+      build_obs(e);
+    }
+  }
+
+  bool tracking_failed(const Env& e) const {
+    const TerminationConfig& t = cfg.termination;
+    const BodyStates bodies = e.sim.body_states();
+    const BodyStates& ref = e.out.current.bodies;
+    if (t.max_torso_height_error_m > 0 &&
+        std::fabs(bodies[0].position_m.z() - ref[0].position_m.z()) > t.max_torso_height_error_m) {
+      return true;
+    }
+    if (t.max_body_position_error_m > 0) {
+      for (int b = 1; b < phasesync::kNumBodies; ++b) {
+        const Vec3 d = (bodies[std::size_t(b)].position_m - bodies[0].position_m) -
+                       (ref[std::size_t(b)].position_m - ref[0].position_m);
+        if (Eigen::Vector2d(d.x(), d.z()).norm() > t.max_body_position_error_m) return true;
+      }
+    }
+    return false;
+  }
+
+  void gather(bool after_step) {
+    const int n = int(envs.size());
+    for (int i = 0; i < n; ++i) {
+      Env& e = *envs[std::size_t(i)];
+      actor.row(i) = e.actor.transpose();
+      critic.row(i) = e.critic.transpose();
+      ep_steps[i] = e.steps;
+      if (!after_step) {
+        rewards[i] = 0;
+        terms.row(i).setZero();
+        dones[i] = 0;
+        truncated[i] = 0;
+        continue;
+      }
+      rewards[i] = e.terms.total();
+      for (int k = 0; k < kNumRewardTerms; ++k) terms(i, k) = e.terms.value[std::size_t(k)];
+      dones[i] = e.done ? 1 : 0;
+      truncated[i] = e.truncated ? 1 : 0;
+      if (e.done) {
+        ++stats.episodes;
+        stats.falls += e.end_kind == 1;
+        stats.tracking_resets += e.end_kind == 2;
+        stats.timeouts += e.end_kind == 3;
+        stats.sum_length_steps += e.end_length;
+        stats.sum_return += e.end_return;
+      }
+    }
+  }
+};
+
+WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<double>* bank) {
+  if (config.num_envs <= 0) throw std::invalid_argument("WalkEnv: num_envs must be positive");
+  if (!(config.episode_length_s > 0)) {
+    throw std::invalid_argument("WalkEnv: episode_length_s must be positive");
+  }
+  if (config.rule != phasesync::RateRule::FixedClock &&
+      config.rule != phasesync::RateRule::HumanClockAnchored) {
+    throw std::invalid_argument("WalkEnv: training uses FC (aligned clocks) or HCA");
+  }
+  impl_ = std::make_unique<Impl>(config, bank);
+  Impl& s = *impl_;
+  if (const phasesync::Validation v = s.bank.validate(); !v) {
+    throw std::invalid_argument(std::string("WalkEnv: bank: ") + v.message);
+  }
+  s.episode_steps_max = std::max(1L, std::lround(config.episode_length_s / kControlDt));
+  const int n = config.num_envs;
+  s.envs.reserve(std::size_t(n));
+  for (int i = 0; i < n; ++i) {
+    SimConfig sc = config.sim;
+    sc.seed = mix_seed(config.seed, std::uint64_t(i), 1);
+    s.envs.push_back(std::make_unique<Env>(sc));
+    s.envs.back()->rng.reseed(mix_seed(config.seed, std::uint64_t(i), 2));
+  }
+  s.actor.setZero(n, kActorObsDim);
+  s.critic.setZero(n, kCriticObsDim);
+  s.terms.setZero(n, kNumRewardTerms);
+  s.rewards.setZero(n);
+  s.dones.setZero(n);
+  s.truncated.setZero(n);
+  s.ep_steps.setZero(n);
+}
+
+WalkEnv::~WalkEnv() = default;
+
+int WalkEnv::num_envs() const noexcept {
+  return int(impl_->envs.size());
+}
+const WalkEnvConfig& WalkEnv::config() const noexcept {
+  return impl_->cfg;
+}
+
+void WalkEnv::reset_all() {
+  Impl& s = *impl_;
+  s.pool.parallel_for(num_envs(), [&s](int i) { s.reset_env(*s.envs[std::size_t(i)]); });
+  s.gather(false);
+}
+
+void WalkEnv::step(const Eigen::MatrixXd& actions) {
+  Impl& s = *impl_;
+  if (actions.rows() != num_envs() || actions.cols() != kActionDim) {
+    throw std::invalid_argument("WalkEnv::step: actions must be num_envs x 6");
+  }
+  s.pool.parallel_for(num_envs(), [&s, &actions](int i) {
+    const JointVector a = actions.row(i).transpose();
+    s.step_env(*s.envs[std::size_t(i)], a);
+  });
+  s.gather(true);
+}
+
+const Eigen::MatrixXd& WalkEnv::actor_obs() const noexcept {
+  return impl_->actor;
+}
+const Eigen::MatrixXd& WalkEnv::critic_obs() const noexcept {
+  return impl_->critic;
+}
+const Eigen::VectorXd& WalkEnv::rewards() const noexcept {
+  return impl_->rewards;
+}
+const Eigen::MatrixXd& WalkEnv::reward_terms() const noexcept {
+  return impl_->terms;
+}
+const Eigen::VectorXi& WalkEnv::dones() const noexcept {
+  return impl_->dones;
+}
+const Eigen::VectorXi& WalkEnv::truncated() const noexcept {
+  return impl_->truncated;
+}
+const Eigen::VectorXi& WalkEnv::episode_steps() const noexcept {
+  return impl_->ep_steps;
+}
+
+void WalkEnv::set_curriculum_progress(double progress) noexcept {
+  impl_->progress = std::isfinite(progress) ? std::clamp(progress, 0.0, 1.0) : 0.0;
+}
+double WalkEnv::curriculum_progress() const noexcept {
+  return impl_->progress;
+}
+std::pair<double, double> WalkEnv::cadence_range() const noexcept {
+  return impl_->cadence_range();
+}
+std::vector<int> WalkEnv::allowed_variants() const {
+  return impl_->allowed_variants();
+}
+double WalkEnv::episode_cadence(int env) const {
+  return impl_->envs.at(std::size_t(env))->cadence;
+}
+int WalkEnv::episode_variant(int env) const {
+  return impl_->envs.at(std::size_t(env))->variant;
+}
+
+EpisodeStats WalkEnv::take_episode_stats() noexcept {
+  EpisodeStats s = impl_->stats;
+  impl_->stats = EpisodeStats{};
+  return s;
+}
+
+const ExoSim& WalkEnv::sim(int env) const {
+  return impl_->envs.at(std::size_t(env))->sim;
+}
+
+}  // namespace phasesync_sim

@@ -1,0 +1,238 @@
+// WalkEnv (issue 4, docs/training.md): dimensions, determinism across thread counts, falls end
+// and auto-reset episodes, reward terms bounded and maximal at the reference, curriculum ranges.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "phasesync/frame_query.hpp"
+#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/walk_env.hpp"
+
+using namespace phasesync_sim;
+
+namespace {
+const phasesync::PaperMotionBank<double>& bank() {
+  static const auto b = build_paper_bank();
+  return *b;
+}
+
+WalkEnvConfig small_config(int envs, int threads) {
+  WalkEnvConfig c;
+  c.num_envs = envs;
+  c.num_threads = threads;
+  c.seed = 42;
+  return c;
+}
+
+// Feed-through actions (inverse of Eq. 7 on the current reference) from the actor observation.
+Eigen::MatrixXd feed_through(const Eigen::MatrixXd& actor_obs) {
+  return (actor_obs.leftCols(6) / 0.5).cwiseMax(-1.0).cwiseMin(1.0);
+}
+}  // namespace
+
+TEST_CASE("WalkEnv dimensions", "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnv env(small_config(3, 2), &view);
+  env.reset_all();
+  CHECK(env.actor_obs().rows() == 3);
+  CHECK(env.actor_obs().cols() == 70);
+  CHECK(env.critic_obs().rows() == 3);
+  CHECK(env.critic_obs().cols() == 139);
+  env.step(Eigen::MatrixXd::Zero(3, 6));
+  CHECK(env.rewards().size() == 3);
+  CHECK(env.dones().size() == 3);
+  CHECK(env.truncated().size() == 3);
+  CHECK(env.reward_terms().rows() == 3);
+  CHECK(env.reward_terms().cols() == kNumRewardTerms);
+  CHECK(env.actor_obs().allFinite());
+  CHECK(env.critic_obs().allFinite());
+  for (int i = 0; i < 3; ++i) {
+    CHECK(env.rewards()[i] == Approx(env.reward_terms().row(i).sum()));
+  }
+  CHECK_THROWS_AS(env.step(Eigen::MatrixXd::Zero(2, 6)), std::invalid_argument);
+}
+
+TEST_CASE("WalkEnv is deterministic per seed whatever the thread count", "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnv one(small_config(5, 1), &view);
+  WalkEnv two(small_config(5, 3), &view);
+  one.reset_all();
+  two.reset_all();
+  for (int k = 0; k < 90; ++k) {
+    REQUIRE(one.actor_obs() == two.actor_obs());
+    REQUIRE(one.critic_obs() == two.critic_obs());
+    const Eigen::MatrixXd a = feed_through(one.actor_obs()) * 0.9;
+    one.step(a);
+    two.step(a);
+    REQUIRE(one.rewards() == two.rewards());
+    REQUIRE(one.dones() == two.dones());
+  }
+  // Different seeds differ.
+  WalkEnvConfig c = small_config(5, 1);
+  c.seed = 43;
+  WalkEnv other(c, &view);
+  other.reset_all();
+  CHECK(other.actor_obs() != one.actor_obs());
+}
+
+TEST_CASE("A fall ends the episode and the environment resets itself", "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnvConfig c = small_config(2, 2);
+  c.termination.max_body_position_error_m = 0;  // falls only
+  c.termination.max_torso_height_error_m = 0;
+  WalkEnv env(c, &view);
+  env.reset_all();
+  // Full flexion of every joint: the exoskeleton collapses.
+  const Eigen::MatrixXd crouch = Eigen::MatrixXd::Constant(2, 6, 1.0);
+  bool ended = false;
+  for (int k = 0; k < 600 && !ended; ++k) {
+    env.step(crouch);
+    if (env.dones()[0]) {
+      ended = true;
+      CHECK(env.truncated()[0] == 0);
+      CHECK(env.episode_steps()[0] == 0);  // the new episode has started
+      CHECK_FALSE(env.sim(0).fallen());
+    }
+  }
+  REQUIRE(ended);
+  const EpisodeStats s = env.take_episode_stats();
+  CHECK(s.episodes >= 1);
+  CHECK(s.falls >= 1);
+  CHECK(env.take_episode_stats().episodes == 0);
+}
+
+TEST_CASE("Time limit truncates the episode", "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnvConfig c = small_config(1, 1);
+  c.episode_length_s = 0.1;  // 6 steps
+  c.sim.harness.enabled = true;
+  c.sim.randomization = DomainRandomization{};
+  WalkEnv env(c, &view);
+  env.reset_all();
+  for (int k = 0; k < 5; ++k) {
+    env.step(feed_through(env.actor_obs()));
+    REQUIRE(env.dones()[0] == 0);
+  }
+  env.step(feed_through(env.actor_obs()));
+  CHECK(env.dones()[0] == 1);
+  CHECK(env.truncated()[0] == 1);
+}
+
+TEST_CASE("Reward terms are bounded and maximal when the robot equals the reference",
+          "[walk_env]") {
+  const auto view = bank().view();
+  const RewardConfig rc;
+  SimConfig sc;
+  ExoSim sim(sc);
+  phasesync::ReferenceFrame<double> f;
+  phasesync::query_frame(view, 0, phasesync::PhaseCursor<double>::from_phase(0.3, 62), 1.0, f);
+  // Robot in the reference state, ground contact not yet relevant.
+  const InitialState s = initial_state_from_reference(sim.model(), f, false);
+  sim.reset(s);
+  const JointVector a = joint_targets_to_action(sim.model(), f.joint_position_rad);
+  const RewardTerms at_ref = evaluate_rewards(rc, sim, f, a, a);
+  const double maxima[5] = {rc.body_position_weight, rc.body_orientation_weight,
+                            rc.body_linear_velocity_weight, rc.body_angular_velocity_weight,
+                            rc.joint_tracking_weight};
+  for (int k = 0; k < 5; ++k) {
+    INFO(reward_term_name(k));
+    CHECK(at_ref.value[std::size_t(k)] == Approx(maxima[k]).epsilon(1e-4));
+  }
+  for (int k = 5; k < kNumRewardTerms; ++k) {
+    INFO(reward_term_name(k));
+    CHECK(at_ref.value[std::size_t(k)] <= 0.0);
+  }
+  CHECK(at_ref.value[std::size_t(RewardTerm::ActionRate)] == 0.0);
+  CHECK(at_ref.value[std::size_t(RewardTerm::Contact)] == 0.0);
+
+  // Away from the reference: tracking terms drop, and every term stays within its bounds.
+  phasesync::ReferenceFrame<double> g;
+  phasesync::query_frame(view, 0, phasesync::PhaseCursor<double>::from_phase(0.8, 62), 1.0, g);
+  const JointVector far = JointVector::Constant(1.0);
+  const RewardTerms off = evaluate_rewards(rc, sim, g, far, -far);
+  for (int k = 0; k < 5; ++k) {
+    INFO(reward_term_name(k));
+    CHECK(off.value[std::size_t(k)] < at_ref.value[std::size_t(k)]);
+    CHECK(off.value[std::size_t(k)] >= 0.0);
+  }
+  const double penalty_weights[6] = {rc.action_rate_weight, rc.saturation_weight,
+                                     rc.joint_limit_weight, rc.contact_weight,
+                                     rc.torque_weight,      rc.power_weight};
+  for (int k = 5; k < kNumRewardTerms; ++k) {
+    INFO(reward_term_name(k));
+    CHECK(off.value[std::size_t(k)] <= 0.0);
+    CHECK(off.value[std::size_t(k)] >= -penalty_weights[k - 5] - 1e-12);
+  }
+  CHECK(off.value[std::size_t(RewardTerm::ActionRate)] == Approx(-rc.action_rate_weight));
+  CHECK(off.value[std::size_t(RewardTerm::Saturation)] == Approx(-rc.saturation_weight));
+}
+
+TEST_CASE("Curriculum ranges", "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnvConfig c = small_config(16, 2);
+  WalkEnv wfc(c, &view);
+  wfc.set_curriculum_progress(0.0);
+  auto [lo0, hi0] = wfc.cadence_range();
+  CHECK(lo0 == Approx(1.0 - 0.1 * 0.5));
+  CHECK(hi0 == Approx(1.0 + 0.1 * 0.6));
+  CHECK(hi0 - lo0 == Approx(0.1 * (1.60 - 0.50)));
+  wfc.set_curriculum_progress(1.0);
+  auto [lo1, hi1] = wfc.cadence_range();
+  CHECK(lo1 == Approx(0.50));
+  CHECK(hi1 == Approx(1.60));
+  wfc.set_curriculum_progress(7.0);
+  CHECK(wfc.curriculum_progress() == 1.0);
+  CHECK(wfc.allowed_variants() == std::vector<int>{0});
+  wfc.set_curriculum_progress(0.0);
+  wfc.reset_all();
+  for (int i = 0; i < 16; ++i) {
+    CHECK(wfc.episode_variant(i) == 0);
+    CHECK(wfc.episode_cadence(i) >= lo0);
+    CHECK(wfc.episode_cadence(i) <= hi0);
+  }
+
+  c.curriculum.kind = Curriculum::Acc;
+  WalkEnv acc(c, &view);
+  acc.set_curriculum_progress(0.0);
+  CHECK(acc.cadence_range().first == Approx(0.75));
+  CHECK(acc.cadence_range().second == Approx(1.25));
+  const std::vector<int> start = acc.allowed_variants();
+  for (int id : start)
+    CHECK(amplitude_distance(view.variant(id).scales, c.curriculum) <= 0.15 + 1e-9);
+  CHECK(start.front() == 0);
+  acc.set_curriculum_progress(0.5);
+  const std::vector<int> mid = acc.allowed_variants();
+  CHECK(mid.size() > start.size());
+  CHECK(mid.size() < 13);
+  acc.set_curriculum_progress(1.0);
+  const std::vector<int> all = acc.allowed_variants();
+  REQUIRE(all.size() == 13);
+  for (int k = 0; k < 13; ++k) CHECK(all[std::size_t(k)] == k);
+  acc.reset_all();
+  for (int i = 0; i < 16; ++i) {
+    CHECK(acc.episode_variant(i) >= 0);
+    CHECK(acc.episode_variant(i) <= 12);
+    CHECK(acc.episode_cadence(i) >= 0.75);
+    CHECK(acc.episode_cadence(i) <= 1.25);
+  }
+}
+
+// Cost of one environment step (docs/training.md); hidden: run with "[walk_env_timing]".
+TEST_CASE("WalkEnv step cost", "[.][walk_env_timing]") {
+  const auto view = bank().view();
+  for (int threads : {1, 2}) {
+    for (bool harness : {false, true}) {
+      WalkEnvConfig c = small_config(64, threads);
+      c.sim.harness.enabled = harness;
+      WalkEnv env(c, &view);
+      env.reset_all();
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < 60; ++k) env.step(feed_through(env.actor_obs()));
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      auto st = env.take_episode_stats();
+      printf("threads %d harness %d: %.1f us per env step, episodes %ld\n", threads, harness,
+             s / (64 * 60) * 1e6, st.episodes);
+    }
+  }
+}

@@ -1,0 +1,32 @@
+# The libtorch PPO trainer phasesync-train (issue 4, docs/training.md). Optional: the top-level
+# option PHASESYNC_BUILD_TRAINER (OFF by default) adds this directory. Needs Debian's libtorch-dev
+# (find_package(Torch) from /usr/lib/x86_64-linux-gnu/cmake/Torch) and the simulator library.
+if(NOT TARGET phasesync_sim)
+  message(FATAL_ERROR "PHASESYNC_BUILD_TRAINER needs the simulator: configure with PHASESYNC_BUILD_SIM=ON")
+endif()
+find_package(Torch REQUIRED)
+find_package(Threads REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+# Torch's headers are not -Wpedantic/-Wextra clean: include them as SYSTEM headers so -Werror
+# builds of the trainer's own code stay clean.
+get_target_property(PHASESYNC_TORCH_INCLUDES torch INTERFACE_INCLUDE_DIRECTORIES)
+if(PHASESYNC_TORCH_INCLUDES)
+  set_target_properties(torch PROPERTIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES
+    "${PHASESYNC_TORCH_INCLUDES}")
+endif()
+
+add_executable(phasesync-train ppo_trainer.cpp)
+target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads
+  phasesync_project_options)
+target_compile_definitions(phasesync-train PRIVATE
+  PHASESYNC_TRAIN_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_features(phasesync-train PRIVATE cxx_std_17)
+
+# Smoke training for CI: a few environments, a small network, 3 iterations; the program checks
+# that the losses are finite, that the checkpoint reloads and that the exported safetensors actor
+# reproduces the libtorch actor (it exits non-zero otherwise).
+add_test(NAME trainer_smoke
+  COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke" --fresh)
+set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
+  ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")

@@ -1,0 +1,821 @@
+// phasesync-train: PPO with GAE for the recurrent asymmetric actor-critic of Section VI-E, on the
+// batched Bullet environment phasesync_sim::WalkEnv (issue 4; docs/training.md).
+//
+//   actor : 70 -> normalizer -> GRU H -> MLP (ELU) -> 6 means, learned state-independent log-std
+//   critic: 139 -> normalizer -> GRU H -> MLP (ELU) -> 1
+//
+// Rollouts of T steps per environment; truncated BPTT over each rollout with the GRU states stored
+// at its start and reset on episode ends; E epochs x M minibatches split by environments; clipped
+// surrogate, clipped value loss, entropy bonus, global grad-norm clip. The actor exports as
+// safetensors in the rsl_rl layout that phasesync::RecurrentActor loads.
+#include <malloc.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "phasesync/recurrent_actor.hpp"
+#include "phasesync/safetensors.hpp"
+#include "phasesync_sim/walk_env.hpp"
+
+namespace fs = std::filesystem;
+using phasesync_sim::WalkEnv;
+
+namespace {
+
+// ------------------------------------------------------------------------------------------------
+// Options
+
+struct Options {
+  std::string out = "runs/wfc";
+  std::string curriculum = "wfc";
+  int envs = 256;
+  int threads = 2;
+  int torch_threads = 2;
+  int iterations = 40000;             // total target (a resumed run continues up to it)
+  int curriculum_iterations = 10000;  // progress = iteration / this
+  int steps = 24;
+  int epochs = 5;
+  int minibatches = 4;
+  int hidden = 256;
+  std::vector<int> mlp{512, 256, 128};
+  double lr = -1;                  // default by curriculum: WFC 1.5e-4, ACC 2e-4
+  double entropy = -1;             // default by curriculum: WFC 0.004, ACC 0.003
+  std::string schedule = "fixed";  // or "adaptive" (rsl_rl's KL rule)
+  double desired_kl = 0.01;
+  double clip = 0.2, gamma = 0.99, lambda = 0.95;
+  double value_coef = 1.0;
+  double max_grad_norm = 1.0;
+  double init_std = 0.3;
+  int checkpoint_every = 50;
+  int log_every = 1;
+  std::uint64_t seed = 1;
+  bool fresh = false;
+  bool smoke = false;
+  bool selfcheck = false;
+  bool quiet = false;
+  int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
+  std::string rule = "FC";
+  bool no_randomization = false;
+  double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
+};
+
+// ------------------------------------------------------------------------------------------------
+// Networks
+
+struct NormalizerImpl : torch::nn::Module {
+  // rsl_rl EmpiricalNormalization: running mean and variance; y = (x - mean) / (std + eps).
+  explicit NormalizerImpl(int dim) {
+    mean = register_buffer("mean", torch::zeros({dim}));
+    var = register_buffer("var", torch::ones({dim}));
+    count = register_buffer("count", torch::zeros({1}, torch::kFloat64));
+  }
+  torch::Tensor normalize(const torch::Tensor& x) const {
+    return (x - mean) / (torch::sqrt(var) + 1e-2);
+  }
+  void update(const torch::Tensor& x) {  // x [B, dim]
+    torch::NoGradGuard ng;
+    const double n_old = count.item<double>();
+    const double n_new = double(x.size(0));
+    const double n = n_old + n_new;
+    const torch::Tensor batch_mean = x.mean(0);
+    const torch::Tensor batch_var = x.var(0, /*unbiased=*/false);
+    const torch::Tensor delta = batch_mean - mean;
+    const double r = n_new / n;
+    mean.add_(delta * r);
+    var.copy_(var * (n_old / n) + batch_var * r + delta * delta * (r * (n_old / n)));
+    count.fill_(n);
+  }
+  torch::Tensor std_dev() const { return torch::sqrt(var); }
+  torch::Tensor mean, var, count;
+};
+TORCH_MODULE(Normalizer);
+
+torch::nn::Sequential make_mlp(int in, const std::vector<int>& widths, int out) {
+  torch::nn::Sequential s;
+  int d = in;
+  for (int w : widths) {
+    s->push_back(torch::nn::Linear(d, w));
+    s->push_back(torch::nn::ELU());
+    d = w;
+  }
+  s->push_back(torch::nn::Linear(d, out));
+  return s;
+}
+
+struct ActorCriticImpl : torch::nn::Module {
+  ActorCriticImpl(int actor_in, int critic_in, int actions, int hidden, const std::vector<int>& mlp,
+                  double init_std)
+      : hidden_size(hidden), mlp_widths(mlp) {
+    actor_norm = register_module("actor_norm", Normalizer(actor_in));
+    critic_norm = register_module("critic_norm", Normalizer(critic_in));
+    actor_rnn =
+        register_module("actor_rnn", torch::nn::GRU(torch::nn::GRUOptions(actor_in, hidden)));
+    critic_rnn =
+        register_module("critic_rnn", torch::nn::GRU(torch::nn::GRUOptions(critic_in, hidden)));
+    actor = register_module("actor", make_mlp(hidden, mlp, actions));
+    critic = register_module("critic", make_mlp(hidden, mlp, 1));
+    log_std = register_parameter("log_std", torch::full({actions}, std::log(init_std)));
+    // Small last actor layer: the initial policy is close to the neutral pose.
+    torch::NoGradGuard ng;
+    auto last = actor->ptr(actor->size() - 1)->as<torch::nn::Linear>();
+    last->weight.mul_(0.01);
+    last->bias.zero_();
+  }
+  // One step: x [B, in] (normalized), h [1, B, H] -> (output [B, H], new h).
+  static std::pair<torch::Tensor, torch::Tensor> gru_step(torch::nn::GRU& rnn,
+                                                          const torch::Tensor& x,
+                                                          const torch::Tensor& h) {
+    auto [y, hn] = rnn->forward(x.unsqueeze(0), h);
+    return {y.squeeze(0), hn};
+  }
+  torch::Tensor std() const { return torch::exp(log_std).clamp_min(1e-3); }
+
+  int hidden_size;
+  std::vector<int> mlp_widths;
+  Normalizer actor_norm{nullptr}, critic_norm{nullptr};
+  torch::nn::GRU actor_rnn{nullptr}, critic_rnn{nullptr};
+  torch::nn::Sequential actor{nullptr}, critic{nullptr};
+  torch::Tensor log_std;
+};
+TORCH_MODULE(ActorCritic);
+
+torch::Tensor gaussian_log_prob(const torch::Tensor& a, const torch::Tensor& mu,
+                                const torch::Tensor& sigma) {
+  const torch::Tensor z = (a - mu) / sigma;
+  return (-0.5 * z * z - torch::log(sigma) - 0.5 * std::log(2.0 * M_PI)).sum(-1);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Conversions between the environment's Eigen matrices (column-major, double) and tensors.
+
+torch::Tensor to_tensor(const Eigen::MatrixXd& m) {
+  return torch::from_blob(const_cast<double*>(m.data()), {m.cols(), m.rows()}, torch::kFloat64)
+      .t()
+      .to(torch::kFloat32)
+      .contiguous();
+}
+torch::Tensor to_tensor(const Eigen::VectorXd& v) {
+  return torch::from_blob(const_cast<double*>(v.data()), {v.size()}, torch::kFloat64)
+      .to(torch::kFloat32);
+}
+torch::Tensor to_tensor(const Eigen::VectorXi& v) {
+  return torch::from_blob(const_cast<int*>(v.data()), {v.size()}, torch::kInt32)
+      .to(torch::kFloat32);
+}
+Eigen::MatrixXd to_eigen(const torch::Tensor& t) {  // [N, K]
+  const torch::Tensor c = t.to(torch::kFloat64).contiguous();
+  Eigen::MatrixXd m(c.size(0), c.size(1));
+  m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      c.data_ptr<double>(), c.size(0), c.size(1));
+  return m;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Export in the rsl_rl layout (docs/policy-format.md) and the self-check against RecurrentActor.
+
+std::vector<double> values_of(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kFloat64).contiguous();
+  return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+}
+std::vector<std::int64_t> shape_of(const torch::Tensor& t) {
+  return std::vector<std::int64_t>(t.sizes().begin(), t.sizes().end());
+}
+
+bool export_actor(ActorCritic& net, const std::string& path,
+                  const std::vector<std::pair<std::string, std::string>>& metadata,
+                  std::string* error) {
+  std::vector<phasesync::TensorToSave> tensors;
+  auto add = [&tensors](const std::string& name, const torch::Tensor& t) {
+    tensors.push_back({name, shape_of(t), values_of(t), phasesync::TensorDType::F32});
+  };
+  add("memory_a.rnn.weight_ih_l0", net->actor_rnn->named_parameters()["weight_ih_l0"]);
+  add("memory_a.rnn.weight_hh_l0", net->actor_rnn->named_parameters()["weight_hh_l0"]);
+  add("memory_a.rnn.bias_ih_l0", net->actor_rnn->named_parameters()["bias_ih_l0"]);
+  add("memory_a.rnn.bias_hh_l0", net->actor_rnn->named_parameters()["bias_hh_l0"]);
+  for (std::size_t i = 0; i < net->actor->size(); i += 2) {
+    auto lin = net->actor->ptr(i)->as<torch::nn::Linear>();
+    add("actor." + std::to_string(i) + ".weight", lin->weight);
+    add("actor." + std::to_string(i) + ".bias", lin->bias);
+  }
+  add("actor_obs_normalizer._mean", net->actor_norm->mean.unsqueeze(0));
+  add("actor_obs_normalizer._std", net->actor_norm->std_dev().unsqueeze(0));
+  add("std", net->std());
+  const std::string tmp = path + ".tmp";
+  if (!phasesync::save_safetensors(tmp, tensors, error, metadata)) return false;
+  fs::rename(tmp, path);
+  return true;
+}
+
+// Runs the libtorch actor (mean action, clipped) and RecurrentActor<double> loaded from `path` on
+// the same observation sequences; returns the largest absolute difference.
+double selfcheck_export(ActorCritic& net, const std::string& path, int steps, std::uint64_t seed,
+                        std::string* error, double* max_abs_action = nullptr) {
+  phasesync::RecurrentActor<double> actor;
+  if (!actor.load(path, error)) return std::numeric_limits<double>::infinity();
+  torch::NoGradGuard ng;
+  torch::manual_seed(seed);
+  const int dim = WalkEnv::kActorObsDim;
+  torch::Tensor h = torch::zeros({1, 1, net->hidden_size});
+  const torch::Tensor mean = net->actor_norm->mean;
+  const torch::Tensor sd = net->actor_norm->std_dev();
+  double worst = 0;
+  phasesync::VectorX<double> obs(dim), action(WalkEnv::kActionDim);
+  for (int k = 0; k < steps; ++k) {
+    const torch::Tensor x = mean + sd * torch::randn({dim}) * 1.5;
+    auto [y, hn] =
+        ActorCriticImpl::gru_step(net->actor_rnn, net->actor_norm->normalize(x).unsqueeze(0), h);
+    h = hn;
+    const torch::Tensor mu = net->actor->forward(y).clamp(-1.0, 1.0).squeeze(0);
+    const std::vector<double> xv = values_of(x);
+    for (int i = 0; i < dim; ++i) obs[i] = xv[std::size_t(i)];
+    if (phasesync::is_error(actor.act(obs, action))) {
+      if (error) *error = "RecurrentActor::act failed";
+      return std::numeric_limits<double>::infinity();
+    }
+    const std::vector<double> mv = values_of(mu);
+    for (int i = 0; i < WalkEnv::kActionDim; ++i) {
+      worst = std::max(worst, std::fabs(mv[std::size_t(i)] - action[i]));
+      if (max_abs_action) *max_abs_action = std::max(*max_abs_action, std::fabs(action[i]));
+    }
+  }
+  return worst;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Checkpoints: model.pt (parameters and normalizer buffers), optim.pt, state.txt.
+
+struct TrainState {
+  long iteration = 0;
+  long samples = 0;
+  double wall_s = 0;
+  double lr = 0;
+};
+
+void save_checkpoint(const fs::path& dir, ActorCritic& net, torch::optim::Adam& opt,
+                     const TrainState& st) {
+  fs::create_directories(dir);
+  const fs::path tmp = dir / "tmp";
+  fs::create_directories(tmp);
+  torch::save(net, (tmp / "model.pt").string());
+  torch::save(opt, (tmp / "optim.pt").string());
+  {
+    std::ofstream f(tmp / "state.txt");
+    f << std::setprecision(17) << "iteration " << st.iteration << "\nsamples " << st.samples
+      << "\nwall_s " << st.wall_s << "\nlr " << st.lr << "\n";
+  }
+  for (const char* name : {"model.pt", "optim.pt", "state.txt"}) fs::rename(tmp / name, dir / name);
+  fs::remove_all(tmp);
+}
+
+bool load_checkpoint(const fs::path& dir, ActorCritic& net, torch::optim::Adam& opt,
+                     TrainState& st) {
+  if (!fs::exists(dir / "state.txt") || !fs::exists(dir / "model.pt")) return false;
+  torch::load(net, (dir / "model.pt").string());
+  torch::load(opt, (dir / "optim.pt").string());
+  std::ifstream f(dir / "state.txt");
+  std::string key;
+  while (f >> key) {
+    if (key == "iteration")
+      f >> st.iteration;
+    else if (key == "samples")
+      f >> st.samples;
+    else if (key == "wall_s")
+      f >> st.wall_s;
+    else if (key == "lr")
+      f >> st.lr;
+  }
+  return true;
+}
+
+void set_lr(torch::optim::Adam& opt, double lr) {
+  for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+}
+
+// ------------------------------------------------------------------------------------------------
+// The trainer
+
+struct IterationLog {
+  double mean_reward = 0;
+  std::array<double, phasesync_sim::kNumRewardTerms> terms{};
+  double episode_length = 0, episode_return = 0, fall_rate = 0;
+  long episodes = 0;
+  double policy_loss = 0, value_loss = 0, entropy = 0, kl = 0, bc_loss = 0;
+  double collect_s = 0, learn_s = 0, env_s = 0;
+};
+
+class Trainer {
+ public:
+  Trainer(const Options& o, const phasesync_sim::WalkEnvConfig& env_cfg)
+      : opt_(o),
+        env_(env_cfg),
+        net_(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden, o.mlp,
+             o.init_std),
+        adam_(net_->parameters(), torch::optim::AdamOptions(o.lr)) {
+    state_.lr = o.lr;
+    const int n = env_.num_envs();
+    h_actor_ = torch::zeros({1, n, o.hidden});
+    h_critic_ = torch::zeros({1, n, o.hidden});
+  }
+
+  ActorCritic& net() { return net_; }
+  torch::optim::Adam& adam() { return adam_; }
+  TrainState& state() { return state_; }
+  WalkEnv& env() { return env_; }
+
+  void start() {
+    env_.set_curriculum_progress(progress());
+    env_.reset_all();
+    h_actor_.zero_();
+    h_critic_.zero_();
+  }
+
+  double progress() const {
+    return std::min(1.0, double(state_.iteration) / std::max(1, opt_.curriculum_iterations));
+  }
+
+  // One PPO iteration (or a behaviour-cloning iteration when bc is true).
+  IterationLog iterate(bool bc) {
+    IterationLog log;
+    const int T = opt_.steps, N = env_.num_envs(), A = WalkEnv::kActionDim;
+    const auto t0 = std::chrono::steady_clock::now();
+    env_.set_curriculum_progress(progress());
+    net_->train();
+
+    const std::size_t steps = std::size_t(T);
+    std::vector<torch::Tensor> obs_a(steps), obs_c(steps), act(steps), logp(steps), val(steps),
+        rew(steps), done(steps), mu_old(steps), target(steps);
+    const torch::Tensor h_a0 = h_actor_.clone(), h_c0 = h_critic_.clone();
+    torch::Tensor sigma_old;
+    double reward_sum = 0;
+    Eigen::VectorXd term_sum = Eigen::VectorXd::Zero(phasesync_sim::kNumRewardTerms);
+    {
+      torch::NoGradGuard ng;
+      sigma_old = net_->std().detach().clone();
+      for (int t = 0; t < T; ++t) {
+        const torch::Tensor xa_raw = to_tensor(env_.actor_obs());
+        const torch::Tensor xc_raw = to_tensor(env_.critic_obs());
+        net_->actor_norm->update(xa_raw);
+        net_->critic_norm->update(xc_raw);
+        const torch::Tensor xa = net_->actor_norm->normalize(xa_raw);
+        const torch::Tensor xc = net_->critic_norm->normalize(xc_raw);
+        auto [ya, ha] = ActorCriticImpl::gru_step(net_->actor_rnn, xa, h_actor_);
+        auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
+        h_actor_ = ha;
+        h_critic_ = hc;
+        const torch::Tensor mu = net_->actor->forward(ya);
+        const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+        torch::Tensor a = mu + sigma_old * torch::randn_like(mu);
+        // Behaviour cloning target: the reference feed-through action (q_ref - q0) / 0.5, i.e.
+        // the first six raw observation entries divided by the action scale.
+        const torch::Tensor ft = (xa_raw.slice(1, 0, A) / 0.5).clamp(-1.0, 1.0);
+        if (bc) a = ft + sigma_old * torch::randn_like(mu);
+        obs_a[std::size_t(t)] = xa;
+        obs_c[std::size_t(t)] = xc;
+        act[std::size_t(t)] = a;
+        mu_old[std::size_t(t)] = mu;
+        target[std::size_t(t)] = ft;
+        logp[std::size_t(t)] = gaussian_log_prob(a, mu, sigma_old);
+        val[std::size_t(t)] = v;
+        const auto te0 = std::chrono::steady_clock::now();
+        env_.step(to_eigen(a));
+        log.env_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - te0).count();
+        torch::Tensor r = to_tensor(env_.rewards());
+        const torch::Tensor d = to_tensor(env_.dones());
+        const torch::Tensor tr = to_tensor(env_.truncated());
+        reward_sum += r.sum().item<double>();
+        term_sum += env_.reward_terms().colwise().sum().transpose();
+        r = r + opt_.gamma * v * tr;  // time-out bootstrap (rsl_rl)
+        rew[std::size_t(t)] = r;
+        done[std::size_t(t)] = d;
+        const torch::Tensor keep = (1.0 - d).view({1, N, 1});
+        h_actor_ = h_actor_ * keep;
+        h_critic_ = h_critic_ * keep;
+      }
+    }
+    // Bootstrap value and GAE.
+    torch::Tensor last_value;
+    {
+      torch::NoGradGuard ng;
+      const torch::Tensor xc = net_->critic_norm->normalize(to_tensor(env_.critic_obs()));
+      auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
+      last_value = net_->critic->forward(yc).squeeze(-1);
+    }
+    const torch::Tensor values = torch::stack(val);  // [T, N]
+    const torch::Tensor rewards = torch::stack(rew);
+    const torch::Tensor dones = torch::stack(done);
+    torch::Tensor adv = torch::zeros({T, N});
+    {
+      torch::Tensor gae = torch::zeros({N});
+      for (int t = T - 1; t >= 0; --t) {
+        const torch::Tensor next_v = t == T - 1 ? last_value : values[t + 1];
+        const torch::Tensor nonterminal = 1.0 - dones[t];
+        const torch::Tensor delta = rewards[t] + opt_.gamma * next_v * nonterminal - values[t];
+        gae = delta + opt_.gamma * opt_.lambda * nonterminal * gae;
+        adv[t] = gae;
+      }
+    }
+    const torch::Tensor returns = adv + values;
+    adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+    const torch::Tensor OA = torch::stack(obs_a), OC = torch::stack(obs_c), ACT = torch::stack(act),
+                        LOGP = torch::stack(logp), MU = torch::stack(mu_old),
+                        TGT = torch::stack(target);
+    // masks[t] multiplies the hidden state entering step t: 0 after an episode ended at t - 1.
+    const torch::Tensor masks =
+        torch::cat({torch::ones({1, N}), 1.0 - dones.slice(0, 0, T - 1)}, 0).unsqueeze(-1);
+    const auto t1 = std::chrono::steady_clock::now();
+
+    // Learning: epochs x minibatches split by environments.
+    const int M = std::max(1, std::min(opt_.minibatches, N));
+    long updates = 0;
+    for (int epoch = 0; epoch < opt_.epochs; ++epoch) {
+      const torch::Tensor perm = torch::randperm(N, torch::kLong);
+      for (int m = 0; m < M; ++m) {
+        const long lo = long(m) * N / M, hi = long(m + 1) * N / M;
+        const torch::Tensor idx = perm.slice(0, lo, hi);
+        const torch::Tensor oa = OA.index_select(1, idx), oc = OC.index_select(1, idx);
+        const torch::Tensor mk = masks.index_select(1, idx);
+        torch::Tensor ha = h_a0.index_select(1, idx), hc = h_c0.index_select(1, idx);
+        std::vector<torch::Tensor> ya(steps), yc(steps);
+        for (int t = 0; t < T; ++t) {
+          ha = ha * mk[t].unsqueeze(0);
+          hc = hc * mk[t].unsqueeze(0);
+          auto [y1, h1] = ActorCriticImpl::gru_step(net_->actor_rnn, oa[t], ha);
+          ha = h1;
+          ya[std::size_t(t)] = y1;
+          if (!bc) {
+            auto [y2, h2] = ActorCriticImpl::gru_step(net_->critic_rnn, oc[t], hc);
+            hc = h2;
+            yc[std::size_t(t)] = y2;
+          }
+        }
+        const torch::Tensor mu = net_->actor->forward(torch::stack(ya));  // [T, B, A]
+        torch::Tensor loss;
+        if (bc) {
+          const torch::Tensor l = (mu - TGT.index_select(1, idx)).pow(2).mean();
+          loss = l;
+          log.bc_loss += l.item<double>();
+        } else {
+          const torch::Tensor sigma = net_->std();
+          const torch::Tensor v = net_->critic->forward(torch::stack(yc)).squeeze(-1);
+          const torch::Tensor a_mb = ACT.index_select(1, idx);
+          const torch::Tensor lp = gaussian_log_prob(a_mb, mu, sigma);
+          const torch::Tensor ratio = torch::exp(lp - LOGP.index_select(1, idx));
+          const torch::Tensor adv_mb = adv.index_select(1, idx);
+          const torch::Tensor surr = -torch::min(
+              ratio * adv_mb, torch::clamp(ratio, 1.0 - opt_.clip, 1.0 + opt_.clip) * adv_mb);
+          const torch::Tensor policy_loss = surr.mean();
+          const torch::Tensor ret_mb = returns.index_select(1, idx);
+          const torch::Tensor v_old = values.index_select(1, idx);
+          const torch::Tensor v_clip = v_old + (v - v_old).clamp(-opt_.clip, opt_.clip);
+          const torch::Tensor value_loss =
+              torch::max((v - ret_mb).pow(2), (v_clip - ret_mb).pow(2)).mean();
+          const torch::Tensor entropy =
+              (0.5 + 0.5 * std::log(2.0 * M_PI) + torch::log(sigma)).sum();
+          loss = policy_loss + opt_.value_coef * value_loss - opt_.entropy * entropy;
+          log.policy_loss += policy_loss.item<double>();
+          log.value_loss += value_loss.item<double>();
+          log.entropy += entropy.item<double>();
+          {
+            torch::NoGradGuard ng;
+            const torch::Tensor mu_o = MU.index_select(1, idx);
+            const torch::Tensor kl =
+                (torch::log(sigma / sigma_old) +
+                 (sigma_old.pow(2) + (mu_o - mu).pow(2)) / (2.0 * sigma.pow(2)) - 0.5)
+                    .sum(-1)
+                    .mean();
+            const double k = kl.item<double>();
+            log.kl += k;
+            if (opt_.schedule == "adaptive") {
+              if (k > 2.0 * opt_.desired_kl)
+                state_.lr = std::max(1e-5, state_.lr / 1.5);
+              else if (k < 0.5 * opt_.desired_kl && k > 0)
+                state_.lr = std::min(1e-2, state_.lr * 1.5);
+              set_lr(adam_, state_.lr);
+            }
+          }
+        }
+        adam_.zero_grad();
+        loss.backward();
+        torch::nn::utils::clip_grad_norm_(net_->parameters(), opt_.max_grad_norm);
+        adam_.step();
+        ++updates;
+      }
+    }
+    const double u = double(std::max(1L, updates));
+    log.policy_loss /= u;
+    log.value_loss /= u;
+    log.entropy /= u;
+    log.kl /= u;
+    log.bc_loss /= u;
+    const auto t2 = std::chrono::steady_clock::now();
+    log.collect_s = std::chrono::duration<double>(t1 - t0).count();
+    log.learn_s = std::chrono::duration<double>(t2 - t1).count();
+    log.mean_reward = reward_sum / double(T * N);
+    for (int k = 0; k < phasesync_sim::kNumRewardTerms; ++k)
+      log.terms[std::size_t(k)] = term_sum[k] / double(T * N);
+    const phasesync_sim::EpisodeStats es = env_.take_episode_stats();
+    log.episodes = es.episodes;
+    log.episode_length = es.mean_length_steps();
+    log.episode_return = es.mean_return();
+    log.fall_rate = es.fall_rate();
+    ++state_.iteration;
+    state_.samples += long(T) * N;
+    state_.wall_s += log.collect_s + log.learn_s;
+    return log;
+  }
+
+ private:
+  Options opt_;
+  WalkEnv env_;
+  ActorCritic net_;
+  torch::optim::Adam adam_;
+  TrainState state_;
+  torch::Tensor h_actor_, h_critic_;
+};
+
+// ------------------------------------------------------------------------------------------------
+
+std::string csv_header() {
+  std::string h = "iteration,samples,wall_s,mean_reward";
+  for (int k = 0; k < phasesync_sim::kNumRewardTerms; ++k) {
+    h += std::string(",r_") + phasesync_sim::reward_term_name(k);
+  }
+  h += ",episodes,episode_length,episode_return,fall_rate,policy_loss,value_loss,entropy,kl,"
+       "bc_loss,lr,curriculum_progress,action_std,collect_s,learn_s,steps_per_s";
+  return h;
+}
+
+std::string csv_row(const TrainState& st, const IterationLog& l, double progress, double std_mean,
+                    long step_samples) {
+  std::ostringstream s;
+  s << std::setprecision(6) << st.iteration << ',' << st.samples << ',' << st.wall_s << ','
+    << l.mean_reward;
+  for (double t : l.terms) s << ',' << t;
+  s << ',' << l.episodes << ',' << l.episode_length << ',' << l.episode_return << ',' << l.fall_rate
+    << ',' << l.policy_loss << ',' << l.value_loss << ',' << l.entropy << ',' << l.kl << ','
+    << l.bc_loss << ',' << st.lr << ',' << progress << ',' << std_mean << ',' << l.collect_s << ','
+    << l.learn_s << ',' << double(step_samples) / std::max(1e-9, l.collect_s + l.learn_s);
+  return s.str();
+}
+
+void tune_malloc() {
+  // Issue 4 "Facts": glibc's default thresholds make libtorch's large temporaries go through
+  // mmap/munmap and trims on every iteration; raise them (same as MALLOC_*_ environment vars).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  mallopt(M_TOP_PAD, 256 << 20);
+}
+
+std::string plot_script() {
+#ifdef PHASESYNC_TRAIN_SOURCE_DIR
+  return std::string(PHASESYNC_TRAIN_SOURCE_DIR) + "/plot_log.py";
+#else
+  return "train/plot_log.py";
+#endif
+}
+
+void plot(const fs::path& out) {
+  const std::string script = plot_script();
+  if (!fs::exists(script)) return;
+  const std::string cmd = "python3 '" + script + "' '" + (out / "log.csv").string() + "' '" +
+                          (out / "training_curve.svg").string() + "' > /dev/null 2>&1";
+  if (std::system(cmd.c_str()) != 0) std::cerr << "note: plotting failed (" << cmd << ")\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // OpenMP's default active wait makes libtorch's two threads spin against the simulator threads
+  // (and anything else on the machine): measured 5-10x slower learning on 2 cores. The policy is
+  // read when libgomp loads, so set it (unless the caller chose) and re-execute once.
+  if (std::getenv("PHASESYNC_TRAIN_REEXEC") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
+    setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
+    setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
+    setenv("MALLOC_TOP_PAD_", "268435456", 0);
+    setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
+  }
+  tune_malloc();
+  Options o;
+  CLI::App app{"phasesync-train: PPO for the PhaseSync-Exo recurrent walking policy"};
+  app.add_option("--out", o.out, "Run directory (checkpoints, log.csv, policy.safetensors)");
+  app.add_option("--curriculum", o.curriculum, "wfc or acc")->check(CLI::IsMember({"wfc", "acc"}));
+  app.add_option("--envs", o.envs, "Parallel environments");
+  app.add_option("--threads", o.threads, "Threads stepping the simulators");
+  app.add_option("--torch-threads", o.torch_threads, "torch::set_num_threads");
+  app.add_option("--iterations", o.iterations, "Total PPO iterations (a resumed run continues)");
+  app.add_option("--curriculum-iterations", o.curriculum_iterations,
+                 "Iterations over which the curriculum grows to the full range");
+  app.add_option("--steps", o.steps, "Rollout length per environment");
+  app.add_option("--epochs", o.epochs);
+  app.add_option("--minibatches", o.minibatches);
+  app.add_option("--hidden", o.hidden, "GRU units");
+  app.add_option("--mlp", o.mlp, "MLP widths")->delimiter(',');
+  app.add_option("--lr", o.lr, "Learning rate (default: WFC 1.5e-4, ACC 2e-4)");
+  app.add_option("--entropy", o.entropy, "Entropy coefficient (default: WFC 0.004, ACC 0.003)");
+  app.add_option("--schedule", o.schedule, "fixed or adaptive (KL)")
+      ->check(CLI::IsMember({"fixed", "adaptive"}));
+  app.add_option("--desired-kl", o.desired_kl);
+  app.add_option("--init-std", o.init_std, "Initial action standard deviation");
+  app.add_option("--checkpoint-every", o.checkpoint_every);
+  app.add_option("--seed", o.seed);
+  app.add_option("--bc-iterations", o.bc_iterations,
+                 "Behaviour-cloning warm-start iterations (feed-through reference actions)");
+  app.add_option("--rule", o.rule, "Synchronizer rule in training: FC (aligned clocks) or HCA")
+      ->check(CLI::IsMember({"FC", "HCA"}));
+  app.add_option("--max-minutes", o.max_minutes, "Stop with a checkpoint after this wall time");
+  app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
+  app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
+  app.add_flag("--smoke", o.smoke, "CI smoke: 8 envs, GRU 32 / 64-32, 3 iterations, checks");
+  app.add_flag("--selfcheck", o.selfcheck,
+               "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
+  app.add_flag("--quiet", o.quiet);
+  CLI11_PARSE(app, argc, argv);
+
+  if (o.smoke) {
+    o.envs = 8;
+    o.hidden = 32;
+    o.mlp = {64, 32};
+    o.iterations = 3;
+    o.checkpoint_every = 1;
+    o.curriculum_iterations = 3;
+    o.bc_iterations = std::min(o.bc_iterations, 1);
+  }
+  const bool acc = o.curriculum == "acc";
+  if (o.lr <= 0) o.lr = acc ? 2e-4 : 1.5e-4;
+  if (o.entropy < 0) o.entropy = acc ? 0.003 : 0.004;
+  torch::set_num_threads(std::max(1, o.torch_threads));
+  torch::manual_seed(o.seed);
+
+  phasesync_sim::WalkEnvConfig ec;
+  ec.num_envs = o.envs;
+  ec.num_threads = o.threads;
+  ec.seed = o.seed;
+  ec.curriculum.kind = acc ? phasesync_sim::Curriculum::Acc : phasesync_sim::Curriculum::Wfc;
+  ec.rule =
+      o.rule == "HCA" ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClock;
+  if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
+
+  const fs::path out(o.out);
+  const fs::path ckpt = out / "checkpoint";
+  if (o.fresh) {
+    fs::remove_all(ckpt);
+    fs::remove(out / "log.csv");
+  }
+  fs::create_directories(out);
+
+  // A resumed run re-seeds the environments with the iteration so it does not replay episodes.
+  TrainState resumed;
+  ActorCritic probe(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
+                    o.mlp, o.init_std);
+  torch::optim::Adam probe_opt(probe->parameters(), torch::optim::AdamOptions(o.lr));
+  const bool have_ckpt = load_checkpoint(ckpt, probe, probe_opt, resumed);
+  if (have_ckpt) ec.seed = o.seed + std::uint64_t(resumed.iteration) * 1000003ull;
+
+  Trainer trainer(o, ec);
+  if (have_ckpt) {
+    load_checkpoint(ckpt, trainer.net(), trainer.adam(), trainer.state());
+    if (o.schedule == "fixed") trainer.state().lr = o.lr;
+    set_lr(trainer.adam(), trainer.state().lr);
+    if (!o.quiet) {
+      std::cout << "resumed " << ckpt << " at iteration " << trainer.state().iteration << " ("
+                << trainer.state().samples << " samples)\n";
+    }
+  }
+
+  const std::vector<std::pair<std::string, std::string>> meta = {
+      {"format", "rsl_rl ActorCriticRecurrent actor (phasesync-train)"},
+      {"curriculum", o.curriculum},
+      {"observation_layout", "phasesync actor obs v1 (docs/observations.md)"}};
+  auto export_and_check = [&](const fs::path& path) -> bool {
+    std::string err;
+    auto m = meta;
+    m.push_back({"iteration", std::to_string(trainer.state().iteration)});
+    m.push_back({"samples", std::to_string(trainer.state().samples)});
+    if (!export_actor(trainer.net(), path.string(), m, &err)) {
+      std::cerr << "export failed: " << err << "\n";
+      return false;
+    }
+    const double diff = selfcheck_export(trainer.net(), path.string(), 64, 7, &err);
+    if (!(diff < 1e-4)) {
+      std::cerr << "selfcheck FAILED: max |libtorch - RecurrentActor| = " << diff << " " << err
+                << "\n";
+      return false;
+    }
+    if (!o.quiet) std::cout << "exported " << path << " (selfcheck max diff " << diff << ")\n";
+    return true;
+  };
+
+  if (o.selfcheck) return export_and_check(out / "policy.safetensors") ? 0 : 1;
+
+  const bool new_log = !fs::exists(out / "log.csv");
+  std::ofstream csv(out / "log.csv", std::ios::app);
+  if (new_log) csv << csv_header() << "\n";
+  trainer.start();
+  const auto wall0 = std::chrono::steady_clock::now();
+  bool ok = true;
+  while (trainer.state().iteration < o.iterations) {
+    const bool bc = trainer.state().iteration < o.bc_iterations;
+    const IterationLog l = trainer.iterate(bc);
+    const double std_mean = trainer.net()->std().mean().item<double>();
+    csv << csv_row(trainer.state(), l, trainer.progress(), std_mean, long(o.steps) * o.envs)
+        << "\n";
+    csv.flush();
+    const bool finite = std::isfinite(l.policy_loss) && std::isfinite(l.value_loss) &&
+                        std::isfinite(l.entropy) && std::isfinite(l.bc_loss);
+    if (!o.quiet && (trainer.state().iteration % o.log_every == 0 || o.smoke)) {
+      std::cout << std::fixed << std::setprecision(4) << "it " << trainer.state().iteration
+                << (bc ? " [bc]" : "") << " rew " << l.mean_reward << " eplen "
+                << std::setprecision(1) << l.episode_length << " fall " << std::setprecision(2)
+                << l.fall_rate << " pl " << std::setprecision(4) << l.policy_loss << " vl "
+                << l.value_loss << " bc " << l.bc_loss << " std " << std_mean << " prog "
+                << trainer.progress() << " " << std::setprecision(0)
+                << double(o.steps) * o.envs / (l.collect_s + l.learn_s) << " steps/s ("
+                << std::setprecision(2) << l.collect_s << " s (env " << l.env_s << " s) + "
+                << l.learn_s << " s)\n"
+                << std::defaultfloat << std::flush;
+    }
+    if (!finite) {
+      std::cerr << "non-finite loss at iteration " << trainer.state().iteration << "\n";
+      ok = false;
+      break;
+    }
+    const double minutes =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() / 60.0;
+    const bool stop = o.max_minutes > 0 && minutes >= o.max_minutes;
+    if (trainer.state().iteration % o.checkpoint_every == 0 ||
+        trainer.state().iteration >= o.iterations || stop) {
+      save_checkpoint(ckpt, trainer.net(), trainer.adam(), trainer.state());
+      if (trainer.state().iteration % (o.checkpoint_every * 10) == 0) {
+        save_checkpoint(out / ("checkpoint_" + std::to_string(trainer.state().iteration)),
+                        trainer.net(), trainer.adam(), trainer.state());
+      }
+      ok = export_and_check(out / "policy.safetensors") && ok;
+      plot(out);
+    }
+    if (stop) break;
+  }
+
+  if (o.smoke) {
+    // The checkpoint must reload into a fresh network with identical parameters and buffers.
+    ActorCritic again(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
+                      o.mlp, o.init_std);
+    torch::optim::Adam again_opt(again->parameters(), torch::optim::AdamOptions(o.lr));
+    TrainState st;
+    if (!load_checkpoint(ckpt, again, again_opt, st) || st.iteration != trainer.state().iteration) {
+      std::cerr << "smoke: checkpoint did not reload\n";
+      return 1;
+    }
+    auto a = trainer.net()->named_parameters();
+    auto b = again->named_parameters();
+    for (const auto& p : a) {
+      if (!torch::equal(p.value(), b[p.key()])) {
+        std::cerr << "smoke: parameter " << p.key() << " differs after reload\n";
+        return 1;
+      }
+    }
+    if (!torch::equal(trainer.net()->actor_norm->mean, again->actor_norm->mean)) {
+      std::cerr << "smoke: normalizer differs after reload\n";
+      return 1;
+    }
+    // The trained actor's outputs are still small after 3 iterations; check the export on a
+    // network with O(1) outputs and a non-trivial normalizer too.
+    {
+      ActorCritic big(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
+                      o.mlp, o.init_std);
+      torch::NoGradGuard ng;
+      big->actor->ptr(big->actor->size() - 1)->as<torch::nn::Linear>()->weight.mul_(300.0);
+      big->actor_norm->mean.copy_(torch::randn({WalkEnv::kActorObsDim}));
+      big->actor_norm->var.copy_(torch::rand({WalkEnv::kActorObsDim}) * 4.0 + 0.01);
+      std::string err;
+      const std::string path = (out / "selfcheck_o1.safetensors").string();
+      double max_action = 0;
+      const bool exported = export_actor(big, path, meta, &err);
+      const double diff = exported ? selfcheck_export(big, path, 64, 11, &err, &max_action) : 1e9;
+      std::cout << "smoke: O(1) selfcheck max diff " << diff << ", max |action| " << max_action
+                << "\n";
+      if (!(diff < 1e-4) || !(max_action > 0.2)) {
+        std::cerr << "smoke: O(1) selfcheck FAILED " << err << "\n";
+        ok = false;
+      }
+    }
+    std::cout << "smoke: " << (ok ? "OK" : "FAILED") << " (losses finite, checkpoint reloads, "
+              << "export matches RecurrentActor)\n";
+  }
+  return ok ? 0 : 1;
+}
