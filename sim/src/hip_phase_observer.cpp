@@ -36,24 +36,28 @@ void HipPhaseObserver::push(double left_hip_rad, double right_hip_rad) {
   if (count_ < kHistory) ++count_;
 }
 
-double HipPhaseObserver::reference(int side, double phase_cycles) const {
-  const auto& t = table_[side];
-  const int m = int(t.size());
-  const double x = phasesync::wrap_unit_cycles(phase_cycles) * m;
-  const int i = int(x) % m;
-  const double w = x - std::floor(x);
-  return (1.0 - w) * t[std::size_t(i)] + w * t[std::size_t((i + 1) % m)];
-}
-
 double HipPhaseObserver::cost(double phase_cycles, int window, double step_cycles) const {
+  // Walk back through the history and the table together: the table position falls by one step
+  // per sample and wraps at the cycle start, so no floor or modulo runs per sample.
+  const std::vector<double>& t0 = table_[0];
+  const std::vector<double>& t1 = table_[1];
+  const int m = int(t0.size());
+  const double dx = step_cycles * m;
+  double x = phasesync::wrap_unit_cycles(phase_cycles) * m;
+  int slot = head_;
   double c = 0.0;
   for (int k = 0; k < window; ++k) {
-    const std::size_t slot = std::size_t((head_ - k + kHistory) % kHistory);
-    const double phi = phase_cycles - k * step_cycles;
-    for (int side = 0; side < 2; ++side) {
-      const double e = history_[side][slot] - reference(side, phi);
-      c += e * e;
-    }
+    int i = int(x);
+    if (i >= m) i = m - 1;  // x rounds up to m only for a phase a hair below 1
+    const double w = x - i;
+    const int j = i + 1 == m ? 0 : i + 1;
+    const std::size_t si = std::size_t(i), sj = std::size_t(j), ss = std::size_t(slot);
+    const double e0 = history_[0][ss] - ((1.0 - w) * t0[si] + w * t0[sj]);
+    const double e1 = history_[1][ss] - ((1.0 - w) * t1[si] + w * t1[sj]);
+    c += e0 * e0 + e1 * e1;
+    x -= dx;
+    if (x < 0.0) x += m;
+    slot = slot == 0 ? kHistory - 1 : slot - 1;
   }
   return c;
 }

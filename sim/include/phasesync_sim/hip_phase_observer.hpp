@@ -35,7 +35,6 @@ class HipPhaseObserver {
                 const double* hint_cycles = nullptr) const;
 
  private:
-  double reference(int side, double phase_cycles) const;
   double cost(double phase_cycles, int window, double step_cycles) const;
 
   std::vector<double> table_[2];
