@@ -64,6 +64,7 @@ struct Options {
   int log_every = 1;
   std::uint64_t seed = 1;
   bool fresh = false;
+  bool resume = false;
   bool smoke = false;
   bool selfcheck = false;
   bool quiet = false;
@@ -641,6 +642,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-minutes", o.max_minutes, "Stop with a checkpoint after this wall time");
   app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
+  app.add_flag("--resume", o.resume,
+               "Require a checkpoint in --out and continue it (without the flag an existing "
+               "checkpoint is resumed too; a missing one starts a new run)");
   app.add_flag("--smoke", o.smoke, "CI smoke: 8 envs, GRU 32 / 64-32, 3 iterations, checks");
   app.add_flag("--selfcheck", o.selfcheck,
                "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
@@ -673,6 +677,10 @@ int main(int argc, char** argv) {
 
   const fs::path out(o.out);
   const fs::path ckpt = out / "checkpoint";
+  if (o.fresh && o.resume) {
+    std::cerr << "--fresh and --resume exclude each other\n";
+    return 2;
+  }
   if (o.fresh) {
     fs::remove_all(ckpt);
     fs::remove(out / "log.csv");
@@ -684,7 +692,17 @@ int main(int argc, char** argv) {
   ActorCritic probe(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
                     o.mlp, o.init_std);
   torch::optim::Adam probe_opt(probe->parameters(), torch::optim::AdamOptions(o.lr));
-  const bool have_ckpt = load_checkpoint(ckpt, probe, probe_opt, resumed);
+  bool have_ckpt = false;
+  try {
+    have_ckpt = load_checkpoint(ckpt, probe, probe_opt, resumed);
+  } catch (const std::exception& e) {
+    std::cerr << "cannot load " << ckpt << " (different network sizes?): " << e.what() << "\n";
+    return 2;
+  }
+  if (o.resume && !have_ckpt) {
+    std::cerr << "--resume: no checkpoint in " << ckpt << "\n";
+    return 2;
+  }
   if (have_ckpt) ec.seed = o.seed + std::uint64_t(resumed.iteration) * 1000003ull;
 
   Trainer trainer(o, ec);
