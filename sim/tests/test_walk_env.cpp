@@ -51,6 +51,19 @@ TEST_CASE("WalkEnv dimensions", "[walk_env]") {
     CHECK(env.rewards()[i] == Approx(env.reward_terms().row(i).sum()));
   }
   CHECK_THROWS_AS(env.step(Eigen::MatrixXd::Zero(2, 6)), std::invalid_argument);
+
+  // HCA is accepted for training; RRC and FC-reset are evaluation rules only.
+  WalkEnvConfig hca = small_config(2, 1);
+  hca.rule = phasesync::RateRule::HumanClockAnchored;
+  WalkEnv with_hca(hca, &view);
+  with_hca.reset_all();
+  for (int k = 0; k < 10; ++k) with_hca.step(feed_through(with_hca.actor_obs()));
+  CHECK(with_hca.actor_obs().allFinite());
+  WalkEnvConfig rrc = small_config(1, 1);
+  rrc.rule = phasesync::RateRule::RobotRelative;
+  CHECK_THROWS_AS(WalkEnv(rrc, &view), std::invalid_argument);
+  rrc.rule = phasesync::RateRule::FixedClockReset;
+  CHECK_THROWS_AS(WalkEnv(rrc, &view), std::invalid_argument);
 }
 
 TEST_CASE("WalkEnv is deterministic per seed whatever the thread count", "[walk_env]") {
