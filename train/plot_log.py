@@ -4,7 +4,8 @@
 Usage: plot_log.py runs/wfc/log.csv runs/wfc/training_curve.svg
 
 Four panels against environment samples: mean reward per step (with the tracking terms),
-mean episode length, fall rate, and the PPO losses.
+mean episode length, how episodes end (fall, tracking-error termination, time-out),
+and the PPO losses.
 """
 import csv
 import math
@@ -105,7 +106,10 @@ def main():
     panels = [
         (reward_series, "Reward", "per step"),
         ([("episode length (s)", smooth(eplen), COLORS[0])], "Episode length", "s"),
-        ([("fall rate", smooth(col("fall_rate")), COLORS[3])], "Falls per ended episode", ""),
+        ([("fall", smooth(col("fall_rate")), COLORS[3]),
+          ("tracking-error termination", smooth(col("tracking_rate")), COLORS[1]),
+          ("time-out (10 s)", smooth(col("timeout_rate")), COLORS[2])],
+         "How episodes end (fraction)", ""),
         ([("policy loss", smooth(col("policy_loss")), COLORS[0]),
           ("value loss", smooth(col("value_loss")), COLORS[1])], "Losses", ""),
     ]

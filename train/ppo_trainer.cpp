@@ -312,7 +312,7 @@ void set_lr(torch::optim::Adam& opt, double lr) {
 struct IterationLog {
   double mean_reward = 0;
   std::array<double, phasesync_sim::kNumRewardTerms> terms{};
-  double episode_length = 0, episode_return = 0, fall_rate = 0;
+  double episode_length = 0, episode_return = 0, fall_rate = 0, tracking_rate = 0, timeout_rate = 0;
   long episodes = 0;
   double policy_loss = 0, value_loss = 0, entropy = 0, kl = 0, bc_loss = 0;
   double collect_s = 0, learn_s = 0, env_s = 0;
@@ -533,6 +533,10 @@ class Trainer {
     log.episode_length = es.mean_length_steps();
     log.episode_return = es.mean_return();
     log.fall_rate = es.fall_rate();
+    if (es.episodes > 0) {
+      log.tracking_rate = double(es.tracking_resets) / double(es.episodes);
+      log.timeout_rate = double(es.timeouts) / double(es.episodes);
+    }
     ++state_.iteration;
     state_.samples += long(T) * N;
     state_.wall_s += log.collect_s + log.learn_s;
@@ -555,7 +559,8 @@ std::string csv_header() {
   for (int k = 0; k < phasesync_sim::kNumRewardTerms; ++k) {
     h += std::string(",r_") + phasesync_sim::reward_term_name(k);
   }
-  h += ",episodes,episode_length,episode_return,fall_rate,policy_loss,value_loss,entropy,kl,"
+  h += ",episodes,episode_length,episode_return,fall_rate,tracking_rate,timeout_rate,policy_loss,"
+       "value_loss,entropy,kl,"
        "bc_loss,lr,curriculum_progress,action_std,collect_s,learn_s,steps_per_s";
   return h;
 }
@@ -567,10 +572,49 @@ std::string csv_row(const TrainState& st, const IterationLog& l, double progress
     << l.mean_reward;
   for (double t : l.terms) s << ',' << t;
   s << ',' << l.episodes << ',' << l.episode_length << ',' << l.episode_return << ',' << l.fall_rate
-    << ',' << l.policy_loss << ',' << l.value_loss << ',' << l.entropy << ',' << l.kl << ','
-    << l.bc_loss << ',' << st.lr << ',' << progress << ',' << std_mean << ',' << l.collect_s << ','
-    << l.learn_s << ',' << double(step_samples) / std::max(1e-9, l.collect_s + l.learn_s);
+    << ',' << l.tracking_rate << ',' << l.timeout_rate << ',' << l.policy_loss << ','
+    << l.value_loss << ',' << l.entropy << ',' << l.kl << ',' << l.bc_loss << ',' << st.lr << ','
+    << progress << ',' << std_mean << ',' << l.collect_s << ',' << l.learn_s << ','
+    << double(step_samples) / std::max(1e-9, l.collect_s + l.learn_s);
   return s.str();
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  std::string x;
+  while (std::getline(ss, x, ',')) f.push_back(x);
+  return f;
+}
+
+// A log written by an older trainer (other columns) is rewritten under the current header, columns
+// matched by name and missing ones left empty, so a resumed run keeps one consistent CSV.
+void upgrade_log(const fs::path& path, const std::string& header) {
+  std::ifstream in(path);
+  std::string old_header;
+  if (!in || !std::getline(in, old_header) || old_header == header) return;
+  const std::vector<std::string> old_cols = split_csv(old_header), new_cols = split_csv(header);
+  std::vector<int> from(new_cols.size(), -1);
+  for (std::size_t i = 0; i < new_cols.size(); ++i) {
+    for (std::size_t j = 0; j < old_cols.size(); ++j) {
+      if (old_cols[j] == new_cols[i]) from[i] = int(j);
+    }
+  }
+  const fs::path tmp = path.string() + ".tmp";
+  std::ofstream out(tmp);
+  out << header << "\n";
+  for (std::string line; std::getline(in, line);) {
+    const std::vector<std::string> v = split_csv(line);
+    for (std::size_t i = 0; i < new_cols.size(); ++i) {
+      if (i > 0) out << ',';
+      if (from[i] >= 0 && std::size_t(from[i]) < v.size()) out << v[std::size_t(from[i])];
+    }
+    out << "\n";
+  }
+  out.close();
+  in.close();
+  fs::rename(path, path.string() + ".before_upgrade");
+  fs::rename(tmp, path);
 }
 
 void tune_malloc() {
@@ -741,6 +785,7 @@ int main(int argc, char** argv) {
 
   if (o.selfcheck) return export_and_check(out / "policy.safetensors") ? 0 : 1;
 
+  upgrade_log(out / "log.csv", csv_header());
   const bool new_log = !fs::exists(out / "log.csv");
   std::ofstream csv(out / "log.csv", std::ios::app);
   if (new_log) csv << csv_header() << "\n";
