@@ -617,6 +617,31 @@ void upgrade_log(const fs::path& path, const std::string& header) {
   fs::rename(tmp, path);
 }
 
+// Drops rows logged after the checkpoint a run resumes from (a run stopped between checkpoints
+// repeats those iterations), so the log has one row per iteration.
+void truncate_log(const fs::path& path, long iteration) {
+  std::ifstream in(path);
+  std::string header;
+  if (!in || !std::getline(in, header)) return;
+  std::vector<std::string> keep;
+  bool dropped = false;
+  for (std::string line; std::getline(in, line);) {
+    if (std::atol(line.c_str()) <= iteration) {
+      keep.push_back(line);
+    } else {
+      dropped = true;
+    }
+  }
+  in.close();
+  if (!dropped) return;
+  const fs::path tmp = path.string() + ".tmp";
+  std::ofstream out(tmp);
+  out << header << "\n";
+  for (const std::string& line : keep) out << line << "\n";
+  out.close();
+  fs::rename(tmp, path);
+}
+
 void tune_malloc() {
   // Issue 4 "Facts": glibc's default thresholds make libtorch's large temporaries go through
   // mmap/munmap and trims on every iteration; raise them (same as MALLOC_*_ environment vars).
@@ -786,6 +811,7 @@ int main(int argc, char** argv) {
   if (o.selfcheck) return export_and_check(out / "policy.safetensors") ? 0 : 1;
 
   upgrade_log(out / "log.csv", csv_header());
+  truncate_log(out / "log.csv", trainer.state().iteration);
   const bool new_log = !fs::exists(out / "log.csv");
   std::ofstream csv(out / "log.csv", std::ios::app);
   if (new_log) csv << csv_header() << "\n";
