@@ -28,8 +28,11 @@ add_library(phasesync_project_options INTERFACE)
 target_compile_options(phasesync_project_options INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${PHASESYNC_WERROR}>:-Werror>)
 if(PHASESYNC_SANITIZE)
+  # GCC's -Wmaybe-uninitialized gives false positives under the sanitizers' instrumentation (seen
+  # in libstdc++'s <regex> via Catch2 at -O1); it stays a warning there and an error in the
+  # uninstrumented Release build, which checks the same code.
   target_compile_options(phasesync_project_options INTERFACE -fsanitize=${PHASESYNC_SANITIZE}
-    -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    -fno-omit-frame-pointer -fno-sanitize-recover=all -Wno-error=maybe-uninitialized)
   target_link_options(phasesync_project_options INTERFACE -fsanitize=${PHASESYNC_SANITIZE})
 endif()
 
