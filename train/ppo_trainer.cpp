@@ -45,8 +45,8 @@ struct Options {
   int envs = 256;
   int threads = 2;
   int torch_threads = 2;
-  int iterations = 40000;             // total target (a resumed run continues up to it)
-  int curriculum_iterations = 10000;  // progress = iteration / this
+  int iterations = 40000;          // total target (a resumed run continues up to it)
+  int curriculum_iterations = -1;  // progress = iteration / this; default WFC 10000, ACC 5000
   int steps = 24;
   int epochs = 5;
   int minibatches = 4;
@@ -690,7 +690,8 @@ int main(int argc, char** argv) {
   app.add_option("--torch-threads", o.torch_threads, "torch::set_num_threads");
   app.add_option("--iterations", o.iterations, "Total PPO iterations (a resumed run continues)");
   app.add_option("--curriculum-iterations", o.curriculum_iterations,
-                 "Iterations over which the curriculum grows to the full range");
+                 "Iterations over which the curriculum grows to the full range (default: the "
+                 "paper's WFC 10000, ACC 5000)");
   app.add_option("--steps", o.steps, "Rollout length per environment");
   app.add_option("--epochs", o.epochs);
   app.add_option("--minibatches", o.minibatches);
@@ -732,6 +733,7 @@ int main(int argc, char** argv) {
   const bool acc = o.curriculum == "acc";
   if (o.lr <= 0) o.lr = acc ? 2e-4 : 1.5e-4;
   if (o.entropy < 0) o.entropy = acc ? 0.003 : 0.004;
+  if (o.curriculum_iterations <= 0) o.curriculum_iterations = acc ? 5000 : 10000;
   torch::set_num_threads(std::max(1, o.torch_threads));
   torch::manual_seed(o.seed);
 
