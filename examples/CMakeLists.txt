@@ -23,3 +23,13 @@ add_test(NAME example_02_firmware_loop COMMAND 02_firmware_loop --duration 20)
 set_tests_properties(example_01_kinematic_signal_test example_01_kinematic_signal_test_first_order
   example_01_kinematic_signal_test_backward example_02_firmware_loop PROPERTIES
   LABELS example TIMEOUT 60)
+
+# 03: the human-phase estimator against the true clock (issue 5), a time-based estimate, and HCA
+# fed with the estimated vs the true phase.
+add_executable(03_human_phase_estimator 03_human_phase_estimator.cpp)
+target_link_libraries(03_human_phase_estimator PRIVATE phasesync::phasesync
+  phasesync_project_options CLI11::CLI11)
+target_compile_definitions(03_human_phase_estimator PRIVATE
+  PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}")
+add_test(NAME example_03_human_phase_estimator COMMAND 03_human_phase_estimator --segment 12)
+set_tests_properties(example_03_human_phase_estimator PROPERTIES LABELS example TIMEOUT 60)

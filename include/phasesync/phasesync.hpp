@@ -26,6 +26,9 @@
 #include "phasesync/reference_rate.hpp"
 #include "phasesync/robot_phase_estimator.hpp"
 
+// The human side (issue 5): the online human-phase estimator that feeds phi_h to the synchronizer.
+#include "phasesync/human_phase_estimator.hpp"
+
 // Deployable policy (Section VI-E): the 70-D actor observation, the safetensors reader and the
 // recurrent actor (GRU -> MLP) that turns the observation into the six actions.
 #include "phasesync/actor_observation.hpp"
