@@ -12,13 +12,16 @@
 //     y = -theta_dot / (omega A) when the thigh angular velocity is given. It reacts within a
 //     sample to any change of cadence but is distorted by the hip curve's harmonics and by a wrong
 //     omega, so it is the fallback, not the primary output.
-//  3. Adaptive frequency oscillator (Righetti et al. 2006; used for gait assistance by Ronsse et
-//     al. 2011): phi_dot = omega - K x sin(phi), omega_dot = -eta x sin(phi). It locks phi to the
-//     fundamental of x (x ~ cos(phi)) and learns omega, so its phase advances smoothly and
-//     linearly in time between corrections; its cadence is omega / (2 pi f_nom). The oscillator is
-//     bootstrapped (phi from psi, omega from the period between two upward zero crossings of x) and
-//     omega is re-seeded from the crossing period when they disagree by more than a set ratio, so
-//     a cadence step of 1.3x does not have to be learned by the slow omega loop alone.
+//  3. Adaptive oscillator (the adaptive frequency oscillator of Righetti et al. 2006 with the
+//     learned Fourier shape of Ronsse et al. 2011, who used it for gait assistance):
+//     x_hat = a0 + a1 cos(phi) + sum_{h=2..4} (a_h cos(h phi) + b_h sin(h phi)), F = x - x_hat,
+//     phi_dot = omega - K F sin(phi), omega_dot = -eta F sin(phi), LMS updates of the a and b.
+//     It locks phi to the fundamental of x (x ~ a1 cos(phi) + harmonics) and learns omega, so its
+//     phase advances smoothly and linearly in time; the cadence is omega / (2 pi f_nom). It is
+//     bootstrapped at the second upward zero crossing of x (omega from the crossing period, phi =
+//     -pi/2 at the crossing); every later crossing pulls omega towards 2 pi / T, and re-seeds it
+//     when they differ by more than reseed_ratio, so a 1.3x cadence step does not have to be
+//     learned by the slow omega loop alone.
 //  4. Offset calibration (phi_h = 0 at the reference's phase 0). The reference hip curve has the
 //     fundamental theta_ref(phi) ~ m + a cos(2 pi phi + psi_ref), psi_ref = arg of the curve's
 //     first Fourier coefficient (reference_fundamental_phase_cycles(), computed from the bank).
@@ -28,9 +31,11 @@
 //     The portrait gets its own offset, a circular EMA of (phi_h - psi) while the oscillator is
 //     locked, so the fallback is aligned to the same reference.
 //  5. Fallback and blend. The output is psi_cal + w wrap(phi_osc_cal - psi_cal), where w slews to
-//     1 while the oscillator is locked and to 0 while it is not (omega moving, or oscillator and
-//     portrait disagreeing), so switching never jumps.
-// Validity: invalid until min_cycles upward crossings since (re)start and a locked oscillator; at
+//     1 while the oscillator is locked and to 0 while it is not (omega still moving after a cadence
+//     change), so switching never jumps. The portrait is used only after its offset has followed a
+//     locked oscillator for portrait_min_calibration_s.
+// Validity: invalid until min_cycles upward crossings since (re)start and a locked oscillator (or a
+// calibrated portrait fallback); at
 // standstill (amplitude below min_amplitude_rad, or no crossing for standstill_timeout_s or 1.5
 // periods, whichever is longer), after a sample gap longer than max_gap_s, and on bad input.
 // Invalid steps return Result::HumanPhaseUnavailable and a phase that still never jumps or goes
@@ -66,9 +71,9 @@ inline constexpr double kNormalizerTimeConstantS = 2.0;
 // Leak of the portrait's integral: removes drift of the integrated mean error; 4 s keeps its phase
 // bias at nominal cadence below 0.04 rad (calibrated away by the portrait offset anyway).
 inline constexpr double kIntegralLeakTimeConstantS = 4.0;
-// Oscillator gains: phase-error dynamics e'' = -(K/2) e' - (eta/2) e for a unit fundamental, so
-// K = 4, eta = 2 is critically damped with a natural frequency of 1 rad/s (about 4 s to settle),
-// while the phase ripple the hip's harmonics put through K stays near 1 % of a cycle.
+// Oscillator gains: averaged phase-error dynamics e'' = -(K/2) e' - (eta/2) e for a unit
+// fundamental, so K = 2, eta = 0.5 is critically damped (natural frequency 0.5 rad/s); the
+// crossing-period pull below does most of the frequency work after a cadence change.
 inline constexpr double kCouplingGain = 2.0;
 inline constexpr double kFrequencyGain = 0.5;
 // Share of the gap between the crossing-period frequency and omega closed at every crossing.
@@ -107,9 +112,10 @@ template <typename S>
 struct HumanPhaseEstimatorConfig {
   S nominal_frequency_hz = S(human_phase_defaults::kNominalFrequencyHz);
   // psi_ref / 2 pi: phase of the reference hip curve's fundamental (see the header comment). The
-  // default is the shipped paper bank's left hip (variant 0); reference_fundamental_phase_cycles()
-  // computes it for any bank, variant and joint.
-  S reference_fundamental_phase_cycles = S(0.9568);
+  // default is the shipped paper bank's left hip (0.5197 for every variant: amplitude scaling
+  // does not move it; the right hip is half a cycle away, 0.0197); the function
+  // reference_fundamental_phase_cycles() computes it for any bank, variant and joint.
+  S reference_fundamental_phase_cycles = S(0.5197);
   S normalizer_time_constant_s = S(human_phase_defaults::kNormalizerTimeConstantS);
   S integral_leak_time_constant_s = S(human_phase_defaults::kIntegralLeakTimeConstantS);
   S coupling_gain = S(human_phase_defaults::kCouplingGain);
@@ -342,9 +348,11 @@ class HumanPhaseEstimator {
     // Upward zero crossings of x with hysteresis; crossing time interpolated within the step.
     s.time += dt;
     s.time_since_crossing += dt;
-    if (x < -c.crossing_hysteresis) s.armed = true;
+    // Below the standstill amplitude x is mostly sensor noise: no crossing is counted.
+    const bool moving = amplitude >= c.min_amplitude_rad;
+    if (x < -c.crossing_hysteresis && moving) s.armed = true;
     bool crossed = false;
-    if (s.armed && s.last_x < S(0) && x >= S(0)) {
+    if (s.armed && moving && s.last_x < S(0) && x >= S(0)) {
       const S frac = (x - s.last_x) > S(0) ? -s.last_x / (x - s.last_x) : S(1);
       const S t_cross = s.time - dt + frac * dt;
       if (s.crossings > 0) s.period = t_cross - s.last_crossing_time;
@@ -364,23 +372,27 @@ class HumanPhaseEstimator {
       // Predict to this sample's time first, so the coupling compares x and phi at the same
       // instant (coupling the previous phi biases the lock by omega dt, 1/62 cycle at 60 Hz).
       const S phi_pred = s.phi + dt * s.omega;
-      // Ronsse et al. 2011 learn the signal's shape as a Fourier series in phi; the harmonics
-      // h >= 2 (and the residual offset) are subtracted from x before the Righetti coupling, so
-      // they no longer ripple the phase, while the fundamental alone sets the lock.
-      S higher = s.harmonic[0];
+      // Ronsse et al. 2011: the oscillator learns the signal's shape as a Fourier series in phi
+      // and is driven by the residual F = x - x_hat, not by x itself. Driving by x (Righetti's
+      // plain AFO) ripples the phase at 2 omega by K / (4 omega), 1.4 % of a cycle at K = 2 even
+      // for a pure sinusoid; the residual vanishes once the shape is learned, and so does the
+      // ripple. As in Ronsse's formulation the fundamental has a learned amplitude only (a cos
+      // phi, no sine term), so a phase error cannot be absorbed by the shape: it stays in F and
+      // the coupling corrects phi. Harmonics h >= 2 have cos and sin terms.
+      S x_hat = s.harmonic[0] + s.harmonic[1] * std::cos(phi_pred);
       for (int h = 2; h <= kHarmonics; ++h) {
-        higher += s.harmonic[2 * h - 1] * std::cos(S(h) * phi_pred) +
-                  s.harmonic[2 * h] * std::sin(S(h) * phi_pred);
+        x_hat += s.harmonic[2 * h - 1] * std::cos(S(h) * phi_pred) +
+                 s.harmonic[2 * h] * std::sin(S(h) * phi_pred);
       }
-      const S fundamental = s.harmonic[1] * std::cos(phi_pred) + s.harmonic[2] * std::sin(phi_pred);
-      const S residual = x - higher - fundamental;
+      const S residual = x - x_hat;
       const S eta = c.shape_learning_rate * dt;
       s.harmonic[0] += eta * residual;
-      for (int h = 1; h <= kHarmonics; ++h) {
+      s.harmonic[1] += S(2) * eta * residual * std::cos(phi_pred);
+      for (int h = 2; h <= kHarmonics; ++h) {
         s.harmonic[2 * h - 1] += S(2) * eta * residual * std::cos(S(h) * phi_pred);
         s.harmonic[2 * h] += S(2) * eta * residual * std::sin(S(h) * phi_pred);
       }
-      const S drive = -(x - higher) * std::sin(phi_pred);
+      const S drive = -residual * std::sin(phi_pred);
       s.phi = phi_pred + dt * c.coupling_gain * drive;
       s.omega += dt * c.frequency_gain * drive;
       s.omega = std::fmin(std::fmax(s.omega, omega_min), omega_max);
@@ -397,6 +409,8 @@ class HumanPhaseEstimator {
           // the time since the interpolated crossing. (The portrait angle would do as well once
           // the normalizer has settled, but it is distorted while the running mean converges.)
           s.phi = -S(0.5) * kPi<S> + omega_t * (s.time - t_cross_last(s));
+          s.harmonic = {};
+          s.harmonic[1] = S(1);  // x is normalized: a sinusoid has amplitude 1
           s.c1_re = s.c2_re = S(0.5);
           s.c1_im = s.c2_im = S(0);
         } else if (std::fabs(omega_t - s.omega) > c.reseed_ratio * s.omega) {
@@ -554,7 +568,8 @@ class HumanPhaseEstimator {
     S weight = S(0);
     S locked_time = S(0);
     S last_output = S(0);
-    // Learned shape: [0] offset, [2h - 1] and [2h] the cos and sin of harmonic h = 1..kHarmonics.
+    // Learned shape: [0] offset, [1] fundamental amplitude ([2] unused: the fundamental has no
+    // sine term), [2h - 1] and [2h] the cos and sin of harmonic h = 2..kHarmonics.
     std::array<S, 2 * kHarmonics + 1> harmonic{};
     std::int64_t restarts = 0;
     std::int64_t reseeds = 0;
