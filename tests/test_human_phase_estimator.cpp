@@ -170,10 +170,10 @@ TEMPLATE_TEST_CASE("human phase estimator converges on a sinusoid", "[human_phas
       stats.add(double(out.phase_cycles), phi);
     }
   }
-  // Measured: valid at about 3.5 s, RMSE well below 0.5 % of a cycle.
+  // Measured: valid at about 3.5 s, RMSE 0.1 % of a cycle.
   CHECK(first_valid > 0.0);
   CHECK(first_valid < 6.0);
-  CHECK(stats.rmse_cycles() < 0.01);
+  CHECK(stats.rmse_cycles() < 0.004);
   CHECK(double(out.frequency_hz) == Approx(f).epsilon(0.01));
 }
 
@@ -185,12 +185,12 @@ TEMPLATE_TEST_CASE("human phase estimator converges on gait and tracks it",
   CircularErrorStats<double> stats;
   HumanPhaseEstimatorOutput<S> out;
   const double last_bad = walk(est, hip, 1.0, 40.0, 0.05, 10.0, &stats, &out);
-  // Measured (example 03): valid and within 5 % after 3.7 s; steady RMSE 1.2 % of a cycle.
+  // Measured (example 03): valid and within 5 % after 3.7 s; steady RMSE 0.46 % of a cycle.
   CHECK(last_bad >= 0.0);  // it did start invalid
   CHECK(last_bad < 6.0);
   CHECK(stats.count() > 60 * 25);
-  CHECK(100.0 * stats.rmse_cycles() < 2.0);
-  CHECK(std::fabs(stats.mean_cycles()) < 0.015);
+  CHECK(100.0 * stats.rmse_cycles() < 1.0);
+  CHECK(std::fabs(stats.mean_cycles()) < 0.005);
   CHECK(double(out.cadence_scale) == Approx(1.0).epsilon(0.03));
   CHECK(out.diagnostics.mode == HumanPhaseMode::Oscillator);
   CHECK(out.confidence > S(0.5));
@@ -207,9 +207,11 @@ TEMPLATE_TEST_CASE("human phase estimator tracks cadence steps", "[human_phase_e
     CircularErrorStats<double> stats;
     HumanPhaseEstimatorOutput<S> out;
     const double last_bad = walk(est, hip, target, 20.0, 0.05, 8.0, &stats, &out);
-    // Measured: back within 5 % for good after 1.1-3.6 s; the bound is 6 s.
+    // Measured (example 03): back within 5 % for good 0.7-2.8 s after the step; bound 6 s. RMSE
+    // 8-20 s after the step: 1.01 % at 1.3x (the lock-in offset is still settling), below 1 % at
+    // 0.9x and 1.1x; bound 1.5 %.
     CHECK(last_bad < 6.0);
-    CHECK(100.0 * stats.rmse_cycles() < 2.0);
+    CHECK(100.0 * stats.rmse_cycles() < 1.5);
     CHECK(double(out.cadence_scale) == Approx(target).epsilon(0.03));
     CHECK(double(out.frequency_hz) ==
           Approx(target * double(hip.view().nominal_cycle_frequency_hz())).epsilon(0.03));

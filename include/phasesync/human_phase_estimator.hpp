@@ -97,7 +97,13 @@ inline constexpr int kMinCycles = 3;
 inline constexpr double kFrequencyStabilityTolerance = 0.04;
 inline constexpr double kFrequencyAverageTimeConstantS = 1.0;
 // The portrait is a fallback only once its offset has followed a locked oscillator this long.
-inline constexpr double kPortraitMinCalibrationS = 5.0;
+// 10 s: the leaky integral and its mean settle in about that long after a (re)start, and the
+// portrait is distorted until then.
+inline constexpr double kPortraitMinCalibrationS = 10.0;
+// Oscillator and usable portrait further apart than 0.1 cycle (twice the portrait's own distortion
+// on the hip) unlock the oscillator, for at most 4 s.
+inline constexpr double kDisagreementCycles = 0.1;
+inline constexpr double kMaxDisagreementS = 4.0;
 // Blend weight slew: 0.5 s from portrait to oscillator or back.
 inline constexpr double kBlendTimeS = 0.5;
 // Standstill: amplitude below 4 deg (walking hip amplitude is about 20 deg), or no crossing for
@@ -134,6 +140,8 @@ struct HumanPhaseEstimatorConfig {
   S frequency_average_time_constant_s = S(human_phase_defaults::kFrequencyAverageTimeConstantS);
   S blend_time_s = S(human_phase_defaults::kBlendTimeS);
   S portrait_min_calibration_s = S(human_phase_defaults::kPortraitMinCalibrationS);
+  S disagreement_cycles = S(human_phase_defaults::kDisagreementCycles);
+  S max_disagreement_s = S(human_phase_defaults::kMaxDisagreementS);
   S min_amplitude_rad = S(human_phase_defaults::kMinAmplitudeRad);
   S standstill_timeout_s = S(human_phase_defaults::kStandstillTimeoutS);
   S max_gap_s = S(human_phase_defaults::kMaxGapS);
@@ -173,6 +181,11 @@ struct HumanPhaseEstimatorConfig {
     }
     if (min_cycles < 2 || min_cycles > 1000) {
       return {Result::ErrorInvalidConfig, "human phase: min_cycles must be in [2, 1000]"};
+    }
+    if (!pos(disagreement_cycles) || !(disagreement_cycles < S(0.5)) ||
+        !(max_disagreement_s >= S(0)) || !is_finite(max_disagreement_s)) {
+      return {Result::ErrorInvalidConfig,
+              "human phase: disagreement_cycles in (0, 0.5), max_disagreement_s >= 0"};
     }
     if (!(portrait_min_calibration_s >= S(0)) || !is_finite(portrait_min_calibration_s)) {
       return {Result::ErrorInvalidConfig, "human phase: portrait_min_calibration_s must be >= 0"};
@@ -473,7 +486,17 @@ class HumanPhaseEstimator {
     const bool frequency_stable =
         std::fabs(s.omega - s.omega_average) <= c.frequency_stability_tolerance * s.omega_average;
     const bool converged = s.bootstrapped && s.crossings >= c.min_cycles && !standstill;
-    const bool locked = converged && frequency_stable;
+    // A calibrated portrait that disagrees with the oscillator by more than disagreement_cycles
+    // means the oscillator is lagging a cadence change it has not yet seen in omega (the portrait
+    // reacts within a sample): unlock at once. For at most max_disagreement_s, so a portrait whose
+    // own calibration went wrong cannot hold the oscillator off for ever.
+    const bool portrait_usable =
+        s.portrait_calibrated && s.locked_time >= c.portrait_min_calibration_s;
+    const bool disagree = portrait_usable && std::fabs(circular_difference_cycles(
+                                                 osc_cal, portrait_cal)) > c.disagreement_cycles;
+    s.disagree_time = disagree ? s.disagree_time + dt : S(0);
+    const bool locked =
+        converged && frequency_stable && !(disagree && s.disagree_time <= c.max_disagreement_s);
 
     // Portrait offset: follows the oscillator while it is locked.
     if (locked) {
@@ -492,8 +515,7 @@ class HumanPhaseEstimator {
     // 5. Blend and validity.
     const S slew = dt / c.blend_time_s;
     if (locked) s.locked_time += dt;
-    const bool fallback = c.portrait_fallback && converged && s.portrait_calibrated &&
-                          s.locked_time >= c.portrait_min_calibration_s && !locked;
+    const bool fallback = c.portrait_fallback && converged && portrait_usable && !locked;
     if (locked) {
       s.weight = std::fmin(S(1), s.weight + slew);
     } else if (fallback) {
@@ -567,6 +589,7 @@ class HumanPhaseEstimator {
     S p_re = S(1), p_im = S(0);
     S weight = S(0);
     S locked_time = S(0);
+    S disagree_time = S(0);
     S last_output = S(0);
     // Learned shape: [0] offset, [1] fundamental amplitude ([2] unused: the fundamental has no
     // sine term), [2h - 1] and [2h] the cos and sin of harmonic h = 2..kHarmonics.
@@ -583,7 +606,8 @@ class HumanPhaseEstimator {
              phi == o.phi && omega == o.omega && omega_average == o.omega_average &&
              c1_re == o.c1_re && c1_im == o.c1_im && c2_re == o.c2_re && c2_im == o.c2_im &&
              portrait_calibrated == o.portrait_calibrated && p_re == o.p_re && p_im == o.p_im &&
-             weight == o.weight && locked_time == o.locked_time && harmonic == o.harmonic &&
+             weight == o.weight && locked_time == o.locked_time &&
+             disagree_time == o.disagree_time && harmonic == o.harmonic &&
              last_output == o.last_output && restarts == o.restarts && reseeds == o.reseeds;
     }
   };
