@@ -375,3 +375,19 @@ TEMPLATE_TEST_CASE("human phase estimator step does not allocate", "[human_phase
   est.reset();
   CHECK(guard.allocations() == 0);
 }
+
+TEMPLATE_TEST_CASE("human phase estimator keeps its accuracy over a two-hour walk",
+                   "[human_phase_estimator]", float, double) {
+  using S = TestType;
+  // No absolute clock is kept (only the time since the last crossing), so a float estimator must
+  // be as good after two hours as after one minute.
+  SyntheticHip<S> hip(0.5);
+  auto est = make_estimator(hip.view());
+  walk(est, hip, 1.0, 2.0 * 3600.0, 1.0, 1e9);
+  CircularErrorStats<double> stats;
+  HumanPhaseEstimatorOutput<S> out;
+  const double last_bad = walk(est, hip, 1.0, 60.0, 0.05, 0.0, &stats, &out);
+  CHECK(last_bad < 0.0);  // valid and within 5 % throughout
+  CHECK(100.0 * stats.rmse_cycles() < 1.0);
+  CHECK(double(out.cadence_scale) == Approx(1.0).epsilon(0.03));
+}

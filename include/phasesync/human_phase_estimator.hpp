@@ -358,8 +358,9 @@ class HumanPhaseEstimator {
     }
     const S psi = std::atan2(y, x);  // rad; increases with time
 
-    // Upward zero crossings of x with hysteresis; crossing time interpolated within the step.
-    s.time += dt;
+    // Upward zero crossings of x with hysteresis; crossing time interpolated within the step. Only
+    // the time since the last crossing is kept (bounded by the standstill restart), never an
+    // absolute clock, so a float estimator keeps its resolution however long it runs.
     s.time_since_crossing += dt;
     // Below the standstill amplitude x is mostly sensor noise: no crossing is counted.
     const bool moving = amplitude >= c.min_amplitude_rad;
@@ -367,10 +368,9 @@ class HumanPhaseEstimator {
     bool crossed = false;
     if (s.armed && moving && s.last_x < S(0) && x >= S(0)) {
       const S frac = (x - s.last_x) > S(0) ? -s.last_x / (x - s.last_x) : S(1);
-      const S t_cross = s.time - dt + frac * dt;
-      if (s.crossings > 0) s.period = t_cross - s.last_crossing_time;
-      s.last_crossing_time = t_cross;
-      s.time_since_crossing = s.time - t_cross;
+      const S after = (S(1) - frac) * dt;  // from the crossing to this sample
+      if (s.crossings > 0) s.period = s.time_since_crossing - after;
+      s.time_since_crossing = after;
       ++s.crossings;
       s.armed = false;
       crossed = true;
@@ -421,7 +421,7 @@ class HumanPhaseEstimator {
           // x crosses zero upward where its fundamental cos(phi) does: phi = -pi/2 there, plus
           // the time since the interpolated crossing. (The portrait angle would do as well once
           // the normalizer has settled, but it is distorted while the running mean converges.)
-          s.phi = -S(0.5) * kPi<S> + omega_t * (s.time - t_cross_last(s));
+          s.phi = -S(0.5) * kPi<S> + omega_t * s.time_since_crossing;
           s.harmonic = {};
           s.harmonic[1] = S(1);  // x is normalized: a sinusoid has amplitude 1
           s.c1_re = s.c2_re = S(0.5);
@@ -475,7 +475,6 @@ class HumanPhaseEstimator {
       s.integral = keep.integral;
       s.integral_mean = keep.integral_mean;
       s.last_x = x;
-      s.time = keep.time;
       s.omega = two_pi * c.nominal_frequency_hz;
       s.omega_average = s.omega;
       s.restarts = keep.restarts + 1;
@@ -574,9 +573,7 @@ class HumanPhaseEstimator {
     S integral = S(0);
     S integral_mean = S(0);
     S last_x = S(0);
-    S time = S(0);
     S time_since_crossing = S(0);
-    S last_crossing_time = S(0);
     S period = S(0);
     int crossings = 0;
     bool armed = false;
@@ -600,8 +597,7 @@ class HumanPhaseEstimator {
     bool equals(const State& o) const noexcept {
       return started == o.started && mean == o.mean && variance == o.variance &&
              integral == o.integral && integral_mean == o.integral_mean && last_x == o.last_x &&
-             time == o.time && time_since_crossing == o.time_since_crossing &&
-             last_crossing_time == o.last_crossing_time && period == o.period &&
+             time_since_crossing == o.time_since_crossing && period == o.period &&
              crossings == o.crossings && armed == o.armed && bootstrapped == o.bootstrapped &&
              phi == o.phi && omega == o.omega && omega_average == o.omega_average &&
              c1_re == o.c1_re && c1_im == o.c1_im && c2_re == o.c2_re && c2_im == o.c2_im &&
@@ -611,8 +607,6 @@ class HumanPhaseEstimator {
              last_output == o.last_output && restarts == o.restarts && reseeds == o.reseeds;
     }
   };
-
-  static S t_cross_last(const State& s) noexcept { return s.last_crossing_time; }
 
   Config config_{};
   State state_{};
