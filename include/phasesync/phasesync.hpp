@@ -3,10 +3,13 @@
 // through one control step; docs/architecture.md walks through it.
 #pragma once
 
+// The order below is the data flow, not the alphabet.
+// clang-format off
+
 // Foundations: result codes, the paper's figures, circular phase math.
-#include "phasesync/circular_phase.hpp"
-#include "phasesync/paper_defaults.hpp"
 #include "phasesync/result.hpp"
+#include "phasesync/paper_defaults.hpp"
+#include "phasesync/circular_phase.hpp"
 
 // The robot and its reference library (Sections III and V).
 #include "phasesync/exoskeleton_model.hpp"
@@ -14,23 +17,25 @@
 
 // Set-up, not real-time: the source gait, the exact-FK motion family that builds the bank from it,
 // and the bank's CSV format (Section V). They allocate only while loading and never throw.
-#include "phasesync/motion_bank_io.hpp"
-#include "phasesync/motion_family.hpp"
 #include "phasesync/nominal_gait.hpp"
+#include "phasesync/motion_family.hpp"
+#include "phasesync/motion_bank_io.hpp"
+
+// The human side: the online human-phase estimator that can supply phi_h from a hip angle.
+#include "phasesync/human_phase_estimator.hpp"
 
 // One control step (Section VI): cursor, robot-phase estimate, rate rule, frame query, and the
 // per-step object that ties them together.
-#include "phasesync/frame_query.hpp"
 #include "phasesync/phase_cursor.hpp"
-#include "phasesync/phase_synchronizer.hpp"
-#include "phasesync/reference_rate.hpp"
 #include "phasesync/robot_phase_estimator.hpp"
+#include "phasesync/reference_rate.hpp"
+#include "phasesync/frame_query.hpp"
+#include "phasesync/phase_synchronizer.hpp"
 
-// The human side (issue 5): the online human-phase estimator that feeds phi_h to the synchronizer.
-#include "phasesync/human_phase_estimator.hpp"
-
-// Deployable policy (Section VI-E): the 70-D actor observation, the safetensors reader and the
-// recurrent actor (GRU -> MLP) that turns the observation into the six actions.
+// Deployable policy (Section VI-E): the 70-D actor observation, the recurrent actor (GRU -> MLP)
+// that turns it into the six actions, and the safetensors reader its weights come from.
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
+
+// clang-format on
