@@ -214,15 +214,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   // --- Set-up (allocates; not real-time) ---------------------------------------------------------
-  SourceGait<S> source;
-  std::string error;
-  if (!load_nominal_gait_csv(o.gait_csv, source, &error)) {
-    std::fprintf(stderr, "error: %s\n", error.c_str());
-    return 1;
-  }
   auto bank = std::make_unique<PaperMotionBank<S>>();  // ~1 MB: not on the stack
-  if (const Validation v = build_paper_motion_bank(ExoskeletonModel<S>{}, source, *bank); !v) {
-    std::fprintf(stderr, "error: motion bank: %s\n", v.message);
+  std::string error;
+  if (!load_paper_motion_bank(o.gait_csv, *bank, &error)) {
+    std::fprintf(stderr, "error: %s\n", error.c_str());
     return 1;
   }
   const MotionBankView<S> view = bank->view();

@@ -15,15 +15,11 @@ std::string default_data_dir() {
 
 std::unique_ptr<phasesync::PaperMotionBank<double>> build_paper_bank(
     const std::string& gait_csv_path) {
-  phasesync::SourceGait<double> source;
+  auto bank = std::make_unique<phasesync::PaperMotionBank<double>>();
   std::string error;
-  if (!phasesync::load_nominal_gait_csv(gait_csv_path, source, &error)) {
+  if (!phasesync::load_paper_motion_bank(gait_csv_path, *bank, &error)) {
     throw std::runtime_error(error);
   }
-  auto bank = std::make_unique<phasesync::PaperMotionBank<double>>();
-  const phasesync::Validation v =
-      phasesync::build_paper_motion_bank(phasesync::ExoskeletonModel<double>{}, source, *bank);
-  if (!v) throw std::runtime_error(gait_csv_path + ": motion family: " + v.message);
   return bank;
 }
 

@@ -14,13 +14,9 @@ template <typename S>
 const phasesync::PaperMotionBank<S>& paper_bank() {
   static const std::unique_ptr<phasesync::PaperMotionBank<S>> bank = [] {
     auto b = std::make_unique<phasesync::PaperMotionBank<S>>();
-    phasesync::SourceGait<S> source;
     std::string error;
     const std::string path = std::string(PHASESYNC_DATA_DIR) + "/nominal_gait_fukuchi2018.csv";
-    if (!phasesync::load_nominal_gait_csv(path, source, &error)) FAIL(error);
-    const phasesync::Validation v =
-        phasesync::build_paper_motion_bank(phasesync::ExoskeletonModel<S>{}, source, *b);
-    if (!v) FAIL(v.message);
+    if (!phasesync::load_paper_motion_bank(path, *b, &error)) FAIL(error);
     return b;
   }();
   return *bank;
