@@ -1,10 +1,25 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages phasesync builds with, if any is missing. Used by run.sh and
 # test.sh; safe to run again (it does nothing when everything is present, so local runs stay fast).
+#   ./scripts/install-deps.sh            library, simulator, tests, examples, benchmarks
+#   ./scripts/install-deps.sh --trainer  also the optional libtorch trainers (docs/training.md):
+#                                        libtorch-dev (about 490 MB installed) and OpenBLAS, the
+#                                        OpenMP build (the pthread one oversubscribes the cores;
+#                                        without either, torch falls back to the reference BLAS,
+#                                        10-20x slower)
 set -euo pipefail
 
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
   libbullet-dev)
+for arg in "$@"; do
+  case "$arg" in
+    --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
+    *)
+      echo "install-deps: unknown option $arg (expected --trainer)" >&2
+      exit 2
+      ;;
+  esac
+done
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
   echo "install-deps: no dpkg here (not Debian?); assuming these are installed: ${packages[*]}" >&2

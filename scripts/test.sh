@@ -3,14 +3,17 @@
 #  1. build-test:    Debug (-O1), -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
 #                    everything a top-level build enables (the Catch2 suite, the examples, which
 #                    register themselves as tests, the benchmark smoke test) plus the consumer builds.
-#  2. build-release: Release, -Werror, no sanitizers, with tests, examples and benchmarks forced ON;
-#                    the same tests again at optimized speed, except the consumer builds.
+#  2. build-release: Release, -Werror, no sanitizers, with tests, examples, benchmarks and the
+#                    optional libtorch trainers forced ON; the same tests again at optimized speed,
+#                    except the consumer builds, plus the trainers' smoke trainings (label
+#                    trainer: a few iterations on small networks, losses finite, checkpoints and
+#                    exported weights reload).
 # Environment: PHASESYNC_PROPERTY_CASES (random cases per property test, default 100000),
 #              PHASESYNC_JOBS (parallel build and test jobs, default 2).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-./scripts/install-deps.sh
+./scripts/install-deps.sh --trainer
 
 export PHASESYNC_PROPERTY_CASES="${PHASESYNC_PROPERTY_CASES:-100000}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
@@ -24,10 +27,10 @@ cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O
 cmake --build build-test -j "$jobs"
 ctest --test-dir build-test --output-on-failure -j "$jobs"
 
-echo "== build-release: Release, -Werror, examples and benchmarks =="
+echo "== build-release: Release, -Werror, examples, benchmarks and trainers =="
 cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
   -DPHASESYNC_SANITIZE= -DPHASESYNC_BUILD_TESTS=ON -DPHASESYNC_BUILD_EXAMPLES=ON \
-  -DPHASESYNC_BUILD_BENCHMARKS=ON
+  -DPHASESYNC_BUILD_BENCHMARKS=ON -DPHASESYNC_BUILD_TRAINER=ON
 cmake --build build-release -j "$jobs"
 # The consumer builds do not depend on the build type and already ran in build-test.
 ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude consumer
