@@ -71,6 +71,8 @@ struct Options {
   int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
   std::string rule = "FC";
   bool no_randomization = false;
+  double phase_shift_prob = 0;  // WalkEnvConfig::perturbation (docs/training.md)
+  double cadence_step_prob = 0;
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
 };
 
@@ -711,6 +713,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"FC", "HCA"}));
   app.add_option("--max-minutes", o.max_minutes, "Stop with a checkpoint after this wall time");
   app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
+  app.add_option("--phase-shift-prob", o.phase_shift_prob,
+                 "Per-episode probability of a common reference phase jump (0.05-0.25 cycle)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--cadence-step-prob", o.cadence_step_prob,
+                 "Per-episode probability of a cadence step (up to +-15 %)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
   app.add_flag("--resume", o.resume,
                "Require a checkpoint in --out and continue it (without the flag an existing "
@@ -745,6 +753,8 @@ int main(int argc, char** argv) {
   ec.rule =
       o.rule == "HCA" ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClock;
   if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
+  ec.perturbation.phase_shift_probability = o.phase_shift_prob;
+  ec.perturbation.cadence_step_probability = o.cadence_step_prob;
 
   const fs::path out(o.out);
   const fs::path ckpt = out / "checkpoint";

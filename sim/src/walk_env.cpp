@@ -266,6 +266,9 @@ struct Env {
   int variant = 0;
   int steps = 0;
   double episode_return = 0;
+  // Scheduled perturbations of this episode (PerturbationConfig); step -1 = none.
+  int shift_step = -1, cadence_step = -1;
+  double shift_cycles = 0, cadence_after = 1;
   // Per-step outputs, copied into the batch matrices by the caller's thread.
   ActorObservation actor{};
   CriticObservation critic{};
@@ -382,11 +385,46 @@ struct WalkEnv::Impl {
                                phasesync::to_string(r));
     }
     e.human_phase = phase;
+    schedule_perturbations(e, lo, hi);
     e.previous_action.setZero();
     e.steps = 0;
     e.episode_return = 0;
     sync_step(e);
     build_obs(e);
+  }
+
+  // Draws this episode's perturbations. Nothing is drawn when a probability is 0, so a disabled
+  // perturbation leaves the episode random streams (and earlier runs) exactly as they were.
+  void schedule_perturbations(Env& e, double cadence_lo, double cadence_hi) {
+    const PerturbationConfig& p = cfg.perturbation;
+    const auto event_step = [&]() {
+      return int(std::lround(e.rng.uniform(p.event_min_time_s, p.event_max_time_s) / kControlDt));
+    };
+    e.shift_step = -1;
+    e.cadence_step = -1;
+    if (p.phase_shift_probability > 0 && e.rng.uniform01() < p.phase_shift_probability) {
+      e.shift_step = event_step();
+      const double magnitude = e.rng.uniform(p.phase_shift_min_cycles, p.phase_shift_max_cycles);
+      e.shift_cycles = e.rng.uniform01() < 0.5 ? -magnitude : magnitude;
+    }
+    if (p.cadence_step_probability > 0 && e.rng.uniform01() < p.cadence_step_probability) {
+      e.cadence_step = event_step();
+      const double change =
+          e.rng.uniform(-p.cadence_step_max_fraction, p.cadence_step_max_fraction);
+      e.cadence_after = std::clamp(e.cadence * (1.0 + change), cadence_lo, cadence_hi);
+    }
+  }
+
+  // Applies a scheduled perturbation at the start of control step `e.steps`: a common jump of the
+  // human clock and the delivered cursor (what the consistency test does at its onset), or a
+  // cadence step.
+  void apply_perturbations(Env& e) {
+    if (e.steps == e.shift_step) {
+      const int n = bank.frames_per_cycle();
+      e.sync.reset(phasesync::wrap_unit_cycles(e.sync.cursor().phase_cycles(n) + e.shift_cycles));
+      e.human_phase += e.shift_cycles;
+    }
+    if (e.steps == e.cadence_step) e.cadence = e.cadence_after;
   }
 
   void step_env(Env& e, const JointVector& action_in) {
@@ -397,6 +435,7 @@ struct WalkEnv::Impl {
     e.sim.step(action_to_joint_targets(e.sim.model(), action, cfg.action_scale_rad));
     e.human_phase += e.cadence * bank.nominal_cycle_frequency_hz() * kControlDt;
     ++e.steps;
+    apply_perturbations(e);
     sync_step(e);
     e.terms = evaluate_rewards(cfg.rewards, e.sim, e.out.current, action, e.previous_action);
     e.previous_action = action;
@@ -405,7 +444,7 @@ struct WalkEnv::Impl {
     e.end_kind = 0;
     if (cfg.termination.on_fall && e.sim.fallen()) {
       e.end_kind = 1;
-    } else if (tracking_failed(e)) {
+    } else if (!in_tracking_grace(e) && tracking_failed(e)) {
       e.end_kind = 2;
     } else if (e.steps >= episode_steps_max) {
       e.end_kind = 3;
@@ -419,6 +458,11 @@ struct WalkEnv::Impl {
     } else {
       build_obs(e);
     }
+  }
+
+  bool in_tracking_grace(const Env& e) const {
+    return e.shift_step >= 0 && e.steps >= e.shift_step &&
+           double(e.steps - e.shift_step) * kControlDt < cfg.perturbation.tracking_grace_s;
   }
 
   bool tracking_failed(const Env& e) const {

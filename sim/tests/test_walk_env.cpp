@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "phasesync/actor_observation.hpp"
 #include "phasesync/frame_query.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/walk_env.hpp"
@@ -246,6 +247,46 @@ TEST_CASE("WalkEnv step cost", "[.][walk_env_timing]") {
       auto st = env.take_episode_stats();
       printf("threads %d harness %d: %.1f us per env step, episodes %ld\n", threads, harness,
              s / (64 * 60) * 1e6, st.episodes);
+    }
+  }
+}
+
+TEST_CASE("Reference perturbations: a common phase jump and a cadence step at the scheduled step",
+          "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnvConfig c = small_config(1, 1);
+  c.sim.harness.enabled = true;
+  c.sim.randomization = DomainRandomization{};
+  WalkEnvConfig p = c;
+  p.perturbation.phase_shift_probability = 1.0;
+  p.perturbation.phase_shift_min_cycles = 0.2;
+  p.perturbation.phase_shift_max_cycles = 0.2;
+  p.perturbation.cadence_step_probability = 1.0;
+  p.perturbation.event_min_time_s = 0.5;  // both events at control step 30
+  p.perturbation.event_max_time_s = 0.5;
+  WalkEnv plain(c, &view), perturbed(p, &view);
+  plain.reset_all();
+  perturbed.reset_all();
+  const double cadence0 = perturbed.episode_cadence(0);
+  REQUIRE(plain.episode_cadence(0) == cadence0);  // the episode draws come first, unchanged
+  const auto phase_of = [](const Eigen::MatrixXd& obs) {
+    return std::atan2(obs(0, phasesync::actor_obs::kPhaseSin),
+                      obs(0, phasesync::actor_obs::kPhaseCos)) /
+           (2.0 * std::acos(-1.0));
+  };
+  for (int k = 1; k <= 40; ++k) {
+    plain.step(feed_through(plain.actor_obs()));
+    perturbed.step(feed_through(perturbed.actor_obs()));
+    const double d = phasesync::wrap_signed_cycles(phase_of(perturbed.actor_obs()) -
+                                                   phase_of(plain.actor_obs()));
+    REQUIRE(perturbed.dones()[0] == 0);  // the jump is inside the tracking-termination grace
+    if (k < 30) {
+      REQUIRE(perturbed.actor_obs() == plain.actor_obs());
+    } else if (k == 30) {
+      // Jumped by exactly +-0.2 cycle on top of any difference the cadence step adds in one step.
+      CHECK(std::fabs(std::fabs(d) - 0.2) < 0.01);
+      CHECK(perturbed.actor_obs()(0, phasesync::actor_obs::kCadenceScale) !=
+            plain.actor_obs()(0, phasesync::actor_obs::kCadenceScale));
     }
   }
 }

@@ -131,6 +131,30 @@ struct TerminationConfig {
   double max_torso_height_error_m = 0.20;
 };
 
+// Mid-episode reference perturbations. Not in the paper's training description; added because the
+// timing evaluations the same frozen policy must survive (docs/protocols.md) shift the delivered
+// reference by up to 0.25 cycle at once (consistency's common shift, FC reset's jump) and step
+// the cadence, while an unperturbed episode only ever shows a smooth reference
+// (docs/training.md, "Reference perturbations"). Off by default, so the environment is the
+// paper's; phasesync-train switches them on with --phase-shift-prob / --cadence-step-prob.
+struct PerturbationConfig {
+  // With this probability per episode, the human clock and the delivered cursor jump together
+  // by +-U(min, max) cycles once, at a time uniform in [event_min_time_s, event_max_time_s].
+  double phase_shift_probability = 0.0;
+  double phase_shift_min_cycles = 0.05;
+  double phase_shift_max_cycles = 0.25;
+  // With this probability per episode, the cadence steps once to s (1 +- U(0, max_fraction)),
+  // clipped to the curriculum's cadence range, at an independent time in the same window.
+  double cadence_step_probability = 0.0;
+  double cadence_step_max_fraction = 0.15;
+  double event_min_time_s = 1.0;
+  double event_max_time_s = 6.0;
+  // The tracking-error early termination is suspended this long after a phase jump: the jump
+  // itself moves the reference bodies by more than its thresholds, and the point is to learn to
+  // catch up, not to end the episode. Falls still end it.
+  double tracking_grace_s = 1.5;
+};
+
 // Free mode with every randomization of Section VII-B on.
 inline SimConfig training_sim_config() {
   SimConfig c;
@@ -151,6 +175,7 @@ struct WalkEnvConfig {
   RewardConfig rewards{};
   CurriculumConfig curriculum{};
   TerminationConfig termination{};
+  PerturbationConfig perturbation{};
   double action_scale_rad = phasesync::paper::kActionScaleRad;
 };
 
