@@ -48,6 +48,10 @@ add_executable(phasesync-sim src/main.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
   phasesync_project_options)
 target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
+# The synthetic IMU corpus for the gait reconstruction (docs/imu-corpus.md).
+add_executable(phasesync-imu-corpus tools/imu_corpus.cpp)
+target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
+  phasesync_project_options)
 if(PHASESYNC_BUILD_SIM_TESTS)
   set(PHASESYNC_SIM_SMOKE "${CMAKE_CURRENT_BINARY_DIR}/cli-smoke")
   set(PHASESYNC_SIM_SMOKE_ARGS --harness --quiet --duration 2)
