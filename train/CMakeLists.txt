@@ -30,3 +30,18 @@ add_test(NAME trainer_smoke
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke" --fresh)
 set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
+
+# The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
+# docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's
+# SVG writer for the prediction plot.
+add_executable(phasesync-train-recon recon_trainer.cpp)
+target_link_libraries(phasesync-train-recon PRIVATE phasesync_sim torch CLI11::CLI11
+  Threads::Threads phasesync_project_options)
+target_compile_features(phasesync-train-recon PRIVATE cxx_std_17)
+
+# Smoke training for CI: three tiny generated recordings, 2 epochs; the program checks that the loss
+# is finite, that the exported file reloads with JointAngleReconstructor and reproduces the libtorch
+# model on the test windows, and that the metrics are finite (it exits non-zero otherwise).
+add_test(NAME recon_trainer_smoke
+  COMMAND phasesync-train-recon --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/recon_smoke")
+set_tests_properties(recon_trainer_smoke PROPERTIES LABELS trainer TIMEOUT 300)
