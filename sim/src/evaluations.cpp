@@ -153,6 +153,12 @@ std::uint64_t trial_seed(std::uint64_t seed, long index) noexcept {
   return z ^ (z >> 31);
 }
 
+void load_sensing_models(EvaluationOptions& o, const phasesync::MotionBankView<double>& bank) {
+  if (!o.sensed_human) return;
+  const std::string path = o.reconstructor.empty() ? default_reconstructor_path() : o.reconstructor;
+  o.human_sensing_models = load_human_sensing_models(bank, path);
+}
+
 std::vector<TrialSpec> make_trials(const EvaluationOptions& o) {
   const std::vector<RuleSpec> rules =
       o.rules.empty() ? default_rules(o.kind) : parse_rules(o.rules);
@@ -166,6 +172,13 @@ std::vector<TrialSpec> make_trials(const EvaluationOptions& o) {
     t.config.synchronizer = rule_config(rule, o.gains);
     t.config.sim.harness.enabled = o.harness;
     t.config.record = true;
+    if (o.sensed_human) {
+      if (!o.human_sensing_models.human || !o.human_sensing_models.reconstructor) {
+        throw std::invalid_argument("sensed human: models not loaded (load_sensing_models)");
+      }
+      t.config.human_sensing.enabled = true;
+      t.config.human_sensing.models = o.human_sensing_models;
+    }
     return t;
   };
   auto push = [&](TrialSpec t) {
@@ -475,6 +488,12 @@ std::vector<std::pair<std::string, std::string>> describe_options(const Evaluati
   kv.emplace_back("krrc", num(o.gains.krrc.value_or(defaults.rrc_gain)));
   kv.emplace_back("bound", num(o.gains.bound.value_or(defaults.bound)));
   kv.emplace_back("harness", o.harness ? "true" : "false");
+  kv.emplace_back("human_phase", o.sensed_human ? "estimated from IMUs (" +
+                                                      (o.reconstructor.empty()
+                                                           ? std::string("shipped reconstructor")
+                                                           : o.reconstructor) +
+                                                      ")"
+                                                : "true clock");
   kv.emplace_back("seed", std::to_string(o.seed));
   kv.emplace_back("trials_limit", std::to_string(o.trials_limit));
   kv.emplace_back("duration_s", o.duration_s ? num(*o.duration_s) : "protocol");

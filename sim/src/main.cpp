@@ -92,6 +92,12 @@ void add_common(CLI::App* app, Cli& c) {
   app->add_option("--krrc", c.krrc, "RRC gain (default 1.5)");
   app->add_option("--bound", c.bound, "rate bound b (default 0.10)");
   app->add_flag("--harness", c.o.harness, "test rig: body-weight support and pitch springs");
+  app->add_flag("--sensed-human", c.o.sensed_human,
+                "end to end: phi_h estimated from two simulated IMUs (reconstruction + estimator) "
+                "instead of the true clock");
+  app->add_option("--reconstructor", c.o.reconstructor,
+                  "reconstructor weights for --sensed-human (default: the shipped "
+                  "data/models/joint_angle_reconstructor.safetensors)");
   app->add_option("--seed", c.o.seed, "run seed; trial seeds derive from (seed, trial index)")
       ->capture_default_str();
   app->add_option("--threads", c.o.threads, "worker threads")
@@ -131,12 +137,14 @@ std::vector<TrialRecord> run_evaluation(const EvaluationOptions& o, const Policy
   const auto t0 = std::chrono::steady_clock::now();
   // Fail before the sweep, not after it, when the output folder cannot be made.
   std::filesystem::create_directories(o.out_dir);
-  std::vector<TrialSpec> all = make_trials(o);
+  EvaluationOptions with_models = o;
+  load_sensing_models(with_models, bank().view());
+  std::vector<TrialSpec> all = make_trials(with_models);
   const long total =
       o.trials_limit >= 0 ? std::min<long>(long(all.size()), o.trials_limit) : long(all.size());
   const std::vector<TrialSpec> trials = select_trials(std::move(all), o);
-  std::vector<TrialRecord> records =
-      run_trials(trials, bank().view(), factory, o, progress_bar(evaluation_name(o.kind), o.quiet));
+  std::vector<TrialRecord> records = run_trials(trials, bank().view(), factory, with_models,
+                                                progress_bar(evaluation_name(o.kind), o.quiet));
   info.kind = o.kind;
   info.config = describe_options(o);
   info.version = kVersion;

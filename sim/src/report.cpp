@@ -133,6 +133,9 @@ const std::vector<Column>& columns() {
       PS_COL_L("onset_jumps", metrics.onset_jumps),
       PS_COL_L("backward_jumps", metrics.backward_jumps),
       PS_COL_D("max_abs_delta", metrics.max_abs_delta),
+      PS_COL_D("human_estimate_mae_deg", metrics.human_estimate_mae_deg),
+      PS_COL_D("human_estimate_valid_fraction", metrics.human_estimate_valid_fraction),
+      PS_COL_D("reconstructed_hip_rmse_deg", metrics.reconstructed_hip_rmse_deg),
       PS_COL_WINDOW("derating_before", before),
       PS_COL_WINDOW("derating_during", during),
       PS_COL_WINDOW("derating_after", after),
@@ -269,6 +272,11 @@ void json_rule(Json& j, const RuleSummary& s, bool full) {
   j.num("final_lag_cycles", s.final_lag_cycles);
   j.integer("onset_jumps", s.onset_jumps);
   j.integer("backward_jumps", s.backward_jumps);
+  if (std::isfinite(s.human_estimate_mae_deg)) {
+    j.num("human_estimate_mae_deg", s.human_estimate_mae_deg);
+    j.num("human_estimate_valid_fraction", s.human_estimate_valid_fraction);
+    j.num("reconstructed_hip_rmse_deg", s.reconstructed_hip_rmse_deg);
+  }
   if (full) {
     j.num("final_lag_abs_cycles", s.final_lag_abs_cycles);
     j.integer("trials_with_onset_jumps", s.trials_with_onset_jumps);
@@ -695,6 +703,8 @@ std::string harness_note(const RunInfo& info) {
   std::string s = "Policy `" + config_value(info, "policy") + "`, " +
                   (harness ? "harness (test rig)" : "free mode") + ", seed " +
                   config_value(info, "seed") + ".";
+  const std::string human = config_value(info, "human_phase");
+  if (!human.empty()) s += " Human phase given to the rules: " + human + ".";
   if (feed) {
     s += harness ? " Feed-through in the harness is a rig check of the protocol, not walking: the "
                    "harness carries the body and the robot plays the delivered reference."
@@ -767,6 +777,16 @@ std::string timing_table(const RunInfo& info, const std::vector<TrialRecord>& re
               return std::to_string(s.completed) + " / " + std::to_string(s.falls);
             }),
             reacq ? "80 / 0 each" : "40 / 0 each");
+  if (!sums.empty() && std::isfinite(sums.front().human_estimate_mae_deg)) {
+    table_row(md, "Estimated phi_h MAE to true (°)",
+              cells([](const RuleSummary& s) { return fixed(s.human_estimate_mae_deg, 2); }), "–");
+    table_row(md, "Estimate valid (share of steps)",
+              cells([](const RuleSummary& s) { return fixed(s.human_estimate_valid_fraction, 3); }),
+              "–");
+    table_row(md, "Reconstructed hip RMSE (°)",
+              cells([](const RuleSummary& s) { return fixed(s.reconstructed_hip_rmse_deg, 2); }),
+              "5.03 (Table I)");
+  }
   md << "\nTrials per rule: " << (sums.empty() ? 0 : sums.front().trials)
      << (reacq ? " matched conditions (paper: 80)" : " (paper: 40)") << ".";
   md << " Jumps count trials with at least one cursor jump after the onset.\n";
@@ -977,8 +997,14 @@ std::string rollout_table(const RunInfo& info, const std::vector<TrialRecord>& r
        << fixed(m.knee_rmse_to_ref_deg, 2) << " / " << fixed(m.ankle_rmse_to_ref_deg, 2)
        << " |\n| 0–2 s hip RMSE to ref (°) | " << fixed(m.ref0to2s_hip_rmse_deg, 2)
        << " |\n| Final lag (cycles) | " << fixed(m.final_lag_cycles, 3)
-       << " |\n| Onset / backward jumps | " << m.onset_jumps << " / " << m.backward_jumps
-       << " |\n| Time series | rollouts/" << r.spec.name << ".csv |\n";
+       << " |\n| Onset / backward jumps | " << m.onset_jumps << " / " << m.backward_jumps << " |\n";
+    if (std::isfinite(m.human_estimate_mae_deg)) {
+      md << "| Estimated phi_h MAE to true (°) | " << fixed(m.human_estimate_mae_deg, 2)
+         << " |\n| Estimate valid (share of steps) | " << fixed(m.human_estimate_valid_fraction, 3)
+         << " |\n| Reconstructed hip RMSE (°) | " << fixed(m.reconstructed_hip_rmse_deg, 2)
+         << " |\n";
+    }
+    md << "| Time series | rollouts/" << r.spec.name << ".csv |\n";
   }
   return md.str();
 }
@@ -1013,6 +1039,9 @@ RuleSummary summarize(const std::string& rule, const std::vector<const TrialReco
   s.knee_correlation = mean(&RolloutMetrics::knee_correlation);
   s.ankle_correlation = mean(&RolloutMetrics::ankle_correlation);
   s.hip_amplitude_ratio = mean(&RolloutMetrics::hip_amplitude_ratio);
+  s.human_estimate_mae_deg = mean(&RolloutMetrics::human_estimate_mae_deg);
+  s.human_estimate_valid_fraction = mean(&RolloutMetrics::human_estimate_valid_fraction);
+  s.reconstructed_hip_rmse_deg = mean(&RolloutMetrics::reconstructed_hip_rmse_deg);
   s.final_lag_cycles = mean(&RolloutMetrics::final_lag_cycles);
   s.final_lag_abs_cycles =
       mean_of(trials, [](const TrialRecord& r) { return std::fabs(r.metrics.final_lag_cycles); });

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 
 #include "phasesync/actor_observation.hpp"
@@ -121,7 +122,20 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
   phasesync::SynchronizerInput<double> in;
   phasesync::SynchronizerOutput<double> out;
   ActorObservation obs;
-  phasesync::CircularErrorStats<double> phase_all, phase_steady;
+  phasesync::CircularErrorStats<double> phase_all, phase_steady, estimate_error;
+  long estimate_valid_steps = 0;
+  PairStats reconstructed_hip;
+  std::unique_ptr<SensedHuman> sensed;
+  double sensed_cadence = cfg.cadence.after;
+  if (cfg.human_sensing.enabled) {
+    // The kinematic human's phase equals the rollout's human clock from the onset on (shift and
+    // offset included), so it never jumps (human_sensing.hpp).
+    sensed = std::make_unique<SensedHuman>(
+        cfg.human_sensing, cfg.variant,
+        cfg.start_phase_cycles + cfg.onset_common_shift_cycles + cfg.onset_human_offset_cycles,
+        cfg.cadence.initial, cfg.cadence.after, cfg.cadence.step_time_s,
+        double(total_steps) * dt + 1.0, cfg.sim.seed ^ 0x5eed5e45ULL);
+  }
   GroupStats to_ref[3], to_human_hip, acq_hip;
   double hip_min[2][2] = {{1e9, 1e9}, {1e9, 1e9}}, hip_max[2][2] = {{-1e9, -1e9}, {-1e9, -1e9}};
   long jumps_at_onset = 0, backward_at_onset = 0;
@@ -143,6 +157,18 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
     in.human_phase_cycles = phasesync::wrap_unit_cycles(human_unwrapped);
     in.human_phase_valid = true;
     in.cadence_scale = cadence;
+    HumanPhaseEstimate estimate;
+    if (sensed) {
+      estimate = sensed->update(t);
+      if (after_onset) {
+        human_unwrapped = estimate.true_phase_unwrapped;  // the truth, for the metrics
+        in.human_phase_cycles = estimate.phase_cycles;
+        in.human_phase_valid = estimate.valid;
+        // While invalid the synchronizer holds its last cadence anyway; keep the input legal.
+        if (estimate.valid && estimate.cadence_scale > 0) sensed_cadence = estimate.cadence_scale;
+        in.cadence_scale = sensed_cadence;
+      }
+    }
     in.variant = cfg.variant;
     in.joint_position_rad = sensors.joint_position_rad;
     in.joint_velocity_radps = sensors.joint_velocity_radps;
@@ -175,7 +201,9 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
     // Sample the true state at time t, the instant the reference frame refers to.
     RolloutSample s;
     s.time_s = t;
-    s.human_phase = in.human_phase_cycles;
+    s.human_phase = phasesync::wrap_unit_cycles(human_unwrapped);
+    s.estimated_human_phase = in.human_phase_cycles;
+    s.human_phase_valid = in.human_phase_valid;
     s.delivered_phase = out.delivered_phase_cycles;
     s.robot_phase_adapter = out.robot_phase_cycles;
     s.delta = out.delta;
@@ -186,7 +214,7 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
     s.q_robot = sim.joint_positions();
     s.q_ref = out.current.joint_position_rad;
     JointVector qd_unused;
-    phasesync::interpolate_joints(bank, cfg.variant, in.human_phase_cycles * n, cadence, s.q_human,
+    phasesync::interpolate_joints(bank, cfg.variant, s.human_phase * n, cadence, s.q_human,
                                   qd_unused);
     s.action = action;
     const RootState root = sim.root_state();
@@ -229,6 +257,11 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
         hip_max[1][side] = std::max(hip_max[1][side], s.q_ref[j]);
       }
       m.max_abs_delta = std::max(m.max_abs_delta, std::fabs(out.delta));
+      if (sensed) {
+        estimate_error.add(s.estimated_human_phase, s.human_phase);
+        estimate_valid_steps += s.human_phase_valid ? 1 : 0;
+        reconstructed_hip.add(estimate.reconstructed_hip_rad, estimate.true_hip_rad);
+      }
     }
 
     // Actuator derating, then one control step of physics.
@@ -252,6 +285,11 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
   }
 
   m.completed = !m.fell && m.steps == total_steps;
+  if (sensed && m.evaluated_steps > 0) {
+    m.human_estimate_mae_deg = estimate_error.mae_deg();
+    m.human_estimate_valid_fraction = double(estimate_valid_steps) / double(m.evaluated_steps);
+    m.reconstructed_hip_rmse_deg = reconstructed_hip.rmse() * kRadToDeg;
+  }
   m.phase_mae_deg = phase_all.mae_deg();
   m.steady_phase_mae_deg = phase_steady.mae_deg();
   m.hip_rmse_to_ref_deg = to_ref[0].rmse_deg();
@@ -304,7 +342,7 @@ void write_rollout_csv(const std::string& path, const RolloutResult& result) {
       f << ',' << kind << '_' << phasesync::joint_name(j) << (kind[0] == 'a' ? "" : "_deg");
     }
   }
-  f << '\n';
+  f << ",estimated_human_phase,human_phase_valid\n";
   for (const RolloutSample& s : result.samples) {
     f << s.time_s << ',' << s.human_phase << ',' << s.delivered_phase << ','
       << s.robot_phase_observer << ',' << s.robot_phase_adapter << ',' << s.delta << ','
@@ -317,7 +355,7 @@ void write_rollout_csv(const std::string& path, const RolloutResult& result) {
         f << ',' << (*vecs[v])[j] * (v < 3 ? kRadToDeg : 1.0);
       }
     }
-    f << '\n';
+    f << ',' << s.estimated_human_phase << ',' << int(s.human_phase_valid) << '\n';
   }
 }
 

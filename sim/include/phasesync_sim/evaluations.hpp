@@ -87,7 +87,17 @@ struct EvaluationOptions {
   std::string out_dir = "phasesync-sim-out";
   DeratingOptions derating;
   SingleRolloutOptions rollout;
+  // End to end (issue 5): the rule under test gets phi_h from IMU -> reconstruction -> estimator
+  // (human_sensing.hpp) instead of the true clock. `reconstructor` is the weights file; the
+  // models are loaded once by load_sensing_models() before make_trials().
+  bool sensed_human = false;
+  std::string reconstructor;  // empty: default_reconstructor_path()
+  HumanSensingModels human_sensing_models;
 };
+
+// Loads options.human_sensing_models when options.sensed_human (throws std::runtime_error with
+// the loader's message naming the file).
+void load_sensing_models(EvaluationOptions& options, const phasesync::MotionBankView<double>& bank);
 
 // One rollout of an evaluation and the condition it belongs to.
 struct TrialSpec {

@@ -3,6 +3,7 @@
 // summary.json, table.md (laid out like the paper's tables) and the SVG figures.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -46,6 +47,10 @@ struct RuleSummary {
   double hip_correlation = 0, knee_correlation = 0, ankle_correlation = 0;
   double hip_amplitude_ratio = 0;
   double final_lag_cycles = 0, final_lag_abs_cycles = 0;
+  // Human sensing runs only (NaN otherwise).
+  double human_estimate_mae_deg = std::numeric_limits<double>::quiet_NaN();
+  double human_estimate_valid_fraction = std::numeric_limits<double>::quiet_NaN();
+  double reconstructed_hip_rmse_deg = std::numeric_limits<double>::quiet_NaN();
   long onset_jumps = 0, backward_jumps = 0;
   long trials_with_onset_jumps = 0, trials_with_backward_jumps = 0;
 };

@@ -16,12 +16,14 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/phase_synchronizer.hpp"
 #include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/human_sensing.hpp"
 #include "phasesync_sim/policy.hpp"
 
 namespace phasesync_sim {
@@ -60,12 +62,18 @@ struct RolloutConfig {
   // Run the independent hip phase observer (the timing studies' phase metrics need it; the
   // grid's tracking metrics do not).
   bool observe_robot_phase = true;
+  // End to end (issue 5): from the onset on, the rule under test gets the phi_h, cadence and
+  // validity estimated by IMU -> reconstruction -> human-phase estimator from a kinematic human
+  // (human_sensing.hpp) instead of the true clock. The metrics still use the true human phase.
+  HumanSensingConfig human_sensing{};
 };
 
 // One control step of the time series (angles in rad, phases in cycles).
 struct RolloutSample {
   double time_s = 0;
-  double human_phase = 0;
+  double human_phase = 0;            // the true human phase
+  double estimated_human_phase = 0;  // what the rule got (= human_phase unless human sensing)
+  bool human_phase_valid = true;
   double delivered_phase = 0;
   double robot_phase_observer = 0;  // NaN until the observer has one cycle of history
   double robot_phase_adapter = 0;   // the synchronizer's own phi_r hat
@@ -106,6 +114,11 @@ struct RolloutMetrics {
   long onset_jumps = 0;
   long backward_jumps = 0;
   double max_abs_delta = 0;
+  // Human sensing only (NaN otherwise): |wrap(estimate - true)| over the evaluation window, the
+  // share of its steps with a valid estimate, and the reconstructed hip angle's RMSE.
+  double human_estimate_mae_deg = std::numeric_limits<double>::quiet_NaN();
+  double human_estimate_valid_fraction = std::numeric_limits<double>::quiet_NaN();
+  double reconstructed_hip_rmse_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct RolloutResult {
