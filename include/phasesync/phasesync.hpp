@@ -21,7 +21,11 @@
 #include "phasesync/motion_family.hpp"
 #include "phasesync/motion_bank_io.hpp"
 
-// The human side: the online human-phase estimator that can supply phi_h from a hip angle.
+// The human side (Section IV): the two-IMU recording format (set-up, not real-time), the causal
+// CNN-Transformer that reconstructs hip, knee and ankle angles from the 18 IMU channels, and the
+// online human-phase estimator that turns the hip angle into phi_h.
+#include "phasesync/imu_recording.hpp"
+#include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync/human_phase_estimator.hpp"
 
 // One control step (Section VI): cursor, robot-phase estimate, rate rule, frame query, and the
