@@ -10,6 +10,8 @@
 //   scaling : per-channel input and per-joint target mean/std of the TRAINING windows only, stored
 //   in
 //             the file (input_mean/std, target_mean/std)
+//   augment : a constant random offset per channel and window, scaled by how much the channel's
+//             mean differs between training recordings (bias, misalignment, heading)
 //   loss    : MSE of the standardized angles at the window's last sample
 //   optim   : AdamW (Adam with decoupled weight decay), cosine learning-rate decay, grad-norm clip
 #include <malloc.h>
@@ -63,7 +65,14 @@ struct Options {
   double weight_decay = 1e-4;
   double dropout = 0.1;
   double max_grad_norm = 1.0;
-  double max_minutes = 0;  // stop after the epoch that passes this wall time; 0 = no limit
+  // Offset augmentation: every training window gets a constant per-channel offset drawn from
+  // N(0, (offset_augment * spread_c)^2), spread_c the standard deviation across the training
+  // recordings of their per-channel means (standardized units, at least kMinSpread). It imitates
+  // the recording-to-recording differences (sensor bias, mounting misalignment, heading) that
+  // otherwise let the network tell recordings apart instead of reading the gait. 0 = off.
+  double offset_augment = 1.5;
+  double noise_augment = 0.0;  // white noise on every sample [standardized units]; 0 = off
+  double max_minutes = 0;      // stop after the epoch that passes this wall time; 0 = no limit
   int torch_threads = 2;
   std::uint64_t seed = 1;
   int plot_seconds = 20;  // test-recording span drawn in predictions.svg
@@ -228,13 +237,26 @@ torch::Tensor angle_tensor(const phasesync::ImuRecording& r) {
   return t;
 }
 
+struct Scaling {
+  torch::Tensor in_mean, in_std, out_mean, out_std;  // float64
+};
+
+constexpr double kMinSpread = 0.02;
+
+// Per-channel standard deviation across the training recordings of their mean standardized input.
+torch::Tensor recording_spread(const std::vector<phasesync::ImuRecording>& train,
+                               const Scaling& s) {
+  std::vector<torch::Tensor> means;
+  for (const auto& r : train) means.push_back(((imu_tensor(r) - s.in_mean) / s.in_std).mean(0));
+  const torch::Tensor m = torch::stack(means);
+  const torch::Tensor spread =
+      m.size(0) > 1 ? m.std(0, /*unbiased=*/true) : torch::zeros({kC}, torch::kFloat64);
+  return torch::clamp_min(spread, kMinSpread).to(torch::kFloat32);
+}
+
 struct Windows {
   torch::Tensor x;  // [n, W, C] standardized, float32
   torch::Tensor y;  // [n, J] standardized, float32
-};
-
-struct Scaling {
-  torch::Tensor in_mean, in_std, out_mean, out_std;  // float64
 };
 
 // Statistics over the samples that training windows use as input (all samples) and as targets
@@ -581,6 +603,9 @@ int main(int argc, char** argv) {
   app.add_option("--weight-decay", o.weight_decay, "AdamW decoupled weight decay");
   app.add_option("--dropout", o.dropout);
   app.add_option("--max-grad-norm", o.max_grad_norm);
+  app.add_option("--offset-augment", o.offset_augment,
+                 "Per-window channel offsets, in units of the across-recording spread (0: off)");
+  app.add_option("--noise-augment", o.noise_augment, "Per-sample noise, standardized units");
   app.add_option("--max-minutes", o.max_minutes, "Stop after the epoch that passes this (0: off)");
   app.add_option("--torch-threads", o.torch_threads);
   app.add_option("--seed", o.seed);
@@ -619,6 +644,10 @@ int main(int argc, char** argv) {
   const Windows train = make_windows(split.train, scaling);
   const Windows test = make_windows(split.test, scaling);
   const Windows val = split.val.empty() ? Windows{} : make_windows(split.val, scaling);
+  const torch::Tensor spread = recording_spread(split.train, scaling);
+  std::cout << "across-recording spread of the channel means [train std units]:";
+  for (int c = 0; c < kC; ++c) std::cout << " " << fixed(spread[c].item<double>(), 3);
+  std::cout << "\n";
   std::cout << "recordings: " << split.train.size() << " train (" << train.x.size(0)
             << " windows), " << split.val.size() << " validation ("
             << (split.val.empty() ? 0 : val.x.size(0)) << "), " << split.test.size() << " test ("
@@ -658,7 +687,12 @@ int main(int argc, char** argv) {
     std::int64_t seen = 0;
     for (std::int64_t b = 0; b < n; b += o.batch) {
       const torch::Tensor idx = perm.slice(0, b, std::min(b + o.batch, n));
-      const torch::Tensor x = train.x.index_select(0, idx), y = train.y.index_select(0, idx);
+      torch::Tensor x = train.x.index_select(0, idx);
+      const torch::Tensor y = train.y.index_select(0, idx);
+      if (o.offset_augment > 0) {
+        x = x + torch::randn({idx.size(0), 1, kC}) * (spread * float(o.offset_augment));
+      }
+      if (o.noise_augment > 0) x = x + float(o.noise_augment) * torch::randn_like(x);
       const torch::Tensor loss = torch::mse_loss(net->forward(x), y);
       opt.zero_grad();
       loss.backward();
