@@ -78,6 +78,10 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   add_test(NAME sim_cli_bad_shard COMMAND phasesync-sim consistency --shard 3/2)
+  add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --out ${PHASESYNC_SIM_SMOKE}/imu_corpus
+    --recordings 2 --duration-s 5 --seed 3 --split)
+  set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
+    PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
   set_tests_properties(sim_cli_bad_shard PROPERTIES WILL_FAIL TRUE)
   set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
     sim_cli_merged_summary sim_cli_reacquisition sim_cli_grid sim_cli_derating sim_cli_rollout
