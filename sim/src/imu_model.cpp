@@ -549,6 +549,25 @@ std::string num(double x) {
   return s;
 }
 
+// Minimal JSON text helpers: values arrive already formatted (num, std::to_string, json_string).
+std::string json_string(const std::string& text) {
+  return "\"" + text + "\"";  // the corpus writes no quotes or backslashes
+}
+
+std::string json_array(const std::vector<std::string>& values) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) s += (i ? ", " : "") + values[i];
+  return s + "]";
+}
+
+std::string json_object(const std::vector<std::pair<std::string, std::string>>& fields) {
+  std::string s = "{";
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    s += (i ? ", " : "") + json_string(fields[i].first) + ": " + fields[i].second;
+  }
+  return s + "}";
+}
+
 std::string recording_file_name(int index) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "recording_%02d.csv", index);
@@ -582,87 +601,99 @@ phasesync::ImuRecording generate_corpus_recording(const KinematicHuman& human,
 std::string imu_corpus_json(const ImuCorpusOptions& o, const ImuCorpusSummary& summary) {
   const GaitScriptConfig& g = o.script;
   const ImuModelConfig& c = o.imu;
+  const auto mount = [](const ImuMountConfig& m) {
+    return json_object({{"along_fraction", num(m.along_fraction)},
+                        {"along_fraction_spread", num(m.along_fraction_spread)},
+                        {"anterior_m", num(m.anterior_m)},
+                        {"anterior_spread_m", num(m.anterior_spread_m)},
+                        {"misalignment_sigma_rad", num(m.misalignment_sigma_rad)}});
+  };
+  std::vector<std::string> files;
+  for (const ImuCorpusRecordingInfo& info : summary.recordings) {
+    std::vector<std::string> segments, standstills, imus;
+    for (const GaitSegment& s : info.script.segments) {
+      segments.push_back(json_object({{"start_s", num(s.start_s)},
+                                      {"cadence_scale", num(s.cadence_scale)},
+                                      {"variant", std::to_string(s.variant)}}));
+    }
+    for (const Standstill& s : info.script.standstills) {
+      standstills.push_back(json_object({{"start_s", num(s.start_s)}, {"hold_s", num(s.hold_s)}}));
+    }
+    for (int i = 0; i < 2; ++i) {
+      const ImuInstance& m = info.realization.imu[std::size_t(i)];
+      const auto triple = [](const std::array<double, 3>& v) {
+        return json_array({num(v[0]), num(v[1]), num(v[2])});
+      };
+      imus.push_back(json_object(
+          {{"segment", json_string(i == kThighImu ? "left_thigh" : "left_shank")},
+           {"along_m", num(m.along_m)},
+           {"anterior_m", num(m.anterior_m)},
+           {"misalignment_rpy_rad",
+            triple({m.misalignment_roll_rad, m.misalignment_pitch_rad, m.misalignment_yaw_rad})},
+           {"accel_bias_mps2", triple(m.accel_bias_mps2)},
+           {"gyro_bias_radps", triple(m.gyro_bias_radps)},
+           {"roll_error_rad", num(m.roll_error_rad)},
+           {"pitch_error_rad", num(m.pitch_error_rad)},
+           {"yaw_drift_rate_radps", num(m.yaw_drift_rate_radps)}}));
+    }
+    files.push_back(json_object({{"file", json_string(info.file)},
+                                 {"split", json_string(info.split)},
+                                 {"seed", std::to_string(info.seed)},
+                                 {"samples", std::to_string(info.samples)},
+                                 {"initial_phase_cycles", num(info.initial_phase_cycles)},
+                                 {"segments", json_array(segments)},
+                                 {"standstills", json_array(standstills)},
+                                 {"imu", json_array(imus)}}));
+  }
+  std::vector<std::string> columns;
+  for (const std::string& col : phasesync::detail::imu_recording_columns(true)) {
+    columns.push_back(json_string(col));
+  }
+  const std::string split = json_object(
+      {{"rule", json_string("whole-file hold-out: the test recording is one entire file, so no "
+                            "window overlaps train and test")},
+       {"test_recordings", json_array({std::to_string(summary.test_recording)})}});
+  const std::string script = json_object({{"duration_s", num(g.duration_s)},
+                                          {"segment_min_s", num(g.segment_min_s)},
+                                          {"segment_max_s", num(g.segment_max_s)},
+                                          {"cadence_min", num(g.cadence_min)},
+                                          {"cadence_max", num(g.cadence_max)},
+                                          {"ramp_s", num(g.ramp_s)},
+                                          {"standstill_probability", num(g.standstill_probability)},
+                                          {"standstill_min_s", num(g.standstill_min_s)},
+                                          {"standstill_max_s", num(g.standstill_max_s)},
+                                          {"standstill_ramp_s", num(g.standstill_ramp_s)}});
+  const std::string imu =
+      json_object({{"sample_rate_hz", num(c.sample_rate_hz)},
+                   {"timestamp_jitter", num(c.timestamp_jitter)},
+                   {"dropout_probability", num(c.dropout_probability)},
+                   {"dropout_max_samples", std::to_string(c.dropout_max_samples)},
+                   {"gravity_mps2", num(c.gravity_mps2)},
+                   {"kinematic_step_s", num(c.kinematic_step_s)},
+                   {"thigh", mount(c.thigh)},
+                   {"shank", mount(c.shank)},
+                   {"accel_noise_mps2", num(c.accel_noise_mps2)},
+                   {"accel_bias_sigma_mps2", num(c.accel_bias_sigma_mps2)},
+                   {"accel_bias_walk_mps2_per_sqrt_s", num(c.accel_bias_walk_mps2_per_sqrt_s)},
+                   {"gyro_noise_radps", num(c.gyro_noise_radps)},
+                   {"gyro_bias_sigma_radps", num(c.gyro_bias_sigma_radps)},
+                   {"gyro_bias_walk_radps_per_sqrt_s", num(c.gyro_bias_walk_radps_per_sqrt_s)},
+                   {"tilt_noise_rad", num(c.tilt_noise_rad)},
+                   {"yaw_noise_rad", num(c.yaw_noise_rad)},
+                   {"tilt_error_sigma_rad", num(c.tilt_error_sigma_rad)},
+                   {"yaw_drift_rate_sigma_radps", num(c.yaw_drift_rate_sigma_radps)},
+                   {"yaw_walk_rad_per_sqrt_s", num(c.yaw_walk_rad_per_sqrt_s)}});
   std::string j = "{\n  \"generator\": \"phasesync-imu-corpus\",\n";
   j += "  \"seed\": " + std::to_string(o.seed) + ",\n";
   j += "  \"recordings\": " + std::to_string(o.recordings) + ",\n";
   j += "  \"total_samples\": " + std::to_string(summary.total_samples) + ",\n";
-  j += "  \"split\": {\"rule\": \"whole-file hold-out: the test recording is one entire file, so "
-       "no window overlaps train and test\", \"test_recordings\": [" +
-       std::to_string(summary.test_recording) + "]},\n";
-  j += "  \"columns\": [";
-  const std::vector<std::string> cols = phasesync::detail::imu_recording_columns(true);
-  for (std::size_t i = 0; i < cols.size(); ++i) j += (i ? ", \"" : "\"") + cols[i] + "\"";
-  j += "],\n";
-  j += "  \"script_config\": {\"duration_s\": " + num(g.duration_s) +
-       ", \"segment_min_s\": " + num(g.segment_min_s) +
-       ", \"segment_max_s\": " + num(g.segment_max_s) + ", \"cadence_min\": " + num(g.cadence_min) +
-       ", \"cadence_max\": " + num(g.cadence_max) + ", \"ramp_s\": " + num(g.ramp_s) +
-       ", \"standstill_probability\": " + num(g.standstill_probability) +
-       ", \"standstill_min_s\": " + num(g.standstill_min_s) +
-       ", \"standstill_max_s\": " + num(g.standstill_max_s) +
-       ", \"standstill_ramp_s\": " + num(g.standstill_ramp_s) + "},\n";
-  const auto mount = [&](const ImuMountConfig& m) {
-    return "{\"along_fraction\": " + num(m.along_fraction) +
-           ", \"along_fraction_spread\": " + num(m.along_fraction_spread) +
-           ", \"anterior_m\": " + num(m.anterior_m) +
-           ", \"anterior_spread_m\": " + num(m.anterior_spread_m) +
-           ", \"misalignment_sigma_rad\": " + num(m.misalignment_sigma_rad) + "}";
-  };
-  j += "  \"imu_config\": {\"sample_rate_hz\": " + num(c.sample_rate_hz) +
-       ", \"timestamp_jitter\": " + num(c.timestamp_jitter) +
-       ", \"dropout_probability\": " + num(c.dropout_probability) +
-       ", \"dropout_max_samples\": " + std::to_string(c.dropout_max_samples) +
-       ", \"gravity_mps2\": " + num(c.gravity_mps2) +
-       ", \"kinematic_step_s\": " + num(c.kinematic_step_s) + ", \"thigh\": " + mount(c.thigh) +
-       ", \"shank\": " + mount(c.shank) + ", \"accel_noise_mps2\": " + num(c.accel_noise_mps2) +
-       ", \"accel_bias_sigma_mps2\": " + num(c.accel_bias_sigma_mps2) +
-       ", \"accel_bias_walk_mps2_per_sqrt_s\": " + num(c.accel_bias_walk_mps2_per_sqrt_s) +
-       ", \"gyro_noise_radps\": " + num(c.gyro_noise_radps) +
-       ", \"gyro_bias_sigma_radps\": " + num(c.gyro_bias_sigma_radps) +
-       ", \"gyro_bias_walk_radps_per_sqrt_s\": " + num(c.gyro_bias_walk_radps_per_sqrt_s) +
-       ", \"tilt_noise_rad\": " + num(c.tilt_noise_rad) +
-       ", \"yaw_noise_rad\": " + num(c.yaw_noise_rad) +
-       ", \"tilt_error_sigma_rad\": " + num(c.tilt_error_sigma_rad) +
-       ", \"yaw_drift_rate_sigma_radps\": " + num(c.yaw_drift_rate_sigma_radps) +
-       ", \"yaw_walk_rad_per_sqrt_s\": " + num(c.yaw_walk_rad_per_sqrt_s) + "},\n";
+  j += "  \"split\": " + split + ",\n";
+  j += "  \"columns\": " + json_array(columns) + ",\n";
+  j += "  \"script_config\": " + script + ",\n";
+  j += "  \"imu_config\": " + imu + ",\n";
   j += "  \"files\": [\n";
-  for (std::size_t r = 0; r < summary.recordings.size(); ++r) {
-    const ImuCorpusRecordingInfo& info = summary.recordings[r];
-    j += "    {\"file\": \"" + info.file + "\", \"split\": \"" + info.split +
-         "\", \"seed\": " + std::to_string(info.seed) +
-         ", \"samples\": " + std::to_string(info.samples) +
-         ", \"initial_phase_cycles\": " + num(info.initial_phase_cycles) +
-         ",\n     \"segments\": [";
-    for (std::size_t i = 0; i < info.script.segments.size(); ++i) {
-      const GaitSegment& s = info.script.segments[i];
-      j += std::string(i ? ", " : "") + "{\"start_s\": " + num(s.start_s) +
-           ", \"cadence_scale\": " + num(s.cadence_scale) +
-           ", \"variant\": " + std::to_string(s.variant) + "}";
-    }
-    j += "],\n     \"standstills\": [";
-    for (std::size_t i = 0; i < info.script.standstills.size(); ++i) {
-      const Standstill& s = info.script.standstills[i];
-      j += std::string(i ? ", " : "") + "{\"start_s\": " + num(s.start_s) +
-           ", \"hold_s\": " + num(s.hold_s) + "}";
-    }
-    j += "],\n     \"imu\": [";
-    for (int i = 0; i < 2; ++i) {
-      const ImuInstance& m = info.realization.imu[std::size_t(i)];
-      const auto triple = [&](const std::array<double, 3>& v) {
-        return "[" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + "]";
-      };
-      j += std::string(i ? ", " : "") + "{\"segment\": \"" +
-           (i == kThighImu ? "left_thigh" : "left_shank") + "\", \"along_m\": " + num(m.along_m) +
-           ", \"anterior_m\": " + num(m.anterior_m) + ", \"misalignment_rpy_rad\": " +
-           triple({m.misalignment_roll_rad, m.misalignment_pitch_rad, m.misalignment_yaw_rad}) +
-           ", \"accel_bias_mps2\": " + triple(m.accel_bias_mps2) +
-           ", \"gyro_bias_radps\": " + triple(m.gyro_bias_radps) +
-           ", \"roll_error_rad\": " + num(m.roll_error_rad) +
-           ", \"pitch_error_rad\": " + num(m.pitch_error_rad) +
-           ", \"yaw_drift_rate_radps\": " + num(m.yaw_drift_rate_radps) + "}";
-    }
-    j += "]}";
-    j += r + 1 < summary.recordings.size() ? ",\n" : "\n";
+  for (std::size_t r = 0; r < files.size(); ++r) {
+    j += "    " + files[r] + (r + 1 < files.size() ? ",\n" : "\n");
   }
   j += "  ]\n}\n";
   return j;
