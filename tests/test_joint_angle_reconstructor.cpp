@@ -430,3 +430,25 @@ TEST_CASE("reconstructor: malformed weight files fail with clear messages", "[re
     CHECK(r.step(ReconstructorInput<double>{}, out) == Result::ErrorNotInitialized);
   }
 }
+
+TEST_CASE("reconstructor: the shipped trained model loads and gives finite, plausible angles",
+          "[reconstructor]") {
+  const std::string path =
+      std::string(PHASESYNC_DATA_DIR) + "/models/joint_angle_reconstructor.safetensors";
+  JointAngleReconstructor<float> r;
+  std::string error;
+  INFO(error);
+  REQUIRE(r.load(path, &error));
+  // A still, upright wearer: gravity along each sensor's z axis, no rotation.
+  ReconstructorInput<float> in;
+  in.imu.setZero();
+  in.imu[2] = 9.81f;
+  in.imu[11] = 9.81f;
+  ReconstructorOutput<float> out;
+  for (int t = 0; t < kW; ++t) REQUIRE(r.step(in, out) == Result::Ok);
+  REQUIRE(out.valid);
+  for (int j = 0; j < kJ; ++j) {
+    CHECK(std::isfinite(out.angles_rad[j]));
+    CHECK(std::abs(out.angles_rad[j]) < 1.5f);  // within +-86 deg: a leg, not a wild guess
+  }
+}

@@ -739,7 +739,14 @@ int main(int argc, char** argv) {
   std::ostringstream prov;
   prov << "phasesync-train-recon seed " << o.seed << " epochs " << epochs_run << " selected "
        << best_epoch << " lr " << o.lr << " batch " << o.batch << " weight_decay " << o.weight_decay
-       << " dropout " << o.dropout;
+       << " dropout " << o.dropout << " offset_augment " << o.offset_augment << " noise_augment "
+       << o.noise_augment << " max_grad_norm " << o.max_grad_norm << " lr_final_fraction "
+       << o.lr_final_fraction << " train";
+  for (const auto& r : split.train) prov << " " << fs::path(r.path).filename().string();
+  prov << " val";
+  for (const auto& r : split.val) prov << " " << fs::path(r.path).filename().string();
+  prov << " test";
+  for (const auto& r : split.test) prov << " " << fs::path(r.path).filename().string();
   if (!export_model(net, model_path, prov.str(), error)) {
     std::cerr << "error: " << error << "\n";
     return 1;
