@@ -7,6 +7,8 @@
 //   phasesync-sim rollout       --rule RRC --cadence 1.1 --out out/one
 //   phasesync-sim paper         --harness --out out/paper            (grid + consistency +
 //                                                                      reacquisition)
+//   phasesync-sim human         --repeats 5 --out out/human          (IMU -> reconstruction ->
+//                                                                      phi_h vs the true clock)
 //   phasesync-sim grid --shard 2/8 --out out/grid-2   ...then   phasesync-sim merge out/grid-*
 //   --out out/grid
 //
@@ -24,6 +26,7 @@
 #include <vector>
 
 #include "phasesync_sim/evaluations.hpp"
+#include "phasesync_sim/human_eval.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/report.hpp"
 
@@ -270,9 +273,42 @@ int main(int argc, char** argv) {
   merge_cmd->add_option("--out", merge_out, "output directory")->capture_default_str();
   merge_cmd->add_flag("--quiet", merge_quiet, "no messages");
 
+  CLI::App* human_cmd = app.add_subcommand(
+      "human",
+      "the human-side chain alone: kinematic human -> two IMUs -> reconstruction -> phase "
+      "estimator (and a time-based baseline) against the true clock (docs/human-phase.md)");
+  HumanEvalOptions human_o;
+  human_cmd
+      ->add_option("--reconstructor", human_o.reconstructor_path,
+                   "reconstructor weights (default: the shipped "
+                   "data/models/joint_angle_reconstructor.safetensors)")
+      ->check(CLI::ExistingFile);
+  human_cmd->add_option("--variant", human_o.variant, "amplitude variant 0-16")
+      ->capture_default_str();
+  human_cmd->add_option("--seed", human_o.seed, "run seed; IMU seeds derive from (seed, repeat)")
+      ->capture_default_str();
+  human_cmd->add_option("--repeats", human_o.repeats, "repeats with different IMU seeds")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  human_cmd->add_flag(
+      "--no-gyro", [&human_o](std::int64_t) { human_o.use_thigh_gyro = false; },
+      "do not give the thigh gyro to the estimator");
+  human_cmd->add_option("--out", human_o.out_dir, "output directory")->capture_default_str();
+  human_cmd->add_flag("--quiet", human_o.quiet, "print nothing");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (merge_cmd->parsed()) return merge(merge_dirs, merge_out, merge_quiet);
+    if (human_cmd->parsed()) {
+      const HumanEvalResult r = run_human_eval(human_o, bank().view());
+      write_human_eval_outputs(human_o, r);
+      if (!human_o.quiet) {
+        std::printf("%s", human_eval_table_md(human_o, r).c_str());
+        std::fprintf(stderr, "human: %d repeat(s) in %.1f s -> %s/summary.json, table.md\n",
+                     human_o.repeats, r.wall_time_s, human_o.out_dir.c_str());
+      }
+      return 0;
+    }
     if (paper->parsed()) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::string root = paper_cli.o.out_dir;
