@@ -33,3 +33,13 @@ target_compile_definitions(03_human_phase_estimator PRIVATE
   PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}")
 add_test(NAME example_03_human_phase_estimator COMMAND 03_human_phase_estimator --segment 12)
 set_tests_properties(example_03_human_phase_estimator PROPERTIES LABELS example TIMEOUT 60)
+
+# 04: the end-to-end chain IMU -> reconstruction -> phi_h -> HCA -> policy -> exoskeleton (issue 5).
+# Needs the simulator (its kinematic human, IMU model and Bullet exoskeleton) and the shipped
+# reconstructor weights.
+if(TARGET phasesync_sim)
+  add_executable(04_end_to_end 04_end_to_end.cpp)
+  target_link_libraries(04_end_to_end PRIVATE phasesync_sim phasesync_project_options CLI11::CLI11)
+  add_test(NAME example_04_end_to_end COMMAND 04_end_to_end --duration 20)
+  set_tests_properties(example_04_end_to_end PROPERTIES LABELS example TIMEOUT 120)
+endif()
