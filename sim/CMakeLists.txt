@@ -78,6 +78,14 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   add_test(NAME sim_cli_bad_shard COMMAND phasesync-sim consistency --shard 3/2)
+  # The human-side chain alone on the shipped reconstructor (docs/human-phase.md).
+  add_test(NAME sim_cli_human COMMAND phasesync-sim human --repeats 1 --quiet
+    --out ${PHASESYNC_SIM_SMOKE}/human)
+  add_test(NAME sim_cli_human_summary
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/human/summary.json)
+  set_tests_properties(sim_cli_human PROPERTIES FIXTURES_SETUP sim_cli_human)
+  set_tests_properties(sim_cli_human_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human
+    PASS_REGULAR_EXPRESSION "\"steady_phase_rmse_pct\"")
   add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --out ${PHASESYNC_SIM_SMOKE}/imu_corpus
     --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
@@ -85,5 +93,5 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_bad_shard PROPERTIES WILL_FAIL TRUE)
   set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
     sim_cli_merged_summary sim_cli_reacquisition sim_cli_grid sim_cli_derating sim_cli_rollout
-    sim_cli_bad_shard PROPERTIES LABELS sim)
+    sim_cli_bad_shard sim_cli_human sim_cli_human_summary PROPERTIES LABELS sim)
 endif()
