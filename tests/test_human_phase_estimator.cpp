@@ -391,3 +391,39 @@ TEMPLATE_TEST_CASE("human phase estimator keeps its accuracy over a two-hour wal
   CHECK(100.0 * stats.rmse_cycles() < 1.0);
   CHECK(double(out.cadence_scale) == Approx(1.0).epsilon(0.03));
 }
+
+// Regression: the portrait enters the output only once it is usable. Before the fix, the first
+// locked sample blended with the uncalibrated portrait (0.4 cycle off for one sample on the
+// simulator's reconstructed hip), and the next seconds with a portrait calibrated at a single
+// instant (0.15 cycle off here).
+TEMPLATE_TEST_CASE("human phase estimator: no outlier at the first valid sample",
+                   "[human_phase_estimator]", float, double) {
+  using S = TestType;
+  for (double noise_deg : {0.0, 0.5}) {
+    SyntheticHip<S> hip(noise_deg);
+    auto est = make_estimator(hip.view());
+    HumanPhaseEstimatorOutput<S> out;
+    double worst = 0.0, worst_t = 0.0, first_t = -1.0, first_err = 0.0;
+    int valid_samples = 0;
+    for (int k = 0; k < 20 * 60; ++k) {
+      REQUIRE(!is_error(est.step(hip.walk(1.0), out)));
+      if (!out.valid) continue;
+      ++valid_samples;
+      const double e =
+          std::fabs(circular_difference_cycles(double(out.phase_cycles), hip.sampled_phase()));
+      if (first_t < 0) {
+        first_t = k * hip.dt();
+        first_err = e;
+      }
+      if (e > worst) {
+        worst = e;
+        worst_t = k * hip.dt();
+      }
+    }
+    INFO("noise " << noise_deg << " deg, worst valid error " << worst << " cycle at " << worst_t
+                  << " s; first valid at " << first_t << " s, error " << first_err);
+    REQUIRE(valid_samples > 10 * 60);
+    CHECK(first_err < 0.02);  // measured 3e-4 and 2.5e-3
+    CHECK(worst < 0.08);      // measured 0.038 (no noise) and 0.044 (0.5 deg); 0.15 and 0.17 before
+  }
+}

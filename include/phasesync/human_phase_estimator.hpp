@@ -523,8 +523,17 @@ class HumanPhaseEstimator {
     const bool valid = locked || fallback;
     S phase = s.last_output;
     if (converged) {
-      const S w = s.portrait_calibrated ? s.weight : S(1);
-      const S base = s.portrait_calibrated ? portrait_cal : osc_cal;
+      // The portrait enters the output only once it is usable (its offset has followed a locked
+      // oscillator for portrait_min_calibration_s), and then with its offset as updated above.
+      // A freshly calibrated portrait carries its harmonic distortion at that one instant (up to
+      // 0.15 cycle on the hip curve) until its EMA averages it out, so blending it in at once
+      // would put that error into the first valid seconds.
+      const S portrait_now =
+          s.portrait_calibrated
+              ? wrap_unit_cycles(psi_cycles + std::atan2(s.p_im, s.p_re) / two_pi)
+              : portrait_cal;
+      const S w = portrait_usable ? s.weight : S(1);
+      const S base = portrait_usable ? portrait_now : osc_cal;
       phase = wrap_unit_cycles(base + w * circular_difference_cycles(osc_cal, base));
     } else if (s.bootstrapped) {
       phase = osc_cal;
