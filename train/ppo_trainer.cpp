@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "phasesync/actor_observation.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
 #include "phasesync_sim/walk_env.hpp"
@@ -198,6 +199,18 @@ std::vector<std::int64_t> shape_of(const torch::Tensor& t) {
   return std::vector<std::int64_t>(t.sizes().begin(), t.sizes().end());
 }
 
+// Inputs that never varied in training (WFC holds the three amplitude scales at 1) have a running
+// std of 0, so (x - mean) / (std + 1e-2) would turn a 0.15 amplitude change at deployment into an
+// input of 15, far outside anything the network saw (the first WFC run fell in 262 of 357 grid
+// trials that way). Their exported std is set to kPinnedStd instead: the policy then sees those
+// inputs at their training value. The training normalizer itself is left as it is; an input that
+// starts varying later (ACC) is normalized as usual. docs/training.md, "Constant inputs".
+constexpr double kConstantInputStd = 1e-6;
+constexpr double kPinnedStd = 1e6;
+torch::Tensor pinned_std(const torch::Tensor& sd) {
+  return torch::where(sd < kConstantInputStd, torch::full_like(sd, kPinnedStd), sd);
+}
+
 bool export_actor(ActorCritic& net, const std::string& path,
                   const std::vector<std::pair<std::string, std::string>>& metadata,
                   std::string* error) {
@@ -215,7 +228,7 @@ bool export_actor(ActorCritic& net, const std::string& path,
     add("actor." + std::to_string(i) + ".bias", lin->bias);
   }
   add("actor_obs_normalizer._mean", net->actor_norm->mean.unsqueeze(0));
-  add("actor_obs_normalizer._std", net->actor_norm->std_dev().unsqueeze(0));
+  add("actor_obs_normalizer._std", pinned_std(net->actor_norm->std_dev()).unsqueeze(0));
   add("std", net->std());
   const std::string tmp = path + ".tmp";
   if (!phasesync::save_safetensors(tmp, tensors, error, metadata)) return false;
@@ -913,6 +926,22 @@ int main(int argc, char** argv) {
       if (!(diff < 1e-4) || !(max_action > 0.2)) {
         std::cerr << "smoke: O(1) selfcheck FAILED " << err << "\n";
         ok = false;
+      }
+    }
+    // WFC holds the amplitude scales constant: the export must pin them (see pinned_std).
+    {
+      phasesync::RecurrentActor<double> exported;
+      std::string err;
+      if (!exported.load((out / "policy.safetensors").string(), &err)) {
+        std::cerr << "smoke: exported policy does not load: " << err << "\n";
+        ok = false;
+      } else {
+        const double sd = exported.weights().normalizer_std[phasesync::actor_obs::kAmplitudeScales];
+        std::cout << "smoke: exported std of the constant hip amplitude input " << sd << "\n";
+        if (!(sd >= kPinnedStd)) {
+          std::cerr << "smoke: constant input not pinned\n";
+          ok = false;
+        }
       }
     }
     std::cout << "smoke: " << (ok ? "OK" : "FAILED") << " (losses finite, checkpoint reloads, "
