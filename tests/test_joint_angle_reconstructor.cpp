@@ -14,6 +14,7 @@
 
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync/safetensors.hpp"
+#include "support/safetensors_files.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;
@@ -33,18 +34,6 @@ struct ExpectedSample {
   bool valid = false;
 };
 
-std::vector<double> numbers(const detail::JsonValue* v) {
-  REQUIRE(v != nullptr);
-  REQUIRE(v->kind == detail::JsonValue::Kind::Array);
-  std::vector<double> out;
-  for (const detail::JsonValue& e : v->items) {
-    double x = 0;
-    REQUIRE(e.as_real(x));
-    out.push_back(x);
-  }
-  return out;
-}
-
 std::vector<ExpectedSample> read_expected() {
   const std::string text = phasesync_test::read_text(kExpected);
   REQUIRE_FALSE(text.empty());
@@ -61,7 +50,8 @@ std::vector<ExpectedSample> read_expected() {
     std::uint64_t flag = 2;
     REQUIRE(valid->as_uint64(flag));
     REQUIRE(flag <= 1);
-    ExpectedSample e{numbers(s.get("imu")), numbers(s.get("angles_rad")), flag == 1};
+    ExpectedSample e{phasesync_test::json_numbers(s.get("imu")),
+                     phasesync_test::json_numbers(s.get("angles_rad")), flag == 1};
     out.push_back(std::move(e));
   }
   return out;
@@ -133,23 +123,11 @@ void check_against_expected(double tol) {
 }
 
 std::vector<TensorToSave> model_tensors() {
-  SafetensorsFile f;
-  std::string error;
-  REQUIRE(f.load(kModel, &error));
-  std::vector<TensorToSave> out;
-  for (const TensorInfo& t : f.tensors()) {
-    TensorToSave s{t.name, t.shape, {}, TensorDType::F32};
-    REQUIRE(f.read_tensor(t.name, s.values, &error));
-    out.push_back(std::move(s));
-  }
-  return out;
+  return phasesync_test::read_all_tensors(kModel);
 }
 
 TensorToSave* find(std::vector<TensorToSave>& t, const std::string& name) {
-  for (TensorToSave& s : t) {
-    if (s.name == name) return &s;
-  }
-  return nullptr;
+  return phasesync_test::find_tensor(t, name);
 }
 
 // Saves `tensors` (with `metadata`), loads them and returns the error after "<path>: ", or "" if

@@ -15,6 +15,7 @@
 
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
+#include "support/safetensors_files.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;
@@ -30,18 +31,6 @@ struct ExpectedStep {
   std::vector<double> observation, hidden, mean_action, action;
 };
 
-std::vector<double> numbers(const detail::JsonValue* v) {
-  REQUIRE(v != nullptr);
-  REQUIRE(v->kind == detail::JsonValue::Kind::Array);
-  std::vector<double> out;
-  for (const detail::JsonValue& e : v->items) {
-    double x = 0;
-    REQUIRE(e.as_real(x));
-    out.push_back(x);
-  }
-  return out;
-}
-
 std::vector<ExpectedStep> read_expected(const std::string& path) {
   const std::string text = phasesync_test::read_text(path);
   REQUIRE_FALSE(text.empty());
@@ -53,8 +42,10 @@ std::vector<ExpectedStep> read_expected(const std::string& path) {
   REQUIRE(steps != nullptr);
   std::vector<ExpectedStep> out;
   for (const detail::JsonValue& s : steps->items) {
-    out.push_back({numbers(s.get("observation")), numbers(s.get("hidden")),
-                   numbers(s.get("mean_action")), numbers(s.get("action"))});
+    out.push_back({phasesync_test::json_numbers(s.get("observation")),
+                   phasesync_test::json_numbers(s.get("hidden")),
+                   phasesync_test::json_numbers(s.get("mean_action")),
+                   phasesync_test::json_numbers(s.get("action"))});
   }
   return out;
 }
@@ -82,16 +73,7 @@ void check_against(RecurrentActor<S>& actor, const std::vector<ExpectedStep>& st
 
 // The test policy's tensors, for building broken variants of it.
 std::vector<TensorToSave> policy_tensors() {
-  SafetensorsFile f;
-  std::string error;
-  REQUIRE(f.load(kPolicy, &error));
-  std::vector<TensorToSave> out;
-  for (const TensorInfo& t : f.tensors()) {
-    TensorToSave s{t.name, t.shape, {}, TensorDType::F32};
-    REQUIRE(f.read_tensor(t.name, s.values, &error));
-    out.push_back(std::move(s));
-  }
-  return out;
+  return phasesync_test::read_all_tensors(kPolicy);
 }
 
 std::string load_error(const std::vector<TensorToSave>& tensors,
@@ -107,10 +89,7 @@ std::string load_error(const std::vector<TensorToSave>& tensors,
 }
 
 TensorToSave* find(std::vector<TensorToSave>& t, const std::string& name) {
-  for (TensorToSave& s : t) {
-    if (s.name == name) return &s;
-  }
-  return nullptr;
+  return phasesync_test::find_tensor(t, name);
 }
 
 void erase(std::vector<TensorToSave>& t, const std::string& name) {

@@ -1,0 +1,47 @@
+// Helpers for the weight-file tests (recurrent actor, joint-angle reconstructor): read the numbers
+// of a JSON array of expected values, read every tensor of a shipped safetensors file so that
+// broken variants of it can be written, and find a tensor by name. Include after Catch2.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "phasesync/safetensors.hpp"
+
+namespace phasesync_test {
+
+inline std::vector<double> json_numbers(const phasesync::detail::JsonValue* v) {
+  REQUIRE(v != nullptr);
+  REQUIRE(v->kind == phasesync::detail::JsonValue::Kind::Array);
+  std::vector<double> out;
+  for (const phasesync::detail::JsonValue& e : v->items) {
+    double x = 0;
+    REQUIRE(e.as_real(x));
+    out.push_back(x);
+  }
+  return out;
+}
+
+inline std::vector<phasesync::TensorToSave> read_all_tensors(const std::string& path) {
+  phasesync::SafetensorsFile f;
+  std::string error;
+  REQUIRE(f.load(path, &error));
+  std::vector<phasesync::TensorToSave> out;
+  for (const phasesync::TensorInfo& t : f.tensors()) {
+    phasesync::TensorToSave s{t.name, t.shape, {}, phasesync::TensorDType::F32};
+    REQUIRE(f.read_tensor(t.name, s.values, &error));
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+inline phasesync::TensorToSave* find_tensor(std::vector<phasesync::TensorToSave>& t,
+                                            const std::string& name) {
+  for (phasesync::TensorToSave& s : t) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+}  // namespace phasesync_test
