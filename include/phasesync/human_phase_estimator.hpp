@@ -528,12 +528,10 @@ class HumanPhaseEstimator {
       // A freshly calibrated portrait carries its harmonic distortion at that one instant (up to
       // 0.15 cycle on the hip curve) until its EMA averages it out, so blending it in at once
       // would put that error into the first valid seconds.
-      const S portrait_now =
-          s.portrait_calibrated
-              ? wrap_unit_cycles(psi_cycles + std::atan2(s.p_im, s.p_re) / two_pi)
-              : portrait_cal;
       const S w = portrait_usable ? s.weight : S(1);
-      const S base = portrait_usable ? portrait_now : osc_cal;
+      const S base = portrait_usable
+                         ? wrap_unit_cycles(psi_cycles + std::atan2(s.p_im, s.p_re) / two_pi)
+                         : osc_cal;
       phase = wrap_unit_cycles(base + w * circular_difference_cycles(osc_cal, base));
     } else if (s.bootstrapped) {
       phase = osc_cal;
