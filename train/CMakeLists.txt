@@ -27,9 +27,16 @@ target_compile_features(phasesync-train PRIVATE cxx_std_17)
 # that the losses are finite, that the checkpoint reloads and that the exported safetensors actor
 # reproduces the libtorch actor (it exits non-zero otherwise).
 add_test(NAME trainer_smoke
-  COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke" --fresh)
+  COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke" --fresh
+    --phase-shift-prob 1 --phase-shift-min 0.10 --phase-shift-max 0.30 --cadence-step-prob 1)
 set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
+# An inverted jump range is refused before anything runs.
+add_test(NAME trainer_rejects_inverted_shift_range
+  COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh
+    --phase-shift-prob 1 --phase-shift-min 0.30 --phase-shift-max 0.10)
+set_tests_properties(trainer_rejects_inverted_shift_range PROPERTIES LABELS trainer TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "--phase-shift-min exceeds --phase-shift-max")
 
 # The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's

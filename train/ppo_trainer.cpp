@@ -74,6 +74,8 @@ struct Options {
   bool no_randomization = false;
   double phase_shift_prob = 0;  // WalkEnvConfig::perturbation (docs/training.md)
   double cadence_step_prob = 0;
+  double phase_shift_min_cycles = 0.05;  // PerturbationConfig defaults
+  double phase_shift_max_cycles = 0.25;
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
 };
 
@@ -727,8 +729,14 @@ int main(int argc, char** argv) {
   app.add_option("--max-minutes", o.max_minutes, "Stop with a checkpoint after this wall time");
   app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
   app.add_option("--phase-shift-prob", o.phase_shift_prob,
-                 "Per-episode probability of a common reference phase jump (0.05-0.25 cycle)")
+                 "Per-episode probability of a common reference phase jump")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--phase-shift-min", o.phase_shift_min_cycles,
+                 "Smallest phase jump magnitude, cycles (default 0.05)")
+      ->check(CLI::Range(0.0, 0.5));
+  app.add_option("--phase-shift-max", o.phase_shift_max_cycles,
+                 "Largest phase jump magnitude, cycles (default 0.25)")
+      ->check(CLI::Range(0.0, 0.5));
   app.add_option("--cadence-step-prob", o.cadence_step_prob,
                  "Per-episode probability of a cadence step (up to +-15 %)")
       ->check(CLI::Range(0.0, 1.0));
@@ -768,6 +776,12 @@ int main(int argc, char** argv) {
   if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
   ec.perturbation.phase_shift_probability = o.phase_shift_prob;
   ec.perturbation.cadence_step_probability = o.cadence_step_prob;
+  ec.perturbation.phase_shift_min_cycles = o.phase_shift_min_cycles;
+  ec.perturbation.phase_shift_max_cycles = o.phase_shift_max_cycles;
+  if (o.phase_shift_min_cycles > o.phase_shift_max_cycles) {
+    std::cerr << "phasesync-train: --phase-shift-min exceeds --phase-shift-max\n";
+    return 2;
+  }
 
   const fs::path out(o.out);
   const fs::path ckpt = out / "checkpoint";
