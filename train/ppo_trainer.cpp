@@ -76,6 +76,7 @@ struct Options {
   double cadence_step_prob = 0;
   double phase_shift_min_cycles = 0.05;  // PerturbationConfig defaults
   double phase_shift_max_cycles = 0.25;
+  double derating_prob = 0;
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
 };
 
@@ -740,6 +741,9 @@ int main(int argc, char** argv) {
   app.add_option("--cadence-step-prob", o.cadence_step_prob,
                  "Per-episode probability of a cadence step (up to +-15 %)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--derating-prob", o.derating_prob,
+                 "Per-episode probability of a torque-capability drop to U(0.5, 1) for 1-4 s")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
   app.add_flag("--resume", o.resume,
                "Require a checkpoint in --out and continue it (without the flag an existing "
@@ -778,6 +782,7 @@ int main(int argc, char** argv) {
   ec.perturbation.cadence_step_probability = o.cadence_step_prob;
   ec.perturbation.phase_shift_min_cycles = o.phase_shift_min_cycles;
   ec.perturbation.phase_shift_max_cycles = o.phase_shift_max_cycles;
+  ec.perturbation.derating_probability = o.derating_prob;
   if (o.phase_shift_min_cycles > o.phase_shift_max_cycles) {
     std::cerr << "phasesync-train: --phase-shift-min exceeds --phase-shift-max\n";
     return 2;

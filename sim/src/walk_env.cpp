@@ -269,6 +269,8 @@ struct Env {
   // Scheduled perturbations of this episode (PerturbationConfig); step -1 = none.
   int shift_step = -1, cadence_step = -1;
   double shift_cycles = 0, cadence_after = 1;
+  int derate_start_step = -1, derate_end_step = -1;  // capability derate_scale in [start, end)
+  double derate_scale = 1;
   // Per-step outputs, copied into the batch matrices by the caller's thread.
   ActorObservation actor{};
   CriticObservation critic{};
@@ -413,6 +415,14 @@ struct WalkEnv::Impl {
           e.rng.uniform(-p.cadence_step_max_fraction, p.cadence_step_max_fraction);
       e.cadence_after = std::clamp(e.cadence * (1.0 + change), cadence_lo, cadence_hi);
     }
+    e.derate_start_step = e.derate_end_step = -1;
+    if (p.derating_probability > 0 && e.rng.uniform01() < p.derating_probability) {
+      e.derate_start_step = event_step();
+      e.derate_scale = e.rng.uniform(p.derating_min_scale, p.derating_max_scale);
+      const double duration_s = e.rng.uniform(p.derating_min_duration_s, p.derating_max_duration_s);
+      e.derate_end_step =
+          e.derate_start_step + std::max(1, int(std::lround(duration_s / kControlDt)));
+    }
   }
 
   // Applies a scheduled perturbation at the start of control step `e.steps`: a common jump of the
@@ -425,6 +435,10 @@ struct WalkEnv::Impl {
       e.human_phase += e.shift_cycles;
     }
     if (e.steps == e.cadence_step) e.cadence = e.cadence_after;
+    // sim.reset() restores full capability, so an episode that ends inside the window is clean.
+    if (e.steps == e.derate_start_step)
+      e.sim.set_torque_capability(JointVector::Constant(e.derate_scale));
+    if (e.steps == e.derate_end_step) e.sim.set_torque_capability(JointVector::Ones());
   }
 
   void step_env(Env& e, const JointVector& action_in) {
@@ -461,8 +475,12 @@ struct WalkEnv::Impl {
   }
 
   bool in_tracking_grace(const Env& e) const {
-    return e.shift_step >= 0 && e.steps >= e.shift_step &&
-           double(e.steps - e.shift_step) * kControlDt < cfg.perturbation.tracking_grace_s;
+    const double grace_s = cfg.perturbation.tracking_grace_s;
+    const bool after_jump = e.shift_step >= 0 && e.steps >= e.shift_step &&
+                            double(e.steps - e.shift_step) * kControlDt < grace_s;
+    const bool derated = e.derate_start_step >= 0 && e.steps >= e.derate_start_step &&
+                         double(e.steps - e.derate_end_step) * kControlDt < grace_s;
+    return after_jump || derated;
   }
 
   bool tracking_failed(const Env& e) const {
@@ -521,6 +539,17 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
   if (config.rule != phasesync::RateRule::FixedClock &&
       config.rule != phasesync::RateRule::HumanClockAnchored) {
     throw std::invalid_argument("WalkEnv: training uses FC (aligned clocks) or HCA");
+  }
+  const PerturbationConfig& p = config.perturbation;
+  if (!(p.phase_shift_min_cycles <= p.phase_shift_max_cycles) ||
+      !(p.event_min_time_s <= p.event_max_time_s) ||
+      !(0.0 <= p.derating_min_scale && p.derating_min_scale <= p.derating_max_scale &&
+        p.derating_max_scale <= 1.0) ||
+      !(0.0 < p.derating_min_duration_s &&
+        p.derating_min_duration_s <= p.derating_max_duration_s)) {
+    throw std::invalid_argument(
+        "WalkEnv: perturbation ranges must be ordered (min <= max), derating scales in [0, 1] "
+        "and derating durations positive");
   }
   impl_ = std::make_unique<Impl>(config, bank);
   Impl& s = *impl_;

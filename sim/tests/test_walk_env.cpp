@@ -290,3 +290,43 @@ TEST_CASE("Reference perturbations: a common phase jump and a cadence step at th
     }
   }
 }
+
+TEST_CASE("Derating perturbation: capability drops for the drawn window and then returns",
+          "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnvConfig c = small_config(1, 1);
+  c.sim.harness.enabled = true;
+  c.sim.randomization = DomainRandomization{};
+  c.perturbation.derating_probability = 1.0;
+  c.perturbation.derating_min_scale = 0.6;
+  c.perturbation.derating_max_scale = 0.6;
+  c.perturbation.derating_min_duration_s = 0.25;  // 15 control steps
+  c.perturbation.derating_max_duration_s = 0.25;
+  c.perturbation.event_min_time_s = 0.5;  // starts at control step 30
+  c.perturbation.event_max_time_s = 0.5;
+  WalkEnv env(c, &view);
+  env.reset_all();
+  for (int k = 1; k <= 60; ++k) {
+    env.step(feed_through(env.actor_obs()));
+    REQUIRE(env.dones()[0] == 0);  // the harness holds it and the window is inside the grace
+    const double expected = (k >= 30 && k < 45) ? 0.6 : 1.0;
+    INFO("step " << k);
+    CHECK(env.sim(0).torque_capability().minCoeff() == expected);
+    CHECK(env.sim(0).torque_capability().maxCoeff() == expected);
+  }
+}
+
+TEST_CASE("Perturbation ranges are validated at construction", "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnvConfig c = small_config(1, 1);
+  c.perturbation.derating_min_scale = 0.9;
+  c.perturbation.derating_max_scale = 0.5;
+  CHECK_THROWS_AS(WalkEnv(c, &view), std::invalid_argument);
+  c = small_config(1, 1);
+  c.perturbation.derating_max_scale = 1.5;
+  CHECK_THROWS_AS(WalkEnv(c, &view), std::invalid_argument);
+  c = small_config(1, 1);
+  c.perturbation.phase_shift_min_cycles = 0.3;
+  c.perturbation.phase_shift_max_cycles = 0.1;
+  CHECK_THROWS_AS(WalkEnv(c, &view), std::invalid_argument);
+}

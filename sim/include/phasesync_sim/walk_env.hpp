@@ -147,11 +147,19 @@ struct PerturbationConfig {
   // clipped to the curriculum's cadence range, at an independent time in the same window.
   double cadence_step_probability = 0.0;
   double cadence_step_max_fraction = 0.15;
+  // With this probability per episode, every joint's torque capability (ExoSim::
+  // set_torque_capability) drops to U(derating_min_scale, derating_max_scale) for
+  // U(derating_min_duration_s, derating_max_duration_s), starting at an independent time in the
+  // event window; the derating evaluation (docs/protocols.md) drops it to 0.5 for 4 s.
+  double derating_probability = 0.0;
+  double derating_min_scale = 0.5, derating_max_scale = 1.0;
+  double derating_min_duration_s = 1.0, derating_max_duration_s = 4.0;
   double event_min_time_s = 1.0;
   double event_max_time_s = 6.0;
-  // The tracking-error early termination is suspended this long after a phase jump: the jump
-  // itself moves the reference bodies by more than its thresholds, and the point is to learn to
-  // catch up, not to end the episode. Falls still end it.
+  // The tracking-error early termination is suspended this long after a phase jump, and during a
+  // derating and this long after it: the jump itself moves the reference bodies by more than its
+  // thresholds, a derated robot cannot track, and the point is to learn to catch up, not to end
+  // the episode. Falls still end it.
   double tracking_grace_s = 1.5;
 };
 
