@@ -1,17 +1,20 @@
 #!/usr/bin/env bash
 # The main job (README). On a fresh Debian 12 machine, as root:  ./scripts/run.sh [options]
-# Builds phasesync and its Bullet simulator in Release in build/, then runs the simulated timing
-# comparison of the paper (Section VIII-C): FC, RRC and HCA on the 40 human-clock consistency
-# conditions (Table IV), and FC continuation, FC reset and HCA on the 80 + 20 phase-reacquisition
-# conditions (Table V), and then the consistency study again with the human phase estimated end to
-# end from two simulated IMUs (--sensed-human: IMU -> CNN-Transformer reconstruction -> human-phase
-# estimator -> HCA; docs/results.md). It prints the three tables; summaries, per-rollout CSVs and
-# SVG figures land in out/consistency, out/reacquisition and out/consistency-sensed.
-#
-# Until the trained walking policy ships (issue 4) the exoskeleton is driven by the reference
-# feed-through policy in harness mode: a test rig that carries the body, not walking. Extra
-# options go to both phasesync-sim runs (e.g. --threads 2, --seed 1, --policy file.safetensors;
-# see ./build/sim/phasesync-sim consistency --help).
+# Builds phasesync and its Bullet simulator in Release in build/, then runs the paper's
+# evaluations in free mode (no harness) with the shipped frozen WFC walking policy
+# (sim/policies/wfc_policy.safetensors, model card sim/policies/wfc_policy.md):
+#   - the amplitude-frequency grid, 357 trials (Table III, Figs. 6-8);
+#   - FC, RRC and HCA on the 40 human-clock consistency conditions (Table IV);
+#   - FC continuation, FC reset and HCA on the 80 + 20 phase-reacquisition conditions (Table V);
+#   - the actuator derating (HCA, all joints at 50 % torque capability for 4 s);
+#   - the consistency study again with the human phase estimated end to end from two simulated
+#     IMUs (--sensed-human: IMU -> CNN-Transformer reconstruction -> human-phase estimator -> HCA).
+# It prints the tables and, when python3 is present, issue 4's acceptance check
+# (tools/check_acceptance.py). Summaries (JSON), tables, SVG figures and per-trial CSVs land in
+# out/paper/{grid,consistency,reacquisition}, out/derating and out/consistency-sensed.
+# Extra options go to every phasesync-sim run (e.g. --threads 2, --seed 1, --policy file.safetensors,
+# or --harness for the test rig with the feed-through policy; see
+# ./build/sim/phasesync-sim consistency --help).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -22,11 +25,20 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_SIM=ON \
 cmake --build build -j "${PHASESYNC_JOBS:-2}"
 
 sim=./build/sim/phasesync-sim
-for study in consistency reacquisition; do
-  "$sim" "$study" --harness --no-csv --out "out/$study" "$@"
-done
-"$sim" consistency --harness --no-csv --sensed-human --out out/consistency-sensed "$@"
-for dir in consistency reacquisition consistency-sensed; do
+"$sim" paper --no-csv --out out/paper "$@"
+"$sim" derating --no-csv --out out/derating "$@"
+"$sim" consistency --no-csv --sensed-human --out out/consistency-sensed "$@"
+for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed; do
   echo
   cat "out/$dir/table.md"
 done
+mkdir -p out/acceptance
+ln -sfn ../paper/grid out/acceptance/grid
+ln -sfn ../paper/consistency out/acceptance/consistency
+ln -sfn ../paper/reacquisition out/acceptance/reacquisition
+ln -sfn ../derating out/acceptance/derating
+if command -v python3 > /dev/null; then
+  echo
+  echo "Issue 4 acceptance (free mode, shipped policy):"
+  python3 tools/check_acceptance.py out/acceptance --json out/acceptance/acceptance.json || true
+fi

@@ -90,6 +90,26 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
     PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
+  # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).
+  add_test(NAME sim_cli_free_default_policy COMMAND phasesync-sim paper --quiet --duration 2
+    --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/free)
+  add_test(NAME sim_cli_free_default_policy_summary
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/free/consistency/summary.json)
+  set_tests_properties(sim_cli_free_default_policy PROPERTIES FIXTURES_SETUP sim_cli_free)
+  set_tests_properties(sim_cli_free_default_policy_summary PROPERTIES
+    FIXTURES_REQUIRED sim_cli_free
+    PASS_REGULAR_EXPRESSION "\"policy\": \"[^\"]*sim/policies/wfc_policy.safetensors\"")
+  set_tests_properties(sim_cli_free_default_policy sim_cli_free_default_policy_summary
+    PROPERTIES LABELS sim)
+  # The acceptance checker of issue 4 on that output: 2 of 357 grid trials and no derating run
+  # must be reported as failed and missing (it exits 1, so only the output decides).
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME check_acceptance_cli COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_acceptance.py ${PHASESYNC_SIM_SMOKE}/free)
+    set_tests_properties(check_acceptance_cli PROPERTIES FIXTURES_REQUIRED sim_cli_free LABELS sim
+      PASS_REGULAR_EXPRESSION "FAIL +grid +>= 350/357 trials complete: [0-9]+/2\n(.|\n)*MISSING +derating")
+  endif()
   set_tests_properties(sim_cli_bad_shard PROPERTIES WILL_FAIL TRUE)
   set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
     sim_cli_merged_summary sim_cli_reacquisition sim_cli_grid sim_cli_derating sim_cli_rollout

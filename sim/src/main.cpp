@@ -85,7 +85,11 @@ struct Cli {
 };
 
 void add_common(CLI::App* app, Cli& c) {
-  app->add_option("--policy", c.o.policy, "feed-through or a .safetensors actor file")
+  c.o.policy = "auto";
+  app->add_option("--policy", c.o.policy,
+                  "auto (feed-through with --harness, else the shipped walking policy), wfc (the "
+                  "shipped sim/policies/wfc_policy.safetensors), feed-through, or a .safetensors "
+                  "actor file")
       ->capture_default_str();
   app->add_option("--rule", c.o.rules,
                   "rule(s) under test, comma list of FC, FC-reset, RRC, HCA (default: the "
@@ -120,6 +124,7 @@ void add_common(CLI::App* app, Cli& c) {
 
 void finish_options(Cli& c, Evaluation kind) {
   c.o.kind = kind;
+  c.o.policy = resolve_policy_spec(c.o.policy, c.o.harness);
   c.o.gains = {c.kh, c.kr, c.krrc, c.bound};
   c.o.duration_s = c.duration;
   c.o.rollout.cadence_step_to = c.cadence_step_to;

@@ -1,5 +1,6 @@
 #include "phasesync_sim/policy.hpp"
 
+#include <cstdlib>
 #include <stdexcept>
 #include <utility>
 
@@ -40,7 +41,25 @@ bool ActorPolicy::act(const ActorObservation& o, JointVector& action) {
   return true;
 }
 
-PolicyFactory make_policy_factory(const std::string& spec) {
+std::string shipped_policy_path() {
+  if (const char* env = std::getenv("PHASESYNC_POLICY_DIR")) {
+    return std::string(env) + "/wfc_policy.safetensors";
+  }
+  // sim/src/policy.cpp -> <repo>/sim/policies
+  const std::string here = __FILE__;
+  const std::size_t cut = here.rfind("/src/policy.cpp");
+  return (cut == std::string::npos ? std::string("sim") : here.substr(0, cut)) +
+         "/policies/wfc_policy.safetensors";
+}
+
+std::string resolve_policy_spec(const std::string& spec, bool harness) {
+  if (spec == "auto") return harness ? "feed-through" : shipped_policy_path();
+  if (spec == "wfc") return shipped_policy_path();
+  return spec;
+}
+
+PolicyFactory make_policy_factory(const std::string& spec_in) {
+  const std::string spec = resolve_policy_spec(spec_in, false);
   if (spec == "feed-through") {
     return [] { return std::make_unique<FeedThroughPolicy>(); };
   }

@@ -100,3 +100,31 @@ TEST_CASE("the shipped safetensors GRU test policy loads and drives the exoskele
   CHECK_THROWS_WITH(make_policy_factory(here),
                     Catch::Contains("safetensors") || Catch::Contains(here));
 }
+
+TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks in free mode",
+          "[rollout][policy]") {
+  const std::string here = __FILE__;
+  const std::string shipped =
+      here.substr(0, here.rfind("/tests/")) + "/policies/wfc_policy.safetensors";
+  CHECK(shipped_policy_path() == shipped);
+  CHECK(resolve_policy_spec("auto", true) == "feed-through");
+  CHECK(resolve_policy_spec("auto", false) == shipped);
+  CHECK(resolve_policy_spec("wfc", true) == shipped);
+  CHECK(resolve_policy_spec("feed-through", false) == "feed-through");
+  CHECK(resolve_policy_spec("/x/p.safetensors", false) == "/x/p.safetensors");
+  // It is the paper-size actor (GRU 256, 512-256-128) and keeps the exoskeleton up on its own
+  // for 4 s at the nominal cadence, where feed-through falls within a second.
+  std::unique_ptr<Policy> policy = make_policy_factory("wfc")();
+  RolloutConfig c;  // free mode, constant nominal cadence, aligned clocks
+  c.warmup_s = 2.0;
+  c.duration_s = 4.0;
+  c.steady_window_s = 2.0;
+  c.synchronizer.rate.rule = phasesync::RateRule::HumanClockAnchored;
+  REQUIRE_FALSE(c.sim.harness.enabled);
+  const RolloutResult r = run_rollout(bank().view(), *policy, c);
+  CHECK_FALSE(r.metrics.fell);
+  CHECK(r.metrics.policy_failures == 0);
+  CHECK(r.metrics.hip_rmse_to_ref_deg < 10.0);
+  std::unique_ptr<Policy> feed_through = make_policy_factory("feed-through")();
+  CHECK(run_rollout(bank().view(), *feed_through, c).metrics.fell);
+}

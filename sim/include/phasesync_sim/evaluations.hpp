@@ -72,8 +72,8 @@ struct SingleRolloutOptions {
 
 struct EvaluationOptions {
   Evaluation kind = Evaluation::Consistency;
-  std::string policy = "feed-through";
-  std::string rules;  // empty: default_rules(kind)
+  std::string policy = "feed-through";  // resolved (resolve_policy_spec) before a run
+  std::string rules;                    // empty: default_rules(kind)
   GainOverrides gains;
   bool harness = false;
   std::uint64_t seed = 0;

@@ -63,7 +63,15 @@ class ActorPolicy final : public Policy {
 // Makes a fresh policy per rollout worker (policies hold recurrent state, so workers never share).
 using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
 
-// "feed-through" or a path to a .safetensors actor. Loads once to validate (throws with the
+// The shipped frozen WFC walking policy (issue 4; sim/policies/wfc_policy.md): sim/policies/
+// wfc_policy.safetensors of the source tree, or $PHASESYNC_POLICY_DIR/wfc_policy.safetensors.
+std::string shipped_policy_path();
+
+// Resolves a --policy value: "auto" is "feed-through" on the harness rig and the shipped walking
+// policy in free mode; "wfc" is the shipped policy; anything else is returned unchanged.
+std::string resolve_policy_spec(const std::string& spec, bool harness);
+
+// "feed-through", "wfc" or a path to a .safetensors actor. Loads once to validate (throws with the
 // loader's message), then returns a factory.
 PolicyFactory make_policy_factory(const std::string& spec);
 
