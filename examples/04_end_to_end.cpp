@@ -7,6 +7,10 @@
 //     -> PhaseSynchronizer with HCA (library)
 //     -> 70-D actor observation -> policy -> Eq. 7 -> PD in Bullet (sim)
 //
+// By default the exoskeleton walks on its own (free mode) with the shipped WFC policy
+// (sim/policies/wfc_policy.safetensors); --harness puts it on the test rig with the reference
+// feed-through policy, and --policy picks any other actor.
+//
 // Scenario: the human walks at cadence 1.0, 0.2 cycle ahead of the exoskeleton, and steps to
 // `--cadence-step-to` halfway. The robot starts in the reference pose at phase 0 with HCA running.
 // The IMU samples arrive at their own (jittered) times; between samples phi_h is carried forward
@@ -38,16 +42,18 @@ constexpr double kRadToDeg = 180.0 / 3.141592653589793;
 int main(int argc, char** argv) {
   CLI::App app{"04_end_to_end: IMU -> reconstruction -> phi_h -> HCA -> policy -> exoskeleton"};
   std::string reconstructor_path = phasesync_sim::default_reconstructor_path();
-  std::string policy_spec = "feed-through";
-  bool free_mode = false;
+  std::string policy_spec = "auto";
+  bool harness = false;
   double duration_s = 30.0, offset_cycles = 0.2, cadence = 1.0, cadence_step_to = 1.1;
   double max_final_error_deg = 20.0;
   unsigned seed = 1;
   app.add_option("--reconstructor", reconstructor_path, "reconstructor weights (safetensors)")
       ->capture_default_str();
-  app.add_option("--policy", policy_spec, "feed-through or an actor .safetensors")
+  app.add_option("--policy", policy_spec,
+                 "auto (the shipped walking policy, or feed-through with --harness), wfc, "
+                 "feed-through or an actor .safetensors")
       ->capture_default_str();
-  app.add_flag("--free", free_mode, "free mode (default: the harness rig, for feed-through)");
+  app.add_flag("--harness", harness, "the test rig (default: free mode, walking on its own)");
   app.add_option("--duration", duration_s, "length of the run, s")->capture_default_str();
   app.add_option("--offset", offset_cycles, "human lead over the robot at t = 0, cycles")
       ->capture_default_str();
@@ -100,7 +106,7 @@ int main(int argc, char** argv) {
   sync.init(bank, sync_cfg);
 
   phasesync_sim::SimConfig sim_cfg;
-  sim_cfg.harness.enabled = !free_mode;
+  sim_cfg.harness.enabled = harness;
   phasesync_sim::ExoSim exo(sim_cfg);
   {
     phasesync::ReferenceFrame<double> f0;
@@ -110,6 +116,7 @@ int main(int argc, char** argv) {
   }
   std::unique_ptr<phasesync_sim::Policy> policy;
   try {
+    policy_spec = phasesync_sim::resolve_policy_spec(policy_spec, harness);
     policy = phasesync_sim::make_policy_factory(policy_spec)();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
@@ -153,6 +160,7 @@ int main(int argc, char** argv) {
   phasesync_sim::JointVector previous_action = phasesync_sim::JointVector::Zero();
   double held_cadence = cadence, sum_final_err = 0, sum_est_err = 0;
   long n_final = 0, jumps = 0, valid_steps = 0;
+  std::printf("%s, policy %s\n", harness ? "harness rig" : "free mode", policy_spec.c_str());
   std::printf("%6s %8s %8s %5s %8s %8s %9s %9s\n", "t_s", "phi_true", "phi_est", "valid", "phi_del",
               "err_deg", "hip_hat", "hip_true");
   for (long k = 0; k < steps; ++k) {

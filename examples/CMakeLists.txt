@@ -41,5 +41,7 @@ if(TARGET phasesync_sim)
   add_executable(04_end_to_end 04_end_to_end.cpp)
   target_link_libraries(04_end_to_end PRIVATE phasesync_sim phasesync_project_options CLI11::CLI11)
   add_test(NAME example_04_end_to_end COMMAND 04_end_to_end --duration 20)
-  set_tests_properties(example_04_end_to_end PROPERTIES LABELS example TIMEOUT 120)
+  add_test(NAME example_04_end_to_end_harness COMMAND 04_end_to_end --duration 20 --harness)
+  set_tests_properties(example_04_end_to_end example_04_end_to_end_harness PROPERTIES LABELS example
+    TIMEOUT 120)
 endif()
