@@ -32,12 +32,12 @@ add_test(NAME trainer_smoke
     --derating-prob 1)
 set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
-# An inverted jump range is refused before anything runs.
+# An inverted jump range is refused before anything runs (perturbation_config_error).
 add_test(NAME trainer_rejects_inverted_shift_range
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh
     --phase-shift-prob 1 --phase-shift-min 0.30 --phase-shift-max 0.10)
 set_tests_properties(trainer_rejects_inverted_shift_range PROPERTIES LABELS trainer TIMEOUT 60
-  PASS_REGULAR_EXPRESSION "--phase-shift-min exceeds --phase-shift-max")
+  PASS_REGULAR_EXPRESSION "phase_shift_min_cycles exceeds phase_shift_max_cycles")
 
 # The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's

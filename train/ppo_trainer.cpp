@@ -783,8 +783,9 @@ int main(int argc, char** argv) {
   ec.perturbation.phase_shift_min_cycles = o.phase_shift_min_cycles;
   ec.perturbation.phase_shift_max_cycles = o.phase_shift_max_cycles;
   ec.perturbation.derating_probability = o.derating_prob;
-  if (o.phase_shift_min_cycles > o.phase_shift_max_cycles) {
-    std::cerr << "phasesync-train: --phase-shift-min exceeds --phase-shift-max\n";
+  // Before --fresh deletes anything.
+  if (const std::string e = phasesync_sim::perturbation_config_error(ec.perturbation); !e.empty()) {
+    std::cerr << "phasesync-train: " << e << "\n";
     return 2;
   }
 

@@ -531,6 +531,24 @@ struct WalkEnv::Impl {
   }
 };
 
+std::string perturbation_config_error(const PerturbationConfig& p) {
+  if (!(p.phase_shift_min_cycles <= p.phase_shift_max_cycles)) {
+    return "perturbation: phase_shift_min_cycles exceeds phase_shift_max_cycles";
+  }
+  if (!(p.event_min_time_s <= p.event_max_time_s)) {
+    return "perturbation: event_min_time_s exceeds event_max_time_s";
+  }
+  if (!(0.0 <= p.derating_min_scale && p.derating_min_scale <= p.derating_max_scale &&
+        p.derating_max_scale <= 1.0)) {
+    return "perturbation: derating scales must satisfy 0 <= min <= max <= 1";
+  }
+  if (!(0.0 < p.derating_min_duration_s &&
+        p.derating_min_duration_s <= p.derating_max_duration_s)) {
+    return "perturbation: derating durations must satisfy 0 < min <= max";
+  }
+  return "";
+}
+
 WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<double>* bank) {
   if (config.num_envs <= 0) throw std::invalid_argument("WalkEnv: num_envs must be positive");
   if (!(config.episode_length_s > 0)) {
@@ -540,16 +558,8 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
       config.rule != phasesync::RateRule::HumanClockAnchored) {
     throw std::invalid_argument("WalkEnv: training uses FC (aligned clocks) or HCA");
   }
-  const PerturbationConfig& p = config.perturbation;
-  if (!(p.phase_shift_min_cycles <= p.phase_shift_max_cycles) ||
-      !(p.event_min_time_s <= p.event_max_time_s) ||
-      !(0.0 <= p.derating_min_scale && p.derating_min_scale <= p.derating_max_scale &&
-        p.derating_max_scale <= 1.0) ||
-      !(0.0 < p.derating_min_duration_s &&
-        p.derating_min_duration_s <= p.derating_max_duration_s)) {
-    throw std::invalid_argument(
-        "WalkEnv: perturbation ranges must be ordered (min <= max), derating scales in [0, 1] "
-        "and derating durations positive");
+  if (const std::string e = perturbation_config_error(config.perturbation); !e.empty()) {
+    throw std::invalid_argument("WalkEnv: " + e);
   }
   impl_ = std::make_unique<Impl>(config, bank);
   Impl& s = *impl_;

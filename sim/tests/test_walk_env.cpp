@@ -329,4 +329,8 @@ TEST_CASE("Perturbation ranges are validated at construction", "[walk_env]") {
   c.perturbation.phase_shift_min_cycles = 0.3;
   c.perturbation.phase_shift_max_cycles = 0.1;
   CHECK_THROWS_AS(WalkEnv(c, &view), std::invalid_argument);
+  CHECK_THROWS_WITH(WalkEnv(c, &view), Catch::Contains("phase_shift_min_cycles"));
+  CHECK(perturbation_config_error(c.perturbation) ==
+        "perturbation: phase_shift_min_cycles exceeds phase_shift_max_cycles");
+  CHECK(perturbation_config_error(PerturbationConfig{}).empty());
 }

@@ -250,6 +250,10 @@ class WalkEnv {
   std::unique_ptr<Impl> impl_;
 };
 
+// Empty if `p` is usable, else which field is wrong and why. WalkEnv's constructor throws with it;
+// callers that want to fail before any side effect (the trainer, before --fresh) call it first.
+std::string perturbation_config_error(const PerturbationConfig& p);
+
 // Normalized amplitude distance of a variant from nominal (the ACC curriculum's measure).
 double amplitude_distance(const phasesync::AmplitudeScales<double>& s,
                           const CurriculumConfig& config) noexcept;
