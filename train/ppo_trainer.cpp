@@ -77,6 +77,8 @@ struct Options {
   double phase_shift_min_cycles = 0.05;  // PerturbationConfig defaults
   double phase_shift_max_cycles = 0.25;
   double derating_prob = 0;
+  double high_cadence_prob = 0;  // CurriculumConfig::high_cadence_* (docs/training.md)
+  double high_cadence_min = 1.30;
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
 };
 
@@ -744,6 +746,13 @@ int main(int argc, char** argv) {
   app.add_option("--derating-prob", o.derating_prob,
                  "Per-episode probability of a torque-capability drop to U(0.5, 1) for 1-4 s")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--high-cadence-prob", o.high_cadence_prob,
+                 "Per-episode probability of drawing the cadence from [--high-cadence-min, max] "
+                 "instead of the whole curriculum range")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--high-cadence-min", o.high_cadence_min,
+                 "Lower end of the oversampled cadence range (default 1.30)")
+      ->check(CLI::Range(0.0, 10.0));
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
   app.add_flag("--resume", o.resume,
                "Require a checkpoint in --out and continue it (without the flag an existing "
@@ -783,6 +792,8 @@ int main(int argc, char** argv) {
   ec.perturbation.phase_shift_min_cycles = o.phase_shift_min_cycles;
   ec.perturbation.phase_shift_max_cycles = o.phase_shift_max_cycles;
   ec.perturbation.derating_probability = o.derating_prob;
+  ec.curriculum.high_cadence_probability = o.high_cadence_prob;
+  ec.curriculum.high_cadence_min = o.high_cadence_min;
   // Before --fresh deletes anything.
   if (const std::string e = phasesync_sim::perturbation_config_error(ec.perturbation); !e.empty()) {
     std::cerr << "phasesync-train: " << e << "\n";

@@ -370,6 +370,10 @@ struct WalkEnv::Impl {
   void reset_env(Env& e) {
     const auto [lo, hi] = cadence_range();
     e.cadence = e.rng.uniform(lo, hi);
+    const CurriculumConfig& cc = cfg.curriculum;
+    if (cc.high_cadence_probability > 0 && e.rng.uniform01() < cc.high_cadence_probability) {
+      e.cadence = e.rng.uniform(std::clamp(cc.high_cadence_min, lo, hi), hi);
+    }
     const std::vector<int> variants = allowed_variants();
     e.variant = variants[std::size_t(e.rng.uniform_int(0, int(variants.size()) - 1))];
     const double phase = e.rng.uniform01();
@@ -560,6 +564,13 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
   }
   if (const std::string e = perturbation_config_error(config.perturbation); !e.empty()) {
     throw std::invalid_argument("WalkEnv: " + e);
+  }
+  if (!(config.curriculum.high_cadence_probability >= 0 &&
+        config.curriculum.high_cadence_probability <= 1) ||
+      !std::isfinite(config.curriculum.high_cadence_min)) {
+    throw std::invalid_argument(
+        "WalkEnv: curriculum: high_cadence_probability must be in [0, 1] and high_cadence_min "
+        "finite");
   }
   impl_ = std::make_unique<Impl>(config, bank);
   Impl& s = *impl_;

@@ -206,6 +206,24 @@ TEST_CASE("Curriculum ranges", "[walk_env]") {
     CHECK(wfc.episode_cadence(i) <= hi0);
   }
 
+  // High-cadence oversampling: every episode from [1.3, hi] at probability 1, clamped to the range
+  // while the curriculum is still narrow.
+  WalkEnvConfig h = c;
+  h.curriculum.high_cadence_probability = 1.0;
+  h.curriculum.high_cadence_min = 1.3;
+  WalkEnv high(h, &view);
+  high.set_curriculum_progress(1.0);
+  high.reset_all();
+  for (int i = 0; i < 16; ++i) {
+    CHECK(high.episode_cadence(i) >= 1.3);
+    CHECK(high.episode_cadence(i) <= 1.6);
+  }
+  high.set_curriculum_progress(0.0);
+  high.reset_all();
+  for (int i = 0; i < 16; ++i) CHECK(high.episode_cadence(i) == Approx(hi0));
+  h.curriculum.high_cadence_probability = 1.5;
+  CHECK_THROWS_WITH(WalkEnv(h, &view), Catch::Contains("high_cadence_probability"));
+
   c.curriculum.kind = Curriculum::Acc;
   WalkEnv acc(c, &view);
   acc.set_curriculum_progress(0.0);

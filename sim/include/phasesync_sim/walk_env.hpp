@@ -122,6 +122,12 @@ struct CurriculumConfig {
   double acc_initial_fraction = 0.15;
   double acc_cadence_min = 0.75, acc_cadence_max = 1.25;
   double hip_scale_half_range = 0.15, knee_scale_half_range = 0.20, ankle_scale_half_range = 0.10;
+  // High-cadence oversampling (not in the paper; docs/training.md, "High-cadence oversampling").
+  // With this probability an episode's cadence is drawn uniformly from
+  // [max(lo, high_cadence_min), hi] instead of the whole current range [lo, hi]. 0 (the default)
+  // is the paper's uniform draw and leaves the random streams of earlier runs unchanged.
+  double high_cadence_probability = 0.0;
+  double high_cadence_min = 1.30;
 };
 
 struct TerminationConfig {
