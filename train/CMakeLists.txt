@@ -38,6 +38,11 @@ add_test(NAME trainer_rejects_inverted_shift_range
     --phase-shift-prob 1 --phase-shift-min 0.30 --phase-shift-max 0.10)
 set_tests_properties(trainer_rejects_inverted_shift_range PROPERTIES LABELS trainer TIMEOUT 60
   PASS_REGULAR_EXPRESSION "phase_shift_min_cycles exceeds phase_shift_max_cycles")
+add_test(NAME trainer_rejects_inverted_derating_range
+  COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh
+    --derating-prob 1 --derating-min-scale 0.8 --derating-max-scale 0.4)
+set_tests_properties(trainer_rejects_inverted_derating_range PROPERTIES LABELS trainer TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "derating scales must satisfy")
 
 # The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's

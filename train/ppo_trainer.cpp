@@ -77,6 +77,7 @@ struct Options {
   double phase_shift_min_cycles = 0.05;  // PerturbationConfig defaults
   double phase_shift_max_cycles = 0.25;
   double derating_prob = 0;
+  double derating_min_scale = 0.5, derating_max_scale = 1.0;  // PerturbationConfig defaults
   double high_cadence_prob = 0;  // CurriculumConfig::high_cadence_* (docs/training.md)
   double high_cadence_min = 1.30;
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
@@ -744,7 +745,14 @@ int main(int argc, char** argv) {
                  "Per-episode probability of a cadence step (up to +-15 %)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--derating-prob", o.derating_prob,
-                 "Per-episode probability of a torque-capability drop to U(0.5, 1) for 1-4 s")
+                 "Per-episode probability of a torque-capability drop to U(--derating-min-scale, "
+                 "--derating-max-scale) for 1-4 s")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--derating-min-scale", o.derating_min_scale,
+                 "Lowest torque capability of a drop (default 0.5)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--derating-max-scale", o.derating_max_scale,
+                 "Highest torque capability of a drop (default 1.0)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--high-cadence-prob", o.high_cadence_prob,
                  "Per-episode probability of drawing the cadence from [--high-cadence-min, max] "
@@ -792,6 +800,8 @@ int main(int argc, char** argv) {
   ec.perturbation.phase_shift_min_cycles = o.phase_shift_min_cycles;
   ec.perturbation.phase_shift_max_cycles = o.phase_shift_max_cycles;
   ec.perturbation.derating_probability = o.derating_prob;
+  ec.perturbation.derating_min_scale = o.derating_min_scale;
+  ec.perturbation.derating_max_scale = o.derating_max_scale;
   ec.curriculum.high_cadence_probability = o.high_cadence_prob;
   ec.curriculum.high_cadence_min = o.high_cadence_min;
   // Before --fresh deletes anything.
