@@ -29,7 +29,7 @@ target_compile_features(phasesync-train PRIVATE cxx_std_17)
 add_test(NAME trainer_smoke
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke" --fresh
     --phase-shift-prob 1 --phase-shift-min 0.10 --phase-shift-max 0.30 --cadence-step-prob 1
-    --derating-prob 1)
+    --derating-prob 1 --high-cadence-prob 0.5)
 set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
 # An inverted jump range is refused before anything runs (perturbation_config_error).

@@ -72,14 +72,10 @@ struct Options {
   int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
   std::string rule = "FC";
   bool no_randomization = false;
-  double phase_shift_prob = 0;  // WalkEnvConfig::perturbation (docs/training.md)
-  double cadence_step_prob = 0;
-  double phase_shift_min_cycles = 0.05;  // PerturbationConfig defaults
-  double phase_shift_max_cycles = 0.25;
-  double derating_prob = 0;
-  double derating_min_scale = 0.5, derating_max_scale = 1.0;  // PerturbationConfig defaults
-  double high_cadence_prob = 0;  // CurriculumConfig::high_cadence_* (docs/training.md)
-  double high_cadence_min = 1.30;
+  // The CLI binds straight to these, so their defaults are the environment's own
+  // (docs/training.md, "Reference perturbations" and "High-cadence oversampling").
+  phasesync_sim::PerturbationConfig perturbation{};
+  phasesync_sim::CurriculumConfig curriculum_cfg{};
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
 };
 
@@ -704,6 +700,7 @@ int main(int argc, char** argv) {
   tune_malloc();
   Options o;
   CLI::App app{"phasesync-train: PPO for the PhaseSync-Exo recurrent walking policy"};
+  app.option_defaults()->always_capture_default();
   app.add_option("--out", o.out, "Run directory (checkpoints, log.csv, policy.safetensors)");
   app.add_option("--curriculum", o.curriculum, "wfc or acc")->check(CLI::IsMember({"wfc", "acc"}));
   app.add_option("--envs", o.envs, "Parallel environments");
@@ -732,35 +729,44 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"FC", "HCA"}));
   app.add_option("--max-minutes", o.max_minutes, "Stop with a checkpoint after this wall time");
   app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
-  app.add_option("--phase-shift-prob", o.phase_shift_prob,
+  app.add_option("--phase-shift-prob", o.perturbation.phase_shift_probability,
                  "Per-episode probability of a common reference phase jump")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--phase-shift-min", o.phase_shift_min_cycles,
-                 "Smallest phase jump magnitude, cycles (default 0.05)")
+  app.add_option("--phase-shift-min", o.perturbation.phase_shift_min_cycles,
+                 "Smallest phase jump magnitude, cycles")
       ->check(CLI::Range(0.0, 0.5));
-  app.add_option("--phase-shift-max", o.phase_shift_max_cycles,
-                 "Largest phase jump magnitude, cycles (default 0.25)")
+  app.add_option("--phase-shift-max", o.perturbation.phase_shift_max_cycles,
+                 "Largest phase jump magnitude, cycles")
       ->check(CLI::Range(0.0, 0.5));
-  app.add_option("--cadence-step-prob", o.cadence_step_prob,
+  app.add_option("--cadence-step-prob", o.perturbation.cadence_step_probability,
                  "Per-episode probability of a cadence step (up to +-15 %)")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--derating-prob", o.derating_prob,
+  app.add_option("--derating-prob", o.perturbation.derating_probability,
                  "Per-episode probability of a torque-capability drop to U(--derating-min-scale, "
                  "--derating-max-scale) for 1-4 s")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--derating-min-scale", o.derating_min_scale,
-                 "Lowest torque capability of a drop (default 0.5)")
+  app.add_option("--derating-min-scale", o.perturbation.derating_min_scale,
+                 "Lowest torque capability of a drop")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--derating-max-scale", o.derating_max_scale,
-                 "Highest torque capability of a drop (default 1.0)")
+  app.add_option("--derating-max-scale", o.perturbation.derating_max_scale,
+                 "Highest torque capability of a drop")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--high-cadence-prob", o.high_cadence_prob,
+  app.add_option("--high-cadence-prob", o.curriculum_cfg.high_cadence_probability,
                  "Per-episode probability of drawing the cadence from [--high-cadence-min, max] "
                  "instead of the whole curriculum range")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--high-cadence-min", o.high_cadence_min,
-                 "Lower end of the oversampled cadence range (default 1.30)")
+  app.add_option("--high-cadence-min", o.curriculum_cfg.high_cadence_min,
+                 "Lower end of the oversampled cadence range")
       ->check(CLI::Range(0.0, 10.0));
+  app.add_option(
+         "--wfc-mix-prob", o.curriculum_cfg.wfc_mix_probability,
+         "WFC only: per-episode probability of playing a variant drawn uniformly from IDs "
+         "0..--wfc-mix-variants-1 instead of the nominal one (0, the default, is the paper's)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--wfc-mix-variants", o.curriculum_cfg.wfc_mix_num_variants,
+                 "Number of variants --wfc-mix-prob draws from (13, the ACC set, keeps 13-16 "
+                 "held out)")
+      ->check(CLI::Range(1, 17));
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
   app.add_flag("--resume", o.resume,
                "Require a checkpoint in --out and continue it (without the flag an existing "
@@ -795,19 +801,19 @@ int main(int argc, char** argv) {
   ec.rule =
       o.rule == "HCA" ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClock;
   if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
-  ec.perturbation.phase_shift_probability = o.phase_shift_prob;
-  ec.perturbation.cadence_step_probability = o.cadence_step_prob;
-  ec.perturbation.phase_shift_min_cycles = o.phase_shift_min_cycles;
-  ec.perturbation.phase_shift_max_cycles = o.phase_shift_max_cycles;
-  ec.perturbation.derating_probability = o.derating_prob;
-  ec.perturbation.derating_min_scale = o.derating_min_scale;
-  ec.perturbation.derating_max_scale = o.derating_max_scale;
-  ec.curriculum.high_cadence_probability = o.high_cadence_prob;
-  ec.curriculum.high_cadence_min = o.high_cadence_min;
+  ec.perturbation = o.perturbation;
+  {
+    const phasesync_sim::Curriculum kind = ec.curriculum.kind;
+    ec.curriculum = o.curriculum_cfg;
+    ec.curriculum.kind = kind;
+  }
   // Before --fresh deletes anything.
-  if (const std::string e = phasesync_sim::perturbation_config_error(ec.perturbation); !e.empty()) {
-    std::cerr << "phasesync-train: " << e << "\n";
-    return 2;
+  for (const std::string& e : {phasesync_sim::perturbation_config_error(ec.perturbation),
+                               phasesync_sim::curriculum_config_error(ec.curriculum)}) {
+    if (!e.empty()) {
+      std::cerr << "phasesync-train: " << e << "\n";
+      return 2;
+    }
   }
 
   const fs::path out(o.out);

@@ -376,6 +376,11 @@ struct WalkEnv::Impl {
     }
     const std::vector<int> variants = allowed_variants();
     e.variant = variants[std::size_t(e.rng.uniform_int(0, int(variants.size()) - 1))];
+    if (cc.kind == Curriculum::Wfc && cc.wfc_mix_probability > 0 &&
+        e.rng.uniform01() < cc.wfc_mix_probability) {
+      const int count = std::min(cc.wfc_mix_num_variants, bank.num_variants());
+      e.variant = e.rng.uniform_int(0, count - 1);
+    }
     const double phase = e.rng.uniform01();
     const int n = bank.frames_per_cycle();
     phasesync::ReferenceFrame<double> f0;
@@ -553,6 +558,18 @@ std::string perturbation_config_error(const PerturbationConfig& p) {
   return "";
 }
 
+std::string curriculum_config_error(const CurriculumConfig& c) {
+  if (!(c.high_cadence_probability >= 0 && c.high_cadence_probability <= 1)) {
+    return "curriculum: high_cadence_probability must be in [0, 1]";
+  }
+  if (!std::isfinite(c.high_cadence_min)) return "curriculum: high_cadence_min must be finite";
+  if (!(c.wfc_mix_probability >= 0 && c.wfc_mix_probability <= 1)) {
+    return "curriculum: wfc_mix_probability must be in [0, 1]";
+  }
+  if (c.wfc_mix_num_variants < 1) return "curriculum: wfc_mix_num_variants must be at least 1";
+  return "";
+}
+
 WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<double>* bank) {
   if (config.num_envs <= 0) throw std::invalid_argument("WalkEnv: num_envs must be positive");
   if (!(config.episode_length_s > 0)) {
@@ -565,12 +582,8 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
   if (const std::string e = perturbation_config_error(config.perturbation); !e.empty()) {
     throw std::invalid_argument("WalkEnv: " + e);
   }
-  if (!(config.curriculum.high_cadence_probability >= 0 &&
-        config.curriculum.high_cadence_probability <= 1) ||
-      !std::isfinite(config.curriculum.high_cadence_min)) {
-    throw std::invalid_argument(
-        "WalkEnv: curriculum: high_cadence_probability must be in [0, 1] and high_cadence_min "
-        "finite");
+  if (const std::string e = curriculum_config_error(config.curriculum); !e.empty()) {
+    throw std::invalid_argument("WalkEnv: " + e);
   }
   impl_ = std::make_unique<Impl>(config, bank);
   Impl& s = *impl_;

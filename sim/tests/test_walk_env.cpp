@@ -1,5 +1,6 @@
 // WalkEnv (issue 4, docs/training.md): dimensions, determinism across thread counts, falls end
 // and auto-reset episodes, reward terms bounded and maximal at the reference, curriculum ranges.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -223,6 +224,31 @@ TEST_CASE("Curriculum ranges", "[walk_env]") {
   for (int i = 0; i < 16; ++i) CHECK(high.episode_cadence(i) == Approx(hi0));
   h.curriculum.high_cadence_probability = 1.5;
   CHECK_THROWS_WITH(WalkEnv(h, &view), Catch::Contains("high_cadence_probability"));
+
+  // WFC amplitude mixing: at probability 1 every episode plays one of IDs 0..12, several distinct
+  // ones, never a held-out ID; at 0 (the default, checked above) only the nominal variant.
+  WalkEnvConfig m = c;
+  m.curriculum.wfc_mix_probability = 1.0;
+  WalkEnv mixed(m, &view);
+  mixed.set_curriculum_progress(1.0);
+  mixed.reset_all();
+  std::vector<int> seen;
+  for (int i = 0; i < 16; ++i) {
+    CHECK(mixed.episode_variant(i) >= 0);
+    CHECK(mixed.episode_variant(i) <= 12);
+    seen.push_back(mixed.episode_variant(i));
+  }
+  std::sort(seen.begin(), seen.end());
+  CHECK(std::unique(seen.begin(), seen.end()) - seen.begin() >= 4);
+  m.curriculum.wfc_mix_num_variants = 99;  // clamped to the bank
+  WalkEnv all17(m, &view);
+  all17.reset_all();
+  for (int i = 0; i < 16; ++i) CHECK(all17.episode_variant(i) < view.num_variants());
+  m.curriculum.wfc_mix_num_variants = 0;
+  CHECK_THROWS_WITH(WalkEnv(m, &view), Catch::Contains("wfc_mix_num_variants"));
+  m.curriculum.wfc_mix_num_variants = 13;
+  m.curriculum.wfc_mix_probability = -0.1;
+  CHECK_THROWS_WITH(WalkEnv(m, &view), Catch::Contains("wfc_mix_probability"));
 
   c.curriculum.kind = Curriculum::Acc;
   WalkEnv acc(c, &view);

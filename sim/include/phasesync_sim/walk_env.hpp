@@ -128,6 +128,13 @@ struct CurriculumConfig {
   // is the paper's uniform draw and leaves the random streams of earlier runs unchanged.
   double high_cadence_probability = 0.0;
   double high_cadence_min = 1.30;
+  // WFC amplitude mixing (not in the paper; docs/training.md, "WFC amplitude mixing"). With this
+  // probability a WFC episode plays a variant drawn uniformly from IDs
+  // 0..wfc_mix_num_variants-1 (the ACC training set by default, so IDs 13-16 stay held out)
+  // instead of wfc_variant. 0 (the default) is the paper's nominal-only WFC and leaves the random
+  // streams of earlier runs unchanged. Ignored by ACC.
+  double wfc_mix_probability = 0.0;
+  int wfc_mix_num_variants = 13;
 };
 
 struct TerminationConfig {
@@ -259,6 +266,8 @@ class WalkEnv {
 // Empty if `p` is usable, else which field is wrong and why. WalkEnv's constructor throws with it;
 // callers that want to fail before any side effect (the trainer, before --fresh) call it first.
 std::string perturbation_config_error(const PerturbationConfig& p);
+// The same for a curriculum: empty when valid, else the field and the reason.
+std::string curriculum_config_error(const CurriculumConfig& c);
 
 // Normalized amplitude distance of a variant from nominal (the ACC curriculum's measure).
 double amplitude_distance(const phasesync::AmplitudeScales<double>& s,
