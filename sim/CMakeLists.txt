@@ -77,6 +77,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     --starts 1 --derate-start 2.5 --derate-end 3.5 --out ${PHASESYNC_SIM_SMOKE}/derating)
   add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
+  set_tests_properties(sim_cli_rollout PROPERTIES FIXTURES_SETUP sim_cli_rollout)
   add_test(NAME sim_cli_bad_shard COMMAND phasesync-sim consistency --shard 3/2)
   # The human-side chain alone on the shipped reconstructor (docs/human-phase.md).
   add_test(NAME sim_cli_human COMMAND phasesync-sim human --repeats 1 --quiet
@@ -109,6 +110,18 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/check_acceptance.py ${PHASESYNC_SIM_SMOKE}/free)
     set_tests_properties(check_acceptance_cli PROPERTIES FIXTURES_REQUIRED sim_cli_free LABELS sim
       PASS_REGULAR_EXPRESSION "FAIL +grid +>= 350/357 trials complete: [0-9]+/2\n(.|\n)*MISSING +derating")
+    # Per-joint tracking of one rollout (tools/joint_tracking.py; docs/results.md).
+    add_test(NAME joint_tracking_cli COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/rollouts/rollout_RRC.csv
+      --from-s 1 --json ${PHASESYNC_SIM_SMOKE}/rollout/joint_tracking.json)
+    set_tests_properties(joint_tracking_cli PROPERTIES FIXTURES_REQUIRED sim_cli_rollout LABELS sim
+      PASS_REGULAR_EXPRESSION "\\| left hip \\| [0-9.]+ \\| [+-][0-9]+ \\|(.|\n)*mean filtered robot-minus-delivered error: [+-][0-9.]+ cycle")
+    # A file that is not a rollout time series is refused with its name and the reason.
+    add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/trials.csv)
+    set_tests_properties(joint_tracking_rejects_other_csv PROPERTIES
+      FIXTURES_REQUIRED sim_cli_rollout LABELS sim
+      PASS_REGULAR_EXPRESSION "trials.csv: not a phasesync-sim rollout CSV")
   endif()
   set_tests_properties(sim_cli_bad_shard PROPERTIES WILL_FAIL TRUE)
   set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
