@@ -200,8 +200,9 @@ int main(int argc, char** argv) {
     if (!phasesync::is_error(phasesync::build_actor_observation(oi, a_obs))) {
       policy->act(a_obs, action);
     }
-    action = action.cwiseMax(-1.0).cwiseMin(1.0);
-    exo.step(phasesync_sim::action_to_joint_targets(exo.model(), action));
+    action = phasesync_sim::clip_action(action, policy->action_clip());
+    exo.step(phasesync_sim::action_to_joint_targets(
+        exo.model(), action, phasesync::paper::kActionScaleRad, policy->action_clip()));
     previous_action = action;
 
     const double phi_true = phasesync::wrap_unit_cycles(human.walk_phase_cycles(t + preroll_s));

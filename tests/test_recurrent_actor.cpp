@@ -5,12 +5,14 @@
 // tools/convert_rsl_rl_checkpoint.py --selftest has been run (docs/policy-format.md).
 #include "support/allocation_guard.hpp"  // first: defines EIGEN_RUNTIME_NO_MALLOC before Eigen
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "phasesync/recurrent_actor.hpp"
@@ -377,4 +379,68 @@ TEMPLATE_TEST_CASE("recurrent actor: converted torch policy matches torch", "[.]
   INFO(error);
   REQUIRE(actor.load(policy, &error));
   check_against(actor, read_expected(expected), 1e-5);
+}
+
+TEMPLATE_TEST_CASE("recurrent actor: the action bound comes from the file's metadata",
+                   "[recurrent_actor]", float, double) {
+  using S = TestType;
+  // Scale the output layer so that the mean action leaves [-1, 1] by far.
+  std::vector<TensorToSave> t = policy_tensors();
+  TensorToSave* last = nullptr;
+  for (int k = 0; find(t, "actor." + std::to_string(k) + ".weight") != nullptr; k += 2) {
+    last = find(t, "actor." + std::to_string(k) + ".weight");
+  }
+  REQUIRE(last != nullptr);
+  for (double& v : last->values) v *= 300.0;
+  const std::string dir = phasesync_test::temp_dir();
+  std::string error;
+  auto save = [&](const std::string& name,
+                  const std::vector<std::pair<std::string, std::string>>& meta) {
+    const std::string path = dir + "/" + name;
+    REQUIRE(save_safetensors(path, t, &error, meta));
+    return path;
+  };
+  auto peak = [](RecurrentActor<S>& actor) {
+    VectorX<S> obs(actor.observation_size()), a(actor.action_size());
+    double m = 0, mean_m = 0;
+    for (int k = 0; k < 20; ++k) {
+      for (int i = 0; i < obs.size(); ++i) obs[i] = S(std::sin(0.37 * (i + 1) * (k + 1)) * 2.0);
+      REQUIRE(actor.act(obs, a) == Result::Ok);
+      // The output is the mean clipped to the bound, component by component.
+      for (int i = 0; i < a.size(); ++i) {
+        const double mean = double(actor.last_mean_action()[i]);
+        const double bound = double(actor.action_clip());
+        CHECK(double(a[i]) == Approx(std::clamp(mean, -bound, bound)));
+        mean_m = std::max(mean_m, std::abs(mean));
+      }
+      m = std::max(m, double(a.cwiseAbs().maxCoeff()));
+    }
+    CHECK(mean_m > 4.0);  // the test really reaches past every bound below
+    return m;
+  };
+  RecurrentActor<S> legacy, four, half;
+  REQUIRE(legacy.load(save("clip_none.safetensors", {{"generator", "test"}}), &error));
+  REQUIRE(four.load(save("clip_4.safetensors", {{"action_clip", "4"}}), &error));
+  REQUIRE(half.load(save("clip_half.safetensors", {{"action_clip", "0.5"}}), &error));
+  CHECK(legacy.action_clip() == S(paper::kLegacyActionClip));
+  CHECK(four.action_clip() == S(4));
+  CHECK(half.action_clip() == S(0.5));
+  CHECK(peak(legacy) == Approx(1.0));
+  CHECK(peak(four) == Approx(4.0));
+  CHECK(peak(half) == Approx(0.5));
+  for (const char* bad : {"four", "4x", "", "0", "1e9", "nan", " 4"}) {
+    INFO("'" << bad << "'");
+    const std::string path = save("clip_bad.safetensors", {{"action_clip", bad}});
+    RecurrentActor<S> actor;
+    CHECK_FALSE(actor.load(path, &error));
+    CHECK_FALSE(actor.is_loaded());
+    CHECK(error == path + ": field '__metadata__.action_clip': '" + bad +
+                       "' is not a number in [0.01, 100]");
+  }
+  // In-memory weights carry the bound too, and it is checked.
+  RecurrentActorWeights<S> w = legacy.weights();
+  w.action_clip = 200.0;
+  RecurrentActor<S> in_memory;
+  CHECK_FALSE(in_memory.load_weights(w, &error));
+  CHECK(error.find("action_clip") != std::string::npos);
 }

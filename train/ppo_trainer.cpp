@@ -76,6 +76,7 @@ struct Options {
   // (docs/training.md, "Reference perturbations" and "High-cadence oversampling").
   phasesync_sim::PerturbationConfig perturbation{};
   phasesync_sim::CurriculumConfig curriculum_cfg{};
+  double action_clip = phasesync_sim::kActionClip;  // WalkEnvConfig::action_clip
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
 };
 
@@ -238,12 +239,20 @@ bool export_actor(ActorCritic& net, const std::string& path,
   return true;
 }
 
-// Runs the libtorch actor (mean action, clipped) and RecurrentActor<double> loaded from `path` on
-// the same observation sequences; returns the largest absolute difference.
-double selfcheck_export(ActorCritic& net, const std::string& path, int steps, std::uint64_t seed,
-                        std::string* error, double* max_abs_action = nullptr) {
+// Runs the libtorch actor (mean action, clipped to `action_clip`) and RecurrentActor<double> loaded
+// from `path` on the same observation sequences; returns the largest absolute difference (infinite
+// when the file does not carry the same bound).
+double selfcheck_export(ActorCritic& net, const std::string& path, double action_clip, int steps,
+                        std::uint64_t seed, std::string* error, double* max_abs_action = nullptr) {
   phasesync::RecurrentActor<double> actor;
   if (!actor.load(path, error)) return std::numeric_limits<double>::infinity();
+  if (actor.action_clip() != action_clip) {
+    if (error != nullptr) {
+      *error = path + ": metadata action_clip " + std::to_string(actor.action_clip()) +
+               ", trained with " + std::to_string(action_clip);
+    }
+    return std::numeric_limits<double>::infinity();
+  }
   torch::NoGradGuard ng;
   torch::manual_seed(seed);
   const int dim = WalkEnv::kActorObsDim;
@@ -257,7 +266,7 @@ double selfcheck_export(ActorCritic& net, const std::string& path, int steps, st
     auto [y, hn] =
         ActorCriticImpl::gru_step(net->actor_rnn, net->actor_norm->normalize(x).unsqueeze(0), h);
     h = hn;
-    const torch::Tensor mu = net->actor->forward(y).clamp(-1.0, 1.0).squeeze(0);
+    const torch::Tensor mu = net->actor->forward(y).clamp(-action_clip, action_clip).squeeze(0);
     const std::vector<double> xv = values_of(x);
     for (int i = 0; i < dim; ++i) obs[i] = xv[std::size_t(i)];
     if (phasesync::is_error(actor.act(obs, action))) {
@@ -398,8 +407,10 @@ class Trainer {
         const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
         torch::Tensor a = mu + sigma_old * torch::randn_like(mu);
         // Behaviour cloning target: the reference feed-through action (q_ref - q0) / 0.5, i.e.
-        // the first six raw observation entries divided by the action scale.
-        const torch::Tensor ft = (xa_raw.slice(1, 0, A) / 0.5).clamp(-1.0, 1.0);
+        // the first six raw observation entries divided by the action scale, within the bound.
+        const double bound = env_.config().action_clip;
+        const torch::Tensor ft =
+            (xa_raw.slice(1, 0, A) / env_.config().action_scale_rad).clamp(-bound, bound);
         if (bc) a = ft + sigma_old * torch::randn_like(mu);
         obs_a[std::size_t(t)] = xa;
         obs_c[std::size_t(t)] = xc;
@@ -580,6 +591,18 @@ std::string csv_header() {
        "value_loss,entropy,kl,"
        "bc_loss,lr,curriculum_progress,action_std,collect_s,learn_s,steps_per_s";
   return h;
+}
+
+// Shortest decimal text that reads back as the same double (metadata values).
+std::string format_number(double v) {
+  std::ostringstream s;
+  s << std::setprecision(17) << v;
+  for (int p = 1; p <= 17; ++p) {
+    std::ostringstream t;
+    t << std::setprecision(p) << v;
+    if (std::stod(t.str()) == v) return t.str();
+  }
+  return s.str();
 }
 
 std::string csv_row(const TrainState& st, const IterationLog& l, double progress, double std_mean,
@@ -767,6 +790,10 @@ int main(int argc, char** argv) {
                  "Number of variants --wfc-mix-prob draws from (13, the ACC set, keeps 13-16 "
                  "held out)")
       ->check(CLI::Range(1, 17));
+  app.add_option("--action-clip", o.action_clip,
+                 "Bound of the actor output before Eq. 7, recorded in the export's metadata "
+                 "(docs/actuation.md)")
+      ->check(CLI::Range(0.01, 100.0));
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
   app.add_flag("--resume", o.resume,
                "Require a checkpoint in --out and continue it (without the flag an existing "
@@ -802,6 +829,7 @@ int main(int argc, char** argv) {
       o.rule == "HCA" ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClock;
   if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
   ec.perturbation = o.perturbation;
+  ec.action_clip = o.action_clip;
   {
     const phasesync_sim::Curriculum kind = ec.curriculum.kind;
     ec.curriculum = o.curriculum_cfg;
@@ -860,7 +888,8 @@ int main(int argc, char** argv) {
   const std::vector<std::pair<std::string, std::string>> meta = {
       {"format", "rsl_rl ActorCriticRecurrent actor (phasesync-train)"},
       {"curriculum", o.curriculum},
-      {"observation_layout", "phasesync actor obs v1 (docs/observations.md)"}};
+      {"observation_layout", "phasesync actor obs v1 (docs/observations.md)"},
+      {"action_clip", format_number(o.action_clip)}};
   auto export_and_check = [&](const fs::path& path) -> bool {
     std::string err;
     auto m = meta;
@@ -870,7 +899,7 @@ int main(int argc, char** argv) {
       std::cerr << "export failed: " << err << "\n";
       return false;
     }
-    const double diff = selfcheck_export(trainer.net(), path.string(), 64, 7, &err);
+    const double diff = selfcheck_export(trainer.net(), path.string(), o.action_clip, 64, 7, &err);
     if (!(diff < 1e-4)) {
       std::cerr << "selfcheck FAILED: max |libtorch - RecurrentActor| = " << diff << " " << err
                 << "\n";
@@ -967,7 +996,8 @@ int main(int argc, char** argv) {
       const std::string path = (out / "selfcheck_o1.safetensors").string();
       double max_action = 0;
       const bool exported = export_actor(big, path, meta, &err);
-      const double diff = exported ? selfcheck_export(big, path, 64, 11, &err, &max_action) : 1e9;
+      const double diff =
+          exported ? selfcheck_export(big, path, o.action_clip, 64, 11, &err, &max_action) : 1e9;
       std::cout << "smoke: O(1) selfcheck max diff " << diff << ", max |action| " << max_action
                 << "\n";
       if (!(diff < 1e-4) || !(max_action > 0.2)) {

@@ -52,6 +52,16 @@ inline constexpr double kAnkleStallTorqueNm = 12.0;
 inline constexpr double kAnkleRatedSpeedRpm = 250.0;
 inline constexpr double kAnkleNoLoadSpeedRpm = 270.0;
 inline constexpr double kActionScaleRad = 0.5;  // Eq. 7: q_des = clip(q0 + 0.5 a, q_min, q_max)
+// Bound of the actor output before Eq. 7. Not a paper figure: the paper says only "actor outputs
+// are clipped". With q0 the upright pose and the 0.5-rad scale, a bound of 1 caps every target at
+// q0 +- 28.6 deg while the reference flexes the knee to 62 deg in swing (74 deg in the knee x1.2
+// variants); a policy trained that way held its knee action at the bound 30 % of the time and
+// reached 60-70 % of the knee excursion. 4 lets q0 + 0.5 a reach every joint limit (+-2 rad), so
+// Eq. 7's joint-limit clip is the one that binds (docs/actuation.md). A policy file records its
+// bound in the metadata key "action_clip"; files without it were trained with kLegacyActionClip.
+inline constexpr double kActionClip = 4.0;
+inline constexpr double kLegacyActionClip = 1.0;
+inline constexpr double kMinActionClip = 0.01, kMaxActionClip = 100.0;  // accepted range
 
 // --- Section VI-E: networks ---------------------------------------------------------------------
 inline constexpr int kActorObservationDim = 70;

@@ -1,11 +1,13 @@
 // The deployable recurrent actor (Section VI-E): observation normalizer -> single-layer GRU ->
-// MLP with ELU between its Linear layers -> mean action, clipped to [-1, 1].
+// MLP with ELU between its Linear layers -> mean action, clipped to [-bound, bound].
 //
 // Training uses a Gaussian head; at deployment the actor outputs the Gaussian's mean (rsl_rl's
-// act_inference), and the clip to [-1, 1] precedes the action mapping of Eq. 7
-// (q_des = clip(q0 + 0.5 a, q_min, q_max)). The paper's network is a 256-unit GRU on the 70-D
-// observation and ELU layers 512-256-128 before the six actions; all sizes are read from the file,
-// so a small test policy works the same way (docs/policy-format.md).
+// act_inference), and the clip to the bound the policy was trained with precedes the action
+// mapping of Eq. 7 (q_des = clip(q0 + 0.5 a, q_min, q_max)). The bound is the file's metadata
+// "action_clip" (paper_defaults.hpp, kActionClip), or kLegacyActionClip = 1 when absent. The
+// paper's network is a 256-unit GRU on the 70-D observation and ELU layers 512-256-128 before the
+// six actions; all sizes are read from the file, so a small test policy works the same way
+// (docs/policy-format.md).
 //
 // Weights come from a safetensors file holding an rsl_rl ActorCriticRecurrent state dict
 // (tools/convert_rsl_rl_checkpoint.py writes one from a .pt checkpoint):
@@ -35,6 +37,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -65,6 +68,8 @@ struct RecurrentActorWeights {
   std::vector<VectorX<S>> layer_biases;
   VectorX<S> normalizer_mean;  // empty for no normalizer
   VectorX<S> normalizer_std;
+  // Bound of the output (metadata "action_clip"; paper_defaults.hpp, kActionClip).
+  double action_clip = paper::kLegacyActionClip;
 };
 
 struct RecurrentActorLoadOptions {
@@ -121,6 +126,7 @@ class RecurrentActor {
     obs_ = int(w_.weight_ih.cols());
     actions_ = int(w_.layer_weights.back().rows());
     normalize_ = w_.normalizer_mean.size() > 0;
+    action_clip_ = static_cast<S>(w_.action_clip);
     if (normalize_) {
       denominator_ = w_.normalizer_std.array() + static_cast<S>(options.normalizer_epsilon);
     } else {
@@ -142,6 +148,8 @@ class RecurrentActor {
   int action_size() const noexcept { return loaded_ ? actions_ : 0; }
   int hidden_size() const noexcept { return loaded_ ? hidden_ : 0; }
   bool has_normalizer() const noexcept { return loaded_ && normalize_; }
+  // The bound act() clips the action to (the policy's training bound).
+  S action_clip() const noexcept { return action_clip_; }
   // Output sizes of the Linear layers (the last one is the action size).
   std::vector<int> layer_sizes() const {
     std::vector<int> sizes;
@@ -165,8 +173,9 @@ class RecurrentActor {
     return Result::Ok;
   }
 
-  // One policy step: normalizer, GRU update, MLP, clip to [-1, 1]. On error (not loaded, wrong
-  // size, NaN/Inf in obs or a non-finite result) the hidden state and `action` stay untouched.
+  // One policy step: normalizer, GRU update, MLP, clip to [-action_clip(), action_clip()]. On error
+  // (not loaded, wrong size, NaN/Inf in obs or a non-finite result) the hidden state and `action`
+  // stay untouched.
   Result act(const Eigen::Ref<const VectorX<S>>& obs, Eigen::Ref<VectorX<S>> action) noexcept {
     if (!loaded_) return Result::ErrorNotInitialized;
     if (obs.size() != obs_ || action.size() != actions_) return Result::ErrorIndexOutOfRange;
@@ -203,7 +212,7 @@ class RecurrentActor {
     const VectorX<S>& mean = layer_out_[layers - 1];
     if (!mean.allFinite() || !h_next_.allFinite()) return Result::ErrorNonFinite;
     h_ = h_next_;
-    action = mean.cwiseMax(S(-1)).cwiseMin(S(1));
+    action = mean.cwiseMax(-action_clip_).cwiseMin(action_clip_);
     return Result::Ok;
   }
 
@@ -255,6 +264,19 @@ class RecurrentActor {
 
   static bool weights_from_file(const SafetensorsFile& f, RecurrentActorWeights<S>& w,
                                 std::string* error) {
+    for (const auto& [key, value] : f.metadata()) {
+      if (key != "action_clip") continue;
+      // Not real-time (loading): strtod, then the whole text must have been a number in range.
+      char* end = nullptr;
+      const double v = std::strtod(value.c_str(), &end);
+      if (value.empty() || value.find_first_of(" \t\n\r\f\v") != std::string::npos ||
+          end != value.c_str() + value.size() || !std::isfinite(v) || v < paper::kMinActionClip ||
+          v > paper::kMaxActionClip) {
+        return detail::actor_fail(error, f.path() + ": field '__metadata__.action_clip': '" +
+                                             value + "' is not a number in [0.01, 100]");
+      }
+      w.action_clip = v;
+    }
     const std::string rnn = "memory_a.rnn.";
     if (f.find(rnn + "weight_ih_l1") != nullptr) {
       return detail::actor_fail(error, f.path() +
@@ -409,6 +431,9 @@ class RecurrentActor {
                         ", expected the observation size " + std::to_string(obs));
       }
     }
+    if (!(w.action_clip >= paper::kMinActionClip && w.action_clip <= paper::kMaxActionClip)) {
+      return detail::actor_fail(error, label + ": action_clip must be in [0.01, 100]");
+    }
     if (!(o.normalizer_epsilon >= 0.0) || !std::isfinite(o.normalizer_epsilon)) {
       return detail::actor_fail(error, label + ": normalizer epsilon must be finite and >= 0");
     }
@@ -443,6 +468,7 @@ class RecurrentActor {
   }
 
   RecurrentActorWeights<S> w_{};
+  S action_clip_ = static_cast<S>(paper::kLegacyActionClip);
   bool loaded_ = false;
   bool normalize_ = false;
   int obs_ = 0;

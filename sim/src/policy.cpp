@@ -11,8 +11,8 @@ namespace obs = phasesync::actor_obs;
 bool FeedThroughPolicy::act(const ActorObservation& o, JointVector& action) {
   // o[kReferenceJointPosition ...] holds q_ref - q0, so the inverse of Eq. 7 is a division.
   action = (o.segment<phasesync::kNumJoints>(obs::kReferenceJointPosition) / action_scale_rad_)
-               .cwiseMax(-1.0)
-               .cwiseMin(1.0);
+               .cwiseMax(-action_clip_)
+               .cwiseMin(action_clip_);
   return true;
 }
 

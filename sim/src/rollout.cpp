@@ -196,7 +196,7 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
       ++m.policy_failures;
       action.setZero();
     }
-    action = action.cwiseMax(-1.0).cwiseMin(1.0);
+    action = clip_action(action, policy.action_clip());
 
     // Sample the true state at time t, the instant the reference frame refers to.
     RolloutSample s;
@@ -270,7 +270,8 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
       sim.set_torque_capability(derated ? cfg.derating.scale : JointVector::Constant(1.0));
       s.torque_capability = derated ? cfg.derating.scale.minCoeff() : 1.0;
     }
-    sim.step(action_to_joint_targets(model, action));
+    sim.step(action_to_joint_targets(model, action, phasesync::paper::kActionScaleRad,
+                                     policy.action_clip()));
     previous_action = action;
     human_unwrapped += cadence * f_nominal * dt;
     samples.push_back(s);

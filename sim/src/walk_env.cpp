@@ -166,7 +166,8 @@ double amplitude_distance(const phasesync::AmplitudeScales<double>& s,
 
 RewardTerms evaluate_rewards(const RewardConfig& c, const ExoSim& sim,
                              const phasesync::ReferenceFrame<double>& reference,
-                             const JointVector& action, const JointVector& previous_action) {
+                             const JointVector& action, const JointVector& previous_action,
+                             double action_clip) {
   using phasesync::kNumBodies;
   using phasesync::kNumJoints;
   RewardTerms r;
@@ -213,14 +214,15 @@ RewardTerms evaluate_rewards(const RewardConfig& c, const ExoSim& sim,
                                                                   c.joint_tracking_sigma_rad));
 
   // Penalties, each a cost normalized to [0, 1].
-  const JointVector a = action.cwiseMax(-1.0).cwiseMin(1.0);
-  const JointVector a_prev = previous_action.cwiseMax(-1.0).cwiseMin(1.0);
+  const double bound = std::max(action_clip, 1e-12);
+  const JointVector a = clip_action(action, bound);
+  const JointVector a_prev = clip_action(previous_action, bound);
   set(RewardTerm::ActionRate,
       -c.action_rate_weight *
           clip01((a - a_prev).squaredNorm() / kNumJoints / std::max(c.action_rate_scale, 1e-12)));
   double sat = 0, lim = 0;
   for (int j = 0; j < kNumJoints; ++j) {
-    sat += clip01((std::fabs(a[j]) - c.saturation_threshold) /
+    sat += clip01((std::fabs(a[j]) / bound - c.saturation_threshold) /
                   std::max(1.0 - c.saturation_threshold, 1e-12));
     const double distance =
         std::min(q[j] - model.joint_lower_rad[j], model.joint_upper_rad[j] - q[j]);
@@ -451,16 +453,15 @@ struct WalkEnv::Impl {
   }
 
   void step_env(Env& e, const JointVector& action_in) {
-    JointVector action = action_in;
-    for (int j = 0; j < phasesync::kNumJoints; ++j) {
-      action[j] = std::isfinite(action[j]) ? std::clamp(action[j], -1.0, 1.0) : 0.0;
-    }
-    e.sim.step(action_to_joint_targets(e.sim.model(), action, cfg.action_scale_rad));
+    const JointVector action = clip_action(action_in, cfg.action_clip);
+    e.sim.step(
+        action_to_joint_targets(e.sim.model(), action, cfg.action_scale_rad, cfg.action_clip));
     e.human_phase += e.cadence * bank.nominal_cycle_frequency_hz() * kControlDt;
     ++e.steps;
     apply_perturbations(e);
     sync_step(e);
-    e.terms = evaluate_rewards(cfg.rewards, e.sim, e.out.current, action, e.previous_action);
+    e.terms = evaluate_rewards(cfg.rewards, e.sim, e.out.current, action, e.previous_action,
+                               cfg.action_clip);
     e.previous_action = action;
     e.episode_return += e.terms.total();
 
@@ -572,6 +573,9 @@ std::string curriculum_config_error(const CurriculumConfig& c) {
 
 WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<double>* bank) {
   if (config.num_envs <= 0) throw std::invalid_argument("WalkEnv: num_envs must be positive");
+  if (!(config.action_clip >= 0.01 && config.action_clip <= 100.0)) {
+    throw std::invalid_argument("WalkEnv: action_clip must be in [0.01, 100]");
+  }
   if (!(config.episode_length_s > 0)) {
     throw std::invalid_argument("WalkEnv: episode_length_s must be positive");
   }

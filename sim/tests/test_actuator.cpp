@@ -83,17 +83,33 @@ TEST_CASE("PD law", "[actuator]") {
   CHECK(g.kd(5) == g.kd_Nms_per_rad[2]);
 }
 
-TEST_CASE("Eq. 7: q_des = clip(q0 + 0.5 a, q_min, q_max)", "[actuator]") {
+TEST_CASE("Eq. 7: q_des = clip(q0 + 0.5 clip(a, -bound, bound), q_min, q_max)", "[actuator]") {
   JointVector a;
   a << 0.5, -0.5, 3.0, -3.0, 1.0, std::numeric_limits<double>::quiet_NaN();
+  // The default bound (4) lets the knee target reach 86 deg; the joint limits bind instead.
   const JointVector q = action_to_joint_targets(kModel, a);
   CHECK(q[0] == Approx(kModel.neutral_pose_rad[0] + 0.25));
   CHECK(q[1] == Approx(kModel.neutral_pose_rad[1] - 0.25));
-  CHECK(q[2] == Approx(kModel.neutral_pose_rad[2] + 0.5));  // action clipped to 1 first
-  CHECK(q[3] == Approx(kModel.joint_lower_rad[3]));         // -0.5 rad is past the -5 deg stop
-  CHECK(q[4] == Approx(kModel.joint_upper_rad[4]));         // 0.5 rad is past the 25 deg stop
-  CHECK(q[5] == kModel.neutral_pose_rad[5]);                // NaN action -> q0
+  CHECK(q[2] == Approx(kModel.neutral_pose_rad[2] + 1.5));
+  CHECK(q[3] == Approx(kModel.joint_lower_rad[3]));  // -1.5 rad is past the -5 deg stop
+  CHECK(q[4] == Approx(kModel.joint_upper_rad[4]));  // 0.5 rad is past the 25 deg stop
+  CHECK(q[5] == kModel.neutral_pose_rad[5]);         // NaN action -> q0
+  // q0 + 0.5 * 4 reaches every joint limit from the upright pose.
+  for (int j = 0; j < 6; ++j) {
+    INFO(j);
+    CHECK(kModel.neutral_pose_rad[j] + 0.5 * kActionClip >= kModel.joint_upper_rad[j] - 0.01);
+    CHECK(kModel.neutral_pose_rad[j] - 0.5 * kActionClip <= kModel.joint_lower_rad[j]);
+  }
+  // The legacy bound of 1 caps every target at q0 +- 0.5 rad.
+  const JointVector q1 = action_to_joint_targets(kModel, a, 0.5, kLegacyActionClip);
+  CHECK(q1[2] == Approx(kModel.neutral_pose_rad[2] + 0.5));
+  CHECK(q1[3] == Approx(kModel.joint_lower_rad[3]));
   const JointVector back = joint_targets_to_action(kModel, q);
   CHECK(back[0] == Approx(0.5));
-  CHECK(back[2] == Approx(1.0));
+  CHECK(back[2] == Approx(3.0));
+  CHECK(joint_targets_to_action(kModel, q, 0.5, kLegacyActionClip)[2] == Approx(1.0));
+  const JointVector c = clip_action(a, 2.0);
+  CHECK(c[2] == 2.0);
+  CHECK(c[3] == -2.0);
+  CHECK(c[5] == 0.0);
 }

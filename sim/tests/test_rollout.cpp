@@ -2,8 +2,14 @@
 // and HCA's human-clock error must come out below RRC's (issue 3, Tests).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/policy.hpp"
 #include "phasesync_sim/rollout.hpp"
 
 using namespace phasesync_sim;
@@ -127,4 +133,65 @@ TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks
   CHECK(r.metrics.hip_rmse_to_ref_deg < 10.0);
   std::unique_ptr<Policy> feed_through = make_policy_factory("feed-through")();
   CHECK(run_rollout(bank().view(), *feed_through, c).metrics.fell);
+}
+
+namespace {
+// Copy of a safetensors file with `entry` ("key":"value") added to its __metadata__ object.
+std::string with_metadata(const std::string& from, const std::string& to,
+                          const std::string& entry) {
+  std::ifstream in(from, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::uint64_t n = 0;
+  for (int i = 7; i >= 0; --i) n = (n << 8) | static_cast<unsigned char>(bytes[std::size_t(i)]);
+  std::string header = bytes.substr(8, std::size_t(n));
+  const std::string tag = "\"__metadata__\":{";
+  const std::size_t at = header.find(tag);
+  REQUIRE(at != std::string::npos);
+  header.insert(at + tag.size(), entry + ",");
+  std::ofstream out(to, std::ios::binary);
+  std::uint64_t m = header.size();
+  for (int i = 0; i < 8; ++i) out.put(static_cast<char>((m >> (8 * i)) & 0xff));
+  out << header << bytes.substr(8 + std::size_t(n));
+  return to;
+}
+}  // namespace
+
+TEST_CASE("the action bound travels with the policy (actuator.hpp, kActionClip)",
+          "[rollout][policy]") {
+  const std::string here = __FILE__;
+  const std::string dir = here.substr(0, here.rfind("/tests/")) + "/policies/";
+  // Files without the key were trained with the legacy bound of 1.
+  CHECK(make_policy_factory(dir + "test_policy.safetensors")()->action_clip() == kLegacyActionClip);
+  CHECK(make_policy_factory(dir + "wfc_policy.safetensors")()->action_clip() == kLegacyActionClip);
+  const std::string four =
+      with_metadata(dir + "test_policy.safetensors",
+                    (std::filesystem::temp_directory_path() / "action_clip_4.safetensors").string(),
+                    "\"action_clip\":\"4\"");
+  CHECK(make_policy_factory(four)()->action_clip() == 4.0);
+  for (const char* bad : {"\"four\"", "\"4x\"", "\"\"", "\"0\"", "\"1e9\"", "\"nan\""}) {
+    INFO(bad);
+    const std::string path = with_metadata(
+        dir + "test_policy.safetensors",
+        (std::filesystem::temp_directory_path() / "action_clip_bad.safetensors").string(),
+        std::string("\"action_clip\":") + bad);
+    CHECK_THROWS_WITH(
+        make_policy_factory(path),
+        Catch::Contains(
+            (std::filesystem::temp_directory_path() / "action_clip_bad.safetensors").string()) &&
+            Catch::Contains("__metadata__.action_clip"));
+  }
+  // The rollout clips to the policy's bound: the reference knee flexes to 62 deg, which needs
+  // a = 2.17 from the upright pose; with the bound of 1 the action stops at 1.
+  RolloutConfig c = harness_config(phasesync::RateRule::FixedClock);
+  c.duration_s = 2.0;
+  double peak[2] = {0, 0};
+  const double bounds[2] = {kLegacyActionClip, kActionClip};
+  for (int k = 0; k < 2; ++k) {
+    FeedThroughPolicy ft(phasesync::paper::kActionScaleRad, bounds[k]);
+    const RolloutResult r = run_rollout(bank().view(), ft, c);
+    for (const RolloutSample& s : r.samples) peak[k] = std::max(peak[k], s.action.maxCoeff());
+  }
+  CHECK(peak[0] == Approx(1.0));
+  CHECK(peak[1] > 2.0);
+  CHECK(peak[1] < kActionClip);
 }

@@ -164,7 +164,7 @@ TEST_CASE("Reward terms are bounded and maximal when the robot equals the refere
   // Away from the reference: tracking terms drop, and every term stays within its bounds.
   phasesync::ReferenceFrame<double> g;
   phasesync::query_frame(view, 0, phasesync::PhaseCursor<double>::from_phase(0.8, 62), 1.0, g);
-  const JointVector far = JointVector::Constant(1.0);
+  const JointVector far = JointVector::Constant(kActionClip);
   const RewardTerms off = evaluate_rewards(rc, sim, g, far, -far);
   for (int k = 0; k < 5; ++k) {
     INFO(reward_term_name(k));
@@ -181,6 +181,15 @@ TEST_CASE("Reward terms are bounded and maximal when the robot equals the refere
   }
   CHECK(off.value[std::size_t(RewardTerm::ActionRate)] == Approx(-rc.action_rate_weight));
   CHECK(off.value[std::size_t(RewardTerm::Saturation)] == Approx(-rc.saturation_weight));
+  // Saturation is measured against the action bound: a = 1 saturates the legacy bound of 1 and
+  // is far inside the default of 4.
+  const JointVector one = JointVector::Constant(1.0);
+  CHECK(evaluate_rewards(rc, sim, g, one, one, kLegacyActionClip)
+            .value[std::size_t(RewardTerm::Saturation)] == Approx(-rc.saturation_weight));
+  CHECK(evaluate_rewards(rc, sim, g, one, one).value[std::size_t(RewardTerm::Saturation)] == 0.0);
+  // Beyond the bound an action counts as the bound.
+  CHECK(evaluate_rewards(rc, sim, g, 2.0 * far, -far).value[std::size_t(RewardTerm::ActionRate)] ==
+        Approx(-rc.action_rate_weight));
 }
 
 TEST_CASE("Curriculum ranges", "[walk_env]") {
@@ -249,6 +258,9 @@ TEST_CASE("Curriculum ranges", "[walk_env]") {
   m.curriculum.wfc_mix_num_variants = 13;
   m.curriculum.wfc_mix_probability = -0.1;
   CHECK_THROWS_WITH(WalkEnv(m, &view), Catch::Contains("wfc_mix_probability"));
+  WalkEnvConfig bad_clip = c;
+  bad_clip.action_clip = 0.0;
+  CHECK_THROWS_WITH(WalkEnv(bad_clip, &view), Catch::Contains("action_clip"));
 
   c.curriculum.kind = Curriculum::Acc;
   WalkEnv acc(c, &view);

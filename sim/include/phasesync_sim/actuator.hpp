@@ -27,26 +27,43 @@ constexpr double rpm_to_radps(double rpm) noexcept {
   return rpm * (2.0 * kPi / 60.0);
 }
 
-// Eq. 7: q_des = clip(q0 + scale * clip(a, -1, 1), q_min, q_max). Non-finite actions map to q0.
-inline JointVector action_to_joint_targets(
-    const phasesync::ExoskeletonModel<double>& model, const JointVector& action,
-    double action_scale = phasesync::paper::kActionScaleRad) {
+// Bound of the actor output before Eq. 7 (phasesync::paper::kActionClip, where the choice is
+// explained) and the bound of policy files that do not record theirs.
+inline constexpr double kActionClip = phasesync::paper::kActionClip;
+inline constexpr double kLegacyActionClip = phasesync::paper::kLegacyActionClip;
+
+// clip(a, -bound, bound) per joint; a non-finite component maps to 0 (the neutral pose).
+inline JointVector clip_action(const JointVector& action, double bound) noexcept {
+  JointVector a;
+  for (int j = 0; j < phasesync::kNumJoints; ++j) {
+    a[j] = std::isfinite(action[j]) ? std::clamp(action[j], -bound, bound) : 0.0;
+  }
+  return a;
+}
+
+// Eq. 7: q_des = clip(q0 + scale * clip(a, -bound, bound), q_min, q_max). Non-finite actions map
+// to q0.
+inline JointVector action_to_joint_targets(const phasesync::ExoskeletonModel<double>& model,
+                                           const JointVector& action,
+                                           double action_scale = phasesync::paper::kActionScaleRad,
+                                           double action_clip = kActionClip) {
+  const JointVector a = clip_action(action, action_clip);
   JointVector q_des;
   for (int j = 0; j < phasesync::kNumJoints; ++j) {
-    const double a = std::isfinite(action[j]) ? std::clamp(action[j], -1.0, 1.0) : 0.0;
-    q_des[j] = std::clamp(model.neutral_pose_rad[j] + action_scale * a, model.joint_lower_rad[j],
+    q_des[j] = std::clamp(model.neutral_pose_rad[j] + action_scale * a[j], model.joint_lower_rad[j],
                           model.joint_upper_rad[j]);
   }
   return q_des;
 }
 
 // Inverse of Eq. 7 without the joint-limit clip: the action that asks for q_des (used by a
-// reference feed-through policy), clipped to [-1, 1].
-inline JointVector joint_targets_to_action(
-    const phasesync::ExoskeletonModel<double>& model, const JointVector& q_des,
-    double action_scale = phasesync::paper::kActionScaleRad) {
+// reference feed-through policy), clipped to [-bound, bound].
+inline JointVector joint_targets_to_action(const phasesync::ExoskeletonModel<double>& model,
+                                           const JointVector& q_des,
+                                           double action_scale = phasesync::paper::kActionScaleRad,
+                                           double action_clip = kActionClip) {
   JointVector a = (q_des - model.neutral_pose_rad) / action_scale;
-  return a.cwiseMax(-1.0).cwiseMin(1.0);
+  return a.cwiseMax(-action_clip).cwiseMin(action_clip);
 }
 
 // Largest torque magnitude the module can produce while motoring at speed |omega|.

@@ -1,11 +1,13 @@
 // Policies that drive the simulated exoskeleton: reset() at the start of an episode, act(obs) ->
-// a in [-1, 1]^6 once per 60 Hz control step (issue 3, "Policy interface").
+// a once per 60 Hz control step (issue 3, "Policy interface"). The caller clips a to
+// [-action_clip(), action_clip()] before Eq. 7 and feeds the clipped a back as the previous action.
 //
-//  - FeedThroughPolicy: a = clip((q_ref - q0) / 0.5, -1, 1), the inverse of Eq. 7 applied to the
-//    current reference frame (read from the observation, whose first six entries are q_ref - q0).
-//    It has no balance of its own: it is for harness mode and tests.
+//  - FeedThroughPolicy: a = clip((q_ref - q0) / 0.5, -bound, bound), the inverse of Eq. 7 applied
+//    to the current reference frame (read from the observation, whose first six entries are
+//    q_ref - q0). It has no balance of its own: it is for harness mode and tests.
 //  - ActorPolicy: the deployable recurrent actor (include/phasesync/recurrent_actor.hpp) loaded
-//    from a safetensors file.
+//    from a safetensors file; its bound is the file's "action_clip" metadata (kLegacyActionClip
+//    when absent), which RecurrentActor reads and clips to.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,18 +31,23 @@ class Policy {
   // rollout then counts the step as a policy failure and holds the neutral pose).
   virtual bool act(const ActorObservation& obs, JointVector& action) = 0;
   virtual std::string name() const = 0;
+  // The action bound the policy was trained with (actuator.hpp, kActionClip).
+  virtual double action_clip() const = 0;
 };
 
 class FeedThroughPolicy final : public Policy {
  public:
-  explicit FeedThroughPolicy(double action_scale_rad = phasesync::paper::kActionScaleRad)
-      : action_scale_rad_(action_scale_rad) {}
+  explicit FeedThroughPolicy(double action_scale_rad = phasesync::paper::kActionScaleRad,
+                             double action_clip = kActionClip)
+      : action_scale_rad_(action_scale_rad), action_clip_(action_clip) {}
   void reset() override {}
   bool act(const ActorObservation& obs, JointVector& action) override;
   std::string name() const override { return "feed-through"; }
+  double action_clip() const override { return action_clip_; }
 
  private:
   double action_scale_rad_;
+  double action_clip_;
 };
 
 class ActorPolicy final : public Policy {
@@ -52,6 +59,7 @@ class ActorPolicy final : public Policy {
   void reset() override { actor_.reset(); }
   bool act(const ActorObservation& obs, JointVector& action) override;
   std::string name() const override { return "actor:" + path_; }
+  double action_clip() const override { return actor_.action_clip(); }
 
  private:
   std::string path_;

@@ -32,6 +32,7 @@
 
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/phase_synchronizer.hpp"
+#include "phasesync_sim/actuator.hpp"
 #include "phasesync_sim/exo_sim.hpp"
 
 namespace phasesync_sim {
@@ -77,7 +78,8 @@ struct RewardConfig {
   // Action rate: p = min(1, mean_j (a_t - a_{t-1})^2 / action_rate_scale).
   double action_rate_weight = 0.05;
   double action_rate_scale = 0.25;
-  // Saturation: p = mean_j clip((|a_j| - threshold) / (1 - threshold), 0, 1).
+  // Saturation: p = mean_j clip((|a_j| / bound - threshold) / (1 - threshold), 0, 1), with bound
+  // the action clip (WalkEnvConfig::action_clip).
   double saturation_weight = 0.05;
   double saturation_threshold = 0.9;
   // Joint limits: p = mean_j clip((margin - distance to the nearer stop) / margin, 0, 1).
@@ -103,7 +105,8 @@ struct RewardTerms {
 // of the same instant, the action sent and the previous one.
 RewardTerms evaluate_rewards(const RewardConfig& config, const ExoSim& sim,
                              const phasesync::ReferenceFrame<double>& reference,
-                             const JointVector& action, const JointVector& previous_action);
+                             const JointVector& action, const JointVector& previous_action,
+                             double action_clip = kActionClip);
 
 enum class Curriculum : int { Wfc = 0, Acc = 1 };
 const char* curriculum_name(Curriculum c) noexcept;
@@ -198,6 +201,9 @@ struct WalkEnvConfig {
   TerminationConfig termination{};
   PerturbationConfig perturbation{};
   double action_scale_rad = phasesync::paper::kActionScaleRad;
+  // Bound of the actor output before Eq. 7 (actuator.hpp, kActionClip). The trainer records it in
+  // the exported policy's metadata; the first run used kLegacyActionClip until iteration 2,850.
+  double action_clip = kActionClip;
 };
 
 // Statistics of the episodes that ended since the last take_episode_stats().
