@@ -160,9 +160,10 @@ TEST_CASE("the action bound travels with the policy (actuator.hpp, kActionClip)"
           "[rollout][policy]") {
   const std::string here = __FILE__;
   const std::string dir = here.substr(0, here.rfind("/tests/")) + "/policies/";
-  // Files without the key were trained with the legacy bound of 1.
+  // Files without the key were trained with the legacy bound of 1; the shipped walking policy was
+  // trained with 4 and says so (sim/policies/wfc_policy.md).
   CHECK(make_policy_factory(dir + "test_policy.safetensors")()->action_clip() == kLegacyActionClip);
-  CHECK(make_policy_factory(dir + "wfc_policy.safetensors")()->action_clip() == kLegacyActionClip);
+  CHECK(make_policy_factory(dir + "wfc_policy.safetensors")()->action_clip() == kActionClip);
   const std::string four =
       with_metadata(dir + "test_policy.safetensors",
                     (std::filesystem::temp_directory_path() / "action_clip_4.safetensors").string(),
