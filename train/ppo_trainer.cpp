@@ -595,14 +595,14 @@ std::string csv_header() {
 
 // Shortest decimal text that reads back as the same double (metadata values).
 std::string format_number(double v) {
-  std::ostringstream s;
-  s << std::setprecision(17) << v;
-  for (int p = 1; p <= 17; ++p) {
+  std::string text;
+  for (int p = 1; p <= 17; ++p) {  // 17 significant digits always round-trip
     std::ostringstream t;
     t << std::setprecision(p) << v;
-    if (std::stod(t.str()) == v) return t.str();
+    text = t.str();
+    if (std::stod(text) == v) break;
   }
-  return s.str();
+  return text;
 }
 
 std::string csv_row(const TrainState& st, const IterationLog& l, double progress, double std_mean,
@@ -793,7 +793,7 @@ int main(int argc, char** argv) {
   app.add_option("--action-clip", o.action_clip,
                  "Bound of the actor output before Eq. 7, recorded in the export's metadata "
                  "(docs/actuation.md)")
-      ->check(CLI::Range(0.01, 100.0));
+      ->check(CLI::Range(phasesync::paper::kMinActionClip, phasesync::paper::kMaxActionClip));
   app.add_flag("--fresh", o.fresh, "Delete the run directory's checkpoint and start over");
   app.add_flag("--resume", o.resume,
                "Require a checkpoint in --out and continue it (without the flag an existing "
@@ -824,17 +824,13 @@ int main(int argc, char** argv) {
   ec.num_envs = o.envs;
   ec.num_threads = o.threads;
   ec.seed = o.seed;
-  ec.curriculum.kind = acc ? phasesync_sim::Curriculum::Acc : phasesync_sim::Curriculum::Wfc;
   ec.rule =
       o.rule == "HCA" ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClock;
   if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
   ec.perturbation = o.perturbation;
   ec.action_clip = o.action_clip;
-  {
-    const phasesync_sim::Curriculum kind = ec.curriculum.kind;
-    ec.curriculum = o.curriculum_cfg;
-    ec.curriculum.kind = kind;
-  }
+  ec.curriculum = o.curriculum_cfg;
+  ec.curriculum.kind = acc ? phasesync_sim::Curriculum::Acc : phasesync_sim::Curriculum::Wfc;
   // Before --fresh deletes anything.
   for (const std::string& e : {phasesync_sim::perturbation_config_error(ec.perturbation),
                                phasesync_sim::curriculum_config_error(ec.curriculum)}) {

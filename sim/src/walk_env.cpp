@@ -573,7 +573,8 @@ std::string curriculum_config_error(const CurriculumConfig& c) {
 
 WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<double>* bank) {
   if (config.num_envs <= 0) throw std::invalid_argument("WalkEnv: num_envs must be positive");
-  if (!(config.action_clip >= 0.01 && config.action_clip <= 100.0)) {
+  if (!(config.action_clip >= phasesync::paper::kMinActionClip &&
+        config.action_clip <= phasesync::paper::kMaxActionClip)) {
     throw std::invalid_argument("WalkEnv: action_clip must be in [0.01, 100]");
   }
   if (!(config.episode_length_s > 0)) {
