@@ -10,16 +10,22 @@ set_target_properties(PkgConfig::BULLET64 PROPERTIES
 
 option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ON)
 
-# Every sim/src/*.cpp except main.cpp (reserved for the command-line program) joins the library.
-file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+# Every sim/src/*.cpp except main.cpp (reserved for the command-line program) and every study in
+# sim/src/studies/ joins the library.
+file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/src/studies/*.cpp")
 list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(phasesync_sim STATIC ${PHASESYNC_SIM_SOURCES})
 add_library(phasesync::sim ALIAS phasesync_sim)
 target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 # The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer), so
 # Bullet is a private dependency; CMake still links it into consumers of the static library.
-target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync
-  PRIVATE PkgConfig::BULLET64 phasesync_project_options)
+# The simulator's outputs use nlohmann/json (json_output.hpp) and its studies declare their
+# options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3.9 REQUIRED)
+target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
+  nlohmann_json::nlohmann_json PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
 
 add_executable(phasesync_sim_bench_physics tools/bench_physics.cpp)
@@ -42,7 +48,6 @@ endif()
 # The evaluation program phasesync-sim (docs/protocols.md) and CTest smoke runs of its CLI: a
 # 2-trial consistency run in two shards in harness mode, their merge, and tiny runs of the other
 # subcommands; each finishes in seconds.
-find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 add_executable(phasesync-sim src/main.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads

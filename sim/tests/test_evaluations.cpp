@@ -12,6 +12,7 @@
 #include "phasesync_sim/evaluations.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/report.hpp"
+#include "phasesync_sim/study.hpp"
 #include "phasesync_sim/svg_plot.hpp"
 
 using namespace phasesync_sim;
@@ -38,9 +39,8 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-EvaluationOptions tiny(Evaluation kind, const std::string& out) {
+EvaluationOptions tiny(const std::string& out) {
   EvaluationOptions o;
-  o.kind = kind;
   o.harness = true;
   o.seed = 7;
   o.trials_limit = 4;
@@ -88,10 +88,13 @@ bool well_formed_svg(const std::string& path) {
 
 }  // namespace
 
+std::vector<TrialSpec> trials_of(const std::string& study, const EvaluationOptions& o) {
+  return make_trials(*make_trial_study(study), o);
+}
+
 TEST_CASE("protocol trial counts", "[evaluations]") {
   EvaluationOptions o;
-  o.kind = Evaluation::Grid;
-  const auto grid = make_trials(o);
+  const auto grid = trials_of("grid", o);
   CHECK(grid.size() == 357);
   long figures = 0;
   for (const TrialSpec& t : grid) figures += t.figure;
@@ -101,42 +104,41 @@ TEST_CASE("protocol trial counts", "[evaluations]") {
   CHECK(grid.back().config.synchronizer.rate.rule == phasesync::RateRule::RobotRelative);
   CHECK(grid.back().config.synchronizer.rate.bound == Approx(0.10));
 
-  o.kind = Evaluation::Consistency;
-  const auto cons = make_trials(o);
+  const auto cons = trials_of("consistency", o);
   CHECK(cons.size() == 120);
   CHECK(count_by_rule(cons, false) ==
         std::map<std::string, long>{{"FC", 40}, {"HCA", 40}, {"RRC", 40}});
   CHECK(cons.front().config.warmup_s == 2.0);
   CHECK(cons.front().config.duration_s == 20.0);
 
-  o.kind = Evaluation::Reacquisition;
-  const auto reacq = make_trials(o);
+  const auto reacq = trials_of("reacquisition", o);
   CHECK(reacq.size() == 300);
   CHECK(count_by_rule(reacq, false) ==
         std::map<std::string, long>{{"FC", 80}, {"FC-reset", 80}, {"HCA", 80}});
   CHECK(count_by_rule(reacq, true) ==
         std::map<std::string, long>{{"FC", 20}, {"FC-reset", 20}, {"HCA", 20}});
 
-  o.kind = Evaluation::Derating;
-  CHECK(make_trials(o).size() == 5);
+  CHECK(trials_of("derating", o).size() == 5);
   o.rules = "FC,HCA";
-  CHECK(make_trials(o).size() == 10);
+  CHECK(trials_of("derating", o).size() == 10);
+  CHECK_THROWS_AS(trials_of("grid", o), std::invalid_argument);  // the grid runs one rule
+  CHECK_THROWS_AS(make_trial_study("paper"), std::invalid_argument);
+  CHECK_THROWS_AS(make_trial_study("human"), std::invalid_argument);  // not made of trials
 
   // Sharding partitions the list.
-  o.kind = Evaluation::Reacquisition;
   o.rules.clear();
   long covered = 0;
   for (int k = 1; k <= 3; ++k) {
     o.shard_index = k;
     o.shard_count = 3;
-    for (const TrialSpec& t : select_trials(make_trials(o), o)) {
+    for (const TrialSpec& t : select_trials(trials_of("reacquisition", o), o)) {
       CHECK(t.index % 3 == k - 1);
       ++covered;
     }
   }
   CHECK(covered == 300);
   o.shard_index = 4;
-  CHECK_THROWS_AS(select_trials(make_trials(o), o), std::invalid_argument);
+  CHECK_THROWS_AS(select_trials(trials_of("reacquisition", o), o), std::invalid_argument);
   CHECK_THROWS_AS(parse_rules("XYZ"), std::invalid_argument);
 }
 
@@ -144,9 +146,10 @@ TEST_CASE("trial results do not depend on threads or sharding; merge equals the 
           "[evaluations]") {
   const PolicyFactory factory = make_policy_factory("feed-through");
   const std::string dir = temp_dir("shards");
-  EvaluationOptions o = tiny(Evaluation::Consistency, dir + "/whole");
+  const auto study = make_trial_study("consistency");
+  EvaluationOptions o = tiny(dir + "/whole");
   o.threads = 1;
-  const std::vector<TrialSpec> trials = select_trials(make_trials(o), o);
+  const std::vector<TrialSpec> trials = select_trials(make_trials(*study, o), o);
   REQUIRE(trials.size() == 4);
   const std::vector<TrialRecord> one = run_trials(trials, bank().view(), factory, o);
   o.threads = 2;
@@ -154,8 +157,8 @@ TEST_CASE("trial results do not depend on threads or sharding; merge equals the 
   require_same(one, two);
 
   RunInfo info;
-  info.kind = o.kind;
-  info.config = describe_options(o);
+  info.study = study->name();
+  info.config = describe_options(*study, o);
   info.version = "test";
   info.total_trials = 4;
   write_trials_files(o.out_dir, info, one);
@@ -166,7 +169,7 @@ TEST_CASE("trial results do not depend on threads or sharding; merge equals the 
     s.shard_index = k;
     s.shard_count = 2;
     s.out_dir = dir + "/shard" + std::to_string(k);
-    const std::vector<TrialSpec> part = select_trials(make_trials(s), s);
+    const std::vector<TrialSpec> part = select_trials(make_trials(*study, s), s);
     REQUIRE(part.size() == 2);
     RunInfo si = info;
     si.shard_index = k;
@@ -184,7 +187,7 @@ TEST_CASE("trial results do not depend on threads or sharding; merge equals the 
   merged.version = whole_info.version = "test";
   merged.wall_time_s = whole_info.wall_time_s = 0;
   merged.shards_merged = whole_info.shards_merged = 1;
-  CHECK(summary_json(merged, m) == summary_json(whole_info, whole));
+  CHECK(summary_json(*study, merged, m) == summary_json(*study, whole_info, whole));
 
   // A missing shard and a duplicated shard are errors.
   RunInfo bad;
@@ -198,15 +201,16 @@ TEST_CASE("reports: summary.json keys, tables and well-formed SVG figures", "[ev
   const std::string dir = temp_dir("reports");
 
   // Timing study: consistency on four trials.
-  EvaluationOptions o = tiny(Evaluation::Consistency, dir + "/consistency");
+  const auto consistency = make_trial_study("consistency");
+  EvaluationOptions o = tiny(dir + "/consistency");
   std::vector<TrialRecord> cons =
-      run_trials(select_trials(make_trials(o), o), bank().view(), factory, o);
+      run_trials(select_trials(make_trials(*consistency, o), o), bank().view(), factory, o);
   RunInfo info;
-  info.kind = o.kind;
-  info.config = describe_options(o);
+  info.study = consistency->name();
+  info.config = describe_options(*consistency, o);
   info.version = "test";
   info.total_trials = long(cons.size());
-  write_reports(o.out_dir, info, cons, bank().view(), {o.out_dir});
+  write_reports(*consistency, o.out_dir, info, cons, bank().view(), {o.out_dir});
   const std::string json = read_file(o.out_dir + "/summary.json");
   for (const char* key : {"\"rules\"",
                           "\"FC\"",
@@ -236,20 +240,21 @@ TEST_CASE("reports: summary.json keys, tables and well-formed SVG figures", "[ev
   CHECK(well_formed_svg(o.out_dir + "/fig9_phase_error.svg"));
 
   // Grid: the three figure trials (short), for Figs. 6-8.
-  EvaluationOptions g = tiny(Evaluation::Grid, dir + "/grid");
+  const auto grid_study = make_trial_study("grid");
+  EvaluationOptions g = tiny(dir + "/grid");
   g.trials_limit = -1;
   g.duration_s = 2.0;
   std::vector<TrialSpec> figure_trials;
-  for (const TrialSpec& t : make_trials(g)) {
+  for (const TrialSpec& t : make_trials(*grid_study, g)) {
     if (t.figure) figure_trials.push_back(t);
   }
   REQUIRE(figure_trials.size() == 3);
   const std::vector<TrialRecord> grid = run_trials(figure_trials, bank().view(), factory, g);
   RunInfo gi = info;
-  gi.kind = Evaluation::Grid;
-  gi.config = describe_options(g);
+  gi.study = grid_study->name();
+  gi.config = describe_options(*grid_study, g);
   gi.total_trials = 3;
-  write_reports(g.out_dir, gi, grid, bank().view(), {g.out_dir});
+  write_reports(*grid_study, g.out_dir, gi, grid, bank().view(), {g.out_dir});
   const std::string gjson = read_file(g.out_dir + "/summary.json");
   for (const char* key : {"\"grid\"", "\"conditions\"", "\"totals\"", "\"by_cadence\""}) {
     INFO(key);

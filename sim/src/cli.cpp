@@ -1,0 +1,146 @@
+#include "phasesync_sim/cli.hpp"
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "phasesync_sim/figures.hpp"
+#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/trial_records.hpp"
+
+namespace phasesync_sim {
+
+namespace {
+
+const phasesync::PaperMotionBank<double>& bank() {
+  static const auto b = build_paper_bank();
+  return *b;
+}
+
+// `paper`: every in_paper study with the same common options into OUT/<name>, then the combined
+// Fig. 9 of those that have a phase-error panel.
+struct PaperCommand {
+  EvaluationOptions options;
+  std::string shard_text = "1/1";
+
+  void run(const StudyContext& context) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!options.rules.empty()) throw CLI::ValidationError("--rule", "not for paper");
+    finish_common_options(options, shard_text);
+    const PolicyFactory factory = make_policy_factory(options.policy);
+    std::vector<std::pair<std::string, std::vector<TrialRecord>>> panels;
+    for (const StudyEntry& entry : study_registry()) {
+      if (!entry.in_paper) continue;
+      const std::unique_ptr<TrialStudy> study = make_trial_study(entry.name);
+      EvaluationOptions o = options;
+      o.out_dir = options.out_dir + "/" + entry.name;
+      RunInfo info;
+      std::vector<TrialRecord> records = run_trial_study(*study, o, factory, context, info);
+      if (!study->phase_error_panel().empty()) {
+        panels.emplace_back(study->phase_error_panel(), std::move(records));
+      }
+    }
+    if (options.shard_count == 1) write_combined_fig9(options.out_dir, panels);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("paper evaluation: %.1f s wall on %d thread(s)\n", wall, options.threads);
+  }
+
+  static void write_combined_fig9(
+      const std::string& root,
+      const std::vector<std::pair<std::string, std::vector<TrialRecord>>>& panels) {
+    std::vector<PhaseErrorPanel> p;
+    for (const auto& kv : panels) p.push_back({kv.first, &kv.second});
+    if (p.size() > 1) write_fig9(root + "/fig9_phase_error.svg", p);
+  }
+};
+
+// `merge`: groups the shard directories by study and merges each group into OUT (one study) or
+// OUT/<study> (several), then the combined Fig. 9 when there are several.
+struct MergeCommand {
+  std::vector<std::string> dirs;
+  std::string out = "phasesync-sim-out";
+  bool quiet = false;
+
+  void run(const StudyContext& context) const {
+    std::map<std::string, std::vector<std::string>> groups;
+    for (const std::string& d : dirs) {
+      RunInfo info;
+      std::vector<TrialRecord> recs;
+      read_trials_files(d, info, recs);
+      groups[info.study].push_back(d);
+    }
+    const std::size_t studies = groups.size();
+    std::vector<std::pair<std::string, std::vector<TrialRecord>>> panels;
+    for (const StudyEntry& entry : study_registry()) {  // registry order, as `paper`
+      const auto g = groups.find(entry.name);
+      if (g == groups.end()) continue;
+      const std::unique_ptr<TrialStudy> study = make_trial_study(entry.name);
+      RunInfo info;
+      std::vector<TrialRecord> recs = merge_shards(g->second, info);
+      info.version = context.version;
+      const std::string dir = studies == 1 ? out : out + "/" + entry.name;
+      write_run_directory(*study, dir, info, recs, context.bank, g->second);
+      if (!quiet) {
+        std::fprintf(stderr, "merged %zu shard(s), %zu %s trials -> %s/summary.json\n",
+                     g->second.size(), recs.size(), entry.name.c_str(), dir.c_str());
+      }
+      if (!study->phase_error_panel().empty()) {
+        panels.emplace_back(study->phase_error_panel(), std::move(recs));
+      }
+      groups.erase(g);
+    }
+    if (!groups.empty()) {
+      throw std::runtime_error("merge: " + groups.begin()->second.front() +
+                               " is from an unknown study '" + groups.begin()->first + "'");
+    }
+    if (studies > 1) PaperCommand::write_combined_fig9(out, panels);
+  }
+};
+
+}  // namespace
+
+int run_command_line(int argc, const char* const* argv, const std::string& version) {
+  CLI::App app{"phasesync-sim: the PhaseSync-Exo evaluations in the Bullet reference simulator"};
+  app.set_version_flag("--version", version);
+  app.require_subcommand(1);
+
+  std::vector<std::pair<CLI::App*, std::unique_ptr<Study>>> studies;
+  for (const StudyEntry& entry : study_registry()) {
+    CLI::App* sub = app.add_subcommand(entry.name, entry.help);
+    studies.emplace_back(sub, entry.make());
+    studies.back().second->add_options(*sub);
+  }
+  CLI::App* paper_cmd = app.add_subcommand("paper", "the paper's studies into OUT/<study>");
+  PaperCommand paper;
+  add_common_options(*paper_cmd, paper.options, paper.shard_text);
+  CLI::App* merge_cmd = app.add_subcommand("merge", "combine shard outputs into reports");
+  MergeCommand merge;
+  merge_cmd->add_option("dirs", merge.dirs, "shard output directories")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  merge_cmd->add_option("--out", merge.out, "output directory")->capture_default_str();
+  merge_cmd->add_flag("--quiet", merge.quiet, "no messages");
+
+  try {
+    app.parse(argc, argv);
+    const StudyContext context{version, bank().view()};
+    if (merge_cmd->parsed()) merge.run(context);
+    if (paper_cmd->parsed()) paper.run(context);
+    for (auto& s : studies) {
+      if (s.first->parsed()) s.second->run(context);
+    }
+  } catch (const CLI::Error& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "phasesync-sim: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace phasesync_sim

@@ -1,0 +1,205 @@
+// Actuator derating (docs/protocols.md, "Actuator derating"; the paper's supplement): the torque
+// capability of some joints drops for a while mid-walk (by default all joints to 50 % from 8 s to
+// 12 s, HCA, 5 start phases); reported per window before, during and after the drop, with the time
+// the hip tracking takes to recover.
+#include <CLI/CLI.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/tables.hpp"
+
+namespace phasesync_sim {
+
+namespace {
+
+struct DeratingOptions {
+  double scale = 0.5;    // torque capability during the drop
+  double start_s = 8.0;  // from t = 0 (the warm-up starts at 0, the onset is at 2 s)
+  double end_s = 12.0;
+  std::string joints = "all";  // "all", or a comma list of hip, knee, ankle or joint names
+  int starts = 5;              // start phases k / starts, k = 0..starts-1
+  double cadence = 1.0;
+};
+
+JointVector derating_scale(const DeratingOptions& d) {
+  JointVector s = JointVector::Constant(1.0);
+  for (const std::string& item : split_list(lowercase(d.joints))) {
+    if (item == "all") {
+      s.setConstant(d.scale);
+      continue;
+    }
+    bool matched = false;
+    for (int j = 0; j < phasesync::kNumJoints; ++j) {
+      const std::string name = phasesync::joint_name(j);
+      const std::string group = name.substr(name.find('_') + 1);
+      if (item == name || item == group) {
+        s[j] = d.scale;
+        matched = true;
+      }
+    }
+    if (!matched) throw std::invalid_argument("derating: unknown joint '" + item + "'");
+  }
+  return s;
+}
+
+std::string derating_table(const RunInfo& info, const std::vector<TrialRecord>& records) {
+  std::ostringstream md;
+  md << "# Actuator derating\n\n" << harness_note(info);
+  md << "\nTorque capability of joints `" << config_value(info, "derating_joints") << "` scaled to "
+     << config_value(info, "derating_scale")
+     << " from t = " << config_value(info, "derating_start_s") << " s to "
+     << config_value(info, "derating_end_s")
+     << " s (warm-up 2 s, onset at 2 s). Windows: before = the 5 s before the drop (from the "
+        "onset), during, after = drop end to the end of the run. Recovery: first time after the "
+        "drop's end when the trailing 1-s hip RMSE to ref returns within max(110 %, +1°) of the "
+        "before level.\n\n";
+  md << "| Rule | Trials | Walking continues | Phase MAE before/during/after (°) | Hip RMSE to ref "
+        "before/during/after (°) | Hip RMSE to human before/during/after (°) | Recovered | Mean "
+        "recovery (s) |\n|---|---|---|---|---|---|---|---|\n";
+  for (const std::string& rule : rules_in_order(records)) {
+    auto t = select(records, [&](const TrialRecord& r) { return r.spec.rule == rule; });
+    long walking = 0, recovered = 0;
+    double rec_sum = 0;
+    for (const TrialRecord* r : t) {
+      walking += r->derating.walking_continues;
+      if (r->derating.recovery_time_s >= 0) {
+        ++recovered;
+        rec_sum += r->derating.recovery_time_s;
+      }
+    }
+    auto three = [&](const std::function<double(const TrialRecord&)>& f0,
+                     const std::function<double(const TrialRecord&)>& f1,
+                     const std::function<double(const TrialRecord&)>& f2) {
+      return fixed(mean_of(t, f0, false), 2) + " / " + fixed(mean_of(t, f1, false), 2) + " / " +
+             fixed(mean_of(t, f2, false), 2);
+    };
+    md << "| " << rule << " | " << t.size() << " | " << walking << "/" << t.size() << " | "
+       << three([](const TrialRecord& r) { return r.derating.before.phase_mae_deg; },
+                [](const TrialRecord& r) { return r.derating.during.phase_mae_deg; },
+                [](const TrialRecord& r) { return r.derating.after.phase_mae_deg; })
+       << " | "
+       << three([](const TrialRecord& r) { return r.derating.before.hip_rmse_to_ref_deg; },
+                [](const TrialRecord& r) { return r.derating.during.hip_rmse_to_ref_deg; },
+                [](const TrialRecord& r) { return r.derating.after.hip_rmse_to_ref_deg; })
+       << " | "
+       << three([](const TrialRecord& r) { return r.derating.before.hip_rmse_to_human_deg; },
+                [](const TrialRecord& r) { return r.derating.during.hip_rmse_to_human_deg; },
+                [](const TrialRecord& r) { return r.derating.after.hip_rmse_to_human_deg; })
+       << " | " << recovered << "/" << t.size() << " | "
+       << (recovered ? fixed(rec_sum / double(recovered), 2) : std::string("—")) << " |\n";
+  }
+  md << "\nThe paper's supplement reports that derating confirms continued walking but not a "
+        "uniform accuracy or recovery gain; it gives no figures to compare.\n";
+  return md.str();
+}
+
+// The mean over the trials of one window's figure, formatted.
+using WindowField = double WindowMetrics::*;
+const WindowMetrics DeratingResult::*const kWindows[3] = {
+    &DeratingResult::before, &DeratingResult::during, &DeratingResult::after};
+
+class DeratingStudy final : public TrialStudy {
+ public:
+  DeratingStudy() : TrialStudy("derating") {}
+  std::string default_rules() const override { return "HCA"; }
+
+  void make_trials(TrialList& trials) const override {
+    const DeratingOptions& d = d_;
+    if (d.starts < 1) throw std::invalid_argument("derating: --starts must be >= 1");
+    if (!(d.scale >= 0 && d.scale <= 1)) throw std::invalid_argument("derating: scale in [0,1]");
+    if (!(d.end_s > d.start_s)) throw std::invalid_argument("derating: end must follow start");
+    const JointVector scale = derating_scale(d);
+    for (int s = 0; s < d.starts; ++s) {
+      for (const RuleSpec& rule : trials.rules()) {
+        TrialSpec t = trials.start(rule);
+        t.condition = s;
+        t.start_phase = double(s) / d.starts;
+        t.cadence = t.cadence_after = d.cadence;
+        t.name = "derating_" + rule.label + "_s" + std::to_string(s);
+        apply_timing_window(t, trials.options());
+        t.config.derating.enabled = true;
+        t.config.derating.start_s = d.start_s;
+        t.config.derating.end_s = d.end_s;
+        t.config.derating.scale = scale;
+        trials.add(t);
+      }
+    }
+  }
+
+  void describe(ConfigList& kv) const override {
+    kv.emplace_back("derating_scale", config_number(d_.scale));
+    kv.emplace_back("derating_start_s", config_number(d_.start_s));
+    kv.emplace_back("derating_end_s", config_number(d_.end_s));
+    kv.emplace_back("derating_joints", d_.joints);
+    kv.emplace_back("derating_starts", std::to_string(d_.starts));
+    kv.emplace_back("derating_cadence", config_number(d_.cadence));
+  }
+
+  void add_summary(Json& summary, const RunInfo&,
+                   const std::vector<TrialRecord>& records) const override {
+    Json& derating = summary["derating"] = Json::object();
+    for (const std::string& rule : rules_in_order(records)) {
+      derating[rule] =
+          rule_summary(select(records, [&](const TrialRecord& r) { return r.spec.rule == rule; }));
+    }
+  }
+
+  std::string table(const RunInfo& info, const std::vector<TrialRecord>& records) const override {
+    return derating_table(info, records);
+  }
+
+ protected:
+  void add_study_options(CLI::App& sub) override {
+    sub.add_option("--derate-scale", d_.scale, "torque capability during the drop")
+        ->capture_default_str();
+    sub.add_option("--derate-start", d_.start_s, "drop start, s from t = 0")->capture_default_str();
+    sub.add_option("--derate-end", d_.end_s, "drop end, s from t = 0")->capture_default_str();
+    sub.add_option("--derate-joints", d_.joints, "all, or comma list of hip/knee/ankle/joint names")
+        ->capture_default_str();
+    sub.add_option("--starts", d_.starts, "start phases k/starts")->capture_default_str();
+    sub.add_option("--cadence", d_.cadence, "cadence scale")->capture_default_str();
+  }
+
+ private:
+  static Json rule_summary(const std::vector<const TrialRecord*>& t) {
+    long walking = 0, recovered = 0;
+    for (const TrialRecord* r : t) {
+      walking += r->derating.walking_continues;
+      recovered += r->derating.recovery_time_s >= 0;
+    }
+    Json j = {{"trials", long(t.size())},
+              {"walking_continues", walking},
+              {"recovered", recovered},
+              {"recovery_time_s_mean", json_number(mean_of(
+                                           t,
+                                           [](const TrialRecord& r) {
+                                             return r.derating.recovery_time_s >= 0
+                                                        ? r.derating.recovery_time_s
+                                                        : kNaN;
+                                           },
+                                           false))}};
+    const char* names[3] = {"before", "during", "after"};
+    for (int w = 0; w < 3; ++w) {
+      const auto m = kWindows[w];
+      auto mean = [&](WindowField field) {
+        return json_number(mean_of(
+            t, [m, field](const TrialRecord& r) { return (r.derating.*m).*field; }, false));
+      };
+      j[names[w]] = {{"phase_mae_deg", mean(&WindowMetrics::phase_mae_deg)},
+                     {"hip_rmse_to_ref_deg", mean(&WindowMetrics::hip_rmse_to_ref_deg)},
+                     {"hip_rmse_to_human_deg", mean(&WindowMetrics::hip_rmse_to_human_deg)}};
+    }
+    return j;
+  }
+
+  DeratingOptions d_;
+};
+
+}  // namespace
+
+std::unique_ptr<Study> make_derating_study() {
+  return std::make_unique<DeratingStudy>();
+}
+
+}  // namespace phasesync_sim

@@ -1,0 +1,137 @@
+// One configurable rollout with its CSV time series (rollouts/rollout_<rule>.csv), joint traces
+// and filmstrip: a chosen variant, cadence (and a step after the onset), start phase and onset
+// offsets, FC warm-up and evaluation length.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <sstream>
+
+#include "phasesync_sim/figures.hpp"
+#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/tables.hpp"
+
+namespace phasesync_sim {
+
+namespace {
+
+struct SingleRolloutOptions {
+  int variant = 0;
+  double cadence = 1.0;
+  std::optional<double> cadence_step_to;  // cadence after the onset (default: unchanged)
+  double start_phase_cycles = 0.0;
+  double human_offset_cycles = 0.0;  // reacquisition-style offset at onset
+  double common_shift_cycles = 0.0;  // consistency-style common shift at onset
+  double warmup_s = 2.0;
+  double duration_s = 20.0;
+};
+
+std::string rollout_table(const RunInfo& info, const std::vector<TrialRecord>& records) {
+  std::ostringstream md;
+  md << "# Single rollout\n\n" << harness_note(info) << "\n| Metric | Value |\n|---|---|\n";
+  for (const TrialRecord& r : records) {
+    const RolloutMetrics& m = r.metrics;
+    md << "| Rule | " << r.spec.rule << " |\n| Completed | " << (m.completed ? "yes" : "no")
+       << (m.fell ? " (" + m.fall_reason + " at " + fixed(m.fall_time_s, 2) + " s)" : "")
+       << " |\n| Phase MAE (°) | " << fixed(m.phase_mae_deg, 2) << " |\n| Steady phase MAE (°) | "
+       << fixed(m.steady_phase_mae_deg, 2) << " |\n| Hip RMSE to human (°) | "
+       << fixed(m.hip_rmse_to_human_deg, 2) << " |\n| Hip RMSE to ref (°) | "
+       << fixed(m.hip_rmse_to_ref_deg, 2) << " |\n| Knee / ankle RMSE to ref (°) | "
+       << fixed(m.knee_rmse_to_ref_deg, 2) << " / " << fixed(m.ankle_rmse_to_ref_deg, 2)
+       << " |\n| 0–2 s hip RMSE to ref (°) | " << fixed(m.ref0to2s_hip_rmse_deg, 2)
+       << " |\n| Final lag (cycles) | " << fixed(m.final_lag_cycles, 3)
+       << " |\n| Onset / backward jumps | " << m.onset_jumps << " / " << m.backward_jumps << " |\n";
+    if (std::isfinite(m.human_estimate_mae_deg)) {
+      md << "| Estimated phi_h MAE to true (°) | " << fixed(m.human_estimate_mae_deg, 2)
+         << " |\n| Estimate valid (share of steps) | " << fixed(m.human_estimate_valid_fraction, 3)
+         << " |\n| Reconstructed hip RMSE (°) | " << fixed(m.reconstructed_hip_rmse_deg, 2)
+         << " |\n";
+    }
+    md << "| Time series | rollouts/" << r.spec.name << ".csv |\n";
+  }
+  return md.str();
+}
+
+class RolloutStudy final : public TrialStudy {
+ public:
+  RolloutStudy() : TrialStudy("rollout") {}
+  std::string default_rules() const override { return "HCA"; }
+
+  void make_trials(TrialList& trials) const override {
+    const SingleRolloutOptions& r = r_;
+    const RuleSpec& rule = trials.single_rule(name());
+    TrialSpec t = trials.start(rule);
+    t.variant = r.variant;
+    t.start_phase = r.start_phase_cycles;
+    t.human_offset = r.human_offset_cycles;
+    t.common_shift = r.common_shift_cycles;
+    t.cadence = r.cadence;
+    t.cadence_after = r.cadence_step_to.value_or(r.cadence);
+    t.figure = true;
+    t.name = "rollout_" + rule.label;
+    t.config.warmup_s = r.warmup_s;
+    t.config.duration_s = trials.options().duration_s.value_or(r.duration_s);
+    t.config.steady_window_s = std::min(10.0, t.config.duration_s);
+    t.config.acquisition_window_s = std::min(2.0, t.config.duration_s);
+    t.config.cadence = {t.cadence, t.cadence_after, r.warmup_s};
+    trials.add(t);
+  }
+
+  void describe(ConfigList& kv) const override {
+    const SingleRolloutOptions& r = r_;
+    kv.emplace_back("variant", std::to_string(r.variant));
+    kv.emplace_back("cadence", config_number(r.cadence));
+    kv.emplace_back("cadence_step_to", config_number(r.cadence_step_to.value_or(r.cadence)));
+    kv.emplace_back("start_phase_cycles", config_number(r.start_phase_cycles));
+    kv.emplace_back("human_offset_cycles", config_number(r.human_offset_cycles));
+    kv.emplace_back("common_shift_cycles", config_number(r.common_shift_cycles));
+    kv.emplace_back("warmup_s", config_number(r.warmup_s));
+    kv.emplace_back("rollout_duration_s", config_number(r.duration_s));
+  }
+
+  std::string table(const RunInfo& info, const std::vector<TrialRecord>& records) const override {
+    return rollout_table(info, records);
+  }
+
+  void write_figures(const FigureInput& in, std::vector<std::string>&) const override {
+    for (const TrialRecord& r : in.records) {
+      Series series;
+      if (!find_series(in.series_dirs, r.spec.name, series)) continue;
+      write_traces(in.out_dir + "/rollout_traces.svg",
+                   "Rollout " + r.spec.rule + ": robot, delivered reference and human",
+                   {{r.spec.name, series}}, series.t.front(), series.t.back(), true);
+      const double period = 1.0 / (r.spec.cadence_after * in.bank.nominal_cycle_frequency_hz());
+      write_fig8(in.out_dir + "/fig8_filmstrip.svg", series, r.spec, in.bank,
+                 std::max(0.0, series.t.back() - period));
+    }
+  }
+
+ protected:
+  void add_study_options(CLI::App& sub) override {
+    SingleRolloutOptions& r = r_;
+    sub.add_option("--variant", r.variant, "motion variant 0-16")->capture_default_str();
+    sub.add_option("--cadence", r.cadence, "cadence scale")->capture_default_str();
+    sub.add_option("--cadence-step-to", r.cadence_step_to, "cadence after the onset");
+    sub.add_option("--start-phase", r.start_phase_cycles, "phase at t = 0 (cycles)")
+        ->capture_default_str();
+    sub.add_option("--offset", r.human_offset_cycles, "human-only offset at onset (cycles)")
+        ->capture_default_str();
+    sub.add_option("--shift", r.common_shift_cycles, "common shift at onset (cycles)")
+        ->capture_default_str();
+    sub.add_option("--warmup", r.warmup_s, "FC warm-up before the onset (s)")
+        ->capture_default_str();
+    sub.add_option("--length", r.duration_s, "evaluation length after the onset (s)")
+        ->capture_default_str();
+  }
+
+ private:
+  SingleRolloutOptions r_;
+};
+
+}  // namespace
+
+std::unique_ptr<Study> make_rollout_study() {
+  return std::make_unique<RolloutStudy>();
+}
+
+}  // namespace phasesync_sim

@@ -1,0 +1,193 @@
+// The machinery every trial study shares: its trial list, its common options and its
+// configuration entries (study.hpp).
+#include "phasesync_sim/study.hpp"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+#include "phasesync/paper_defaults.hpp"
+#include "phasesync_sim/figures.hpp"
+
+namespace phasesync_sim {
+
+namespace {
+
+// The synchronizer configuration of one rule with the command-line gain overrides.
+phasesync::SynchronizerConfig<double> rule_config(const RuleSpec& rule, const GainOverrides& g) {
+  phasesync::SynchronizerConfig<double> c;
+  c.rate.rule = rule.rule;
+  if (g.kh) c.rate.human_gain = *g.kh;
+  if (g.kr) c.rate.robot_gain = *g.kr;
+  if (g.krrc) c.rate.rrc_gain = *g.krrc;
+  if (g.bound) c.rate.bound = *g.bound;
+  return c;
+}
+
+std::vector<RuleSpec> study_rules(const TrialStudy& study, const EvaluationOptions& o) {
+  return parse_rules(o.rules.empty() ? study.default_rules() : o.rules);
+}
+
+}  // namespace
+
+TrialList::TrialList(const EvaluationOptions& options, std::vector<RuleSpec> rules)
+    : options_(options), rules_(std::move(rules)) {}
+
+const RuleSpec& TrialList::single_rule(const std::string& study) const {
+  if (rules_.size() != 1) throw std::invalid_argument(study + ": exactly one rule");
+  return rules_.front();
+}
+
+TrialSpec TrialList::start(const RuleSpec& rule) const {
+  const EvaluationOptions& o = options_;
+  TrialSpec t;
+  t.rule = rule.label;
+  t.config.synchronizer = rule_config(rule, o.gains);
+  t.config.sim.harness.enabled = o.harness;
+  t.config.record = true;
+  if (o.sensed_human) {
+    if (!o.human_sensing_models.human || !o.human_sensing_models.reconstructor) {
+      throw std::invalid_argument("sensed human: models not loaded (load_sensing_models)");
+    }
+    t.config.human_sensing.enabled = true;
+    t.config.human_sensing.models = o.human_sensing_models;
+  }
+  return t;
+}
+
+void TrialList::add(TrialSpec t) {
+  t.index = long(trials_.size());
+  t.seed = trial_seed(options_.seed, t.index);
+  t.config.sim.seed = t.seed;
+  t.config.variant = t.variant;
+  t.config.start_phase_cycles = t.start_phase;
+  t.config.onset_common_shift_cycles = t.common_shift;
+  t.config.onset_human_offset_cycles = t.human_offset;
+  trials_.push_back(std::move(t));
+}
+
+void apply_timing_window(TrialSpec& t, const EvaluationOptions& o) {
+  t.config.warmup_s = 2.0;
+  t.config.duration_s = o.duration_s.value_or(20.0);
+  t.config.stats_skip_s = 0.0;
+  t.config.steady_window_s = std::min(10.0, t.config.duration_s);
+  t.config.acquisition_window_s = 2.0;
+  t.config.cadence = {t.cadence, t.cadence_after, t.config.warmup_s};
+}
+
+std::unique_ptr<TrialStudy> make_trial_study(const std::string& name) {
+  const StudyEntry* entry = find_study(name);
+  if (!entry) throw std::invalid_argument("unknown study '" + name + "'");
+  std::unique_ptr<Study> study = entry->make();
+  auto* trial_study = dynamic_cast<TrialStudy*>(study.get());
+  if (!trial_study) throw std::invalid_argument("study '" + name + "' is not made of trials");
+  study.release();
+  return std::unique_ptr<TrialStudy>(trial_study);
+}
+
+void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_text) {
+  o.policy = "auto";
+  app.add_option("--policy", o.policy,
+                 "auto (feed-through with --harness, else the shipped walking policy), wfc (the "
+                 "shipped sim/policies/wfc_policy.safetensors), feed-through, or a .safetensors "
+                 "actor file")
+      ->capture_default_str();
+  app.add_option("--rule", o.rules,
+                 "rule(s) under test, comma list of FC, FC-reset, RRC, HCA (default: the "
+                 "protocol's)");
+  app.add_option("--kh", o.gains.kh, "HCA human gain k_h (default 6)");
+  app.add_option("--kr", o.gains.kr, "HCA robot gain k_r (default 1.5)");
+  app.add_option("--krrc", o.gains.krrc, "RRC gain (default 1.5)");
+  app.add_option("--bound", o.gains.bound, "rate bound b (default 0.10)");
+  app.add_flag("--harness", o.harness, "test rig: body-weight support and pitch springs");
+  app.add_flag("--sensed-human", o.sensed_human,
+               "end to end: phi_h estimated from two simulated IMUs (reconstruction + estimator) "
+               "instead of the true clock");
+  app.add_option("--reconstructor", o.reconstructor,
+                 "reconstructor weights for --sensed-human (default: the shipped "
+                 "data/models/joint_angle_reconstructor.safetensors)");
+  app.add_option("--seed", o.seed, "run seed; trial seeds derive from (seed, trial index)")
+      ->capture_default_str();
+  app.add_option("--threads", o.threads, "worker threads")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  app.add_option("--out", o.out_dir, "output directory")->capture_default_str();
+  app.add_option("--shard", shard_text, "run only trials with index % N == K-1 (K/N, 1-based)")
+      ->capture_default_str();
+  app.add_option("--trials-limit", o.trials_limit,
+                 "keep only the first L trials of the list (smoke tests)");
+  app.add_option("--duration", o.duration_s, "evaluation window length in s (smoke tests)");
+  app.add_flag(
+      "--no-csv", [&o](std::int64_t) { o.write_csv = false; },
+      "skip per-rollout CSVs (figure trials are still written)");
+  app.add_flag("--quiet", o.quiet, "no progress bar");
+}
+
+void finish_common_options(EvaluationOptions& o, const std::string& shard_text) {
+  o.policy = resolve_policy_spec(o.policy, o.harness);
+  if (std::sscanf(shard_text.c_str(), "%d/%d", &o.shard_index, &o.shard_count) != 2 ||
+      o.shard_count < 1 || o.shard_index < 1 || o.shard_index > o.shard_count) {
+    throw CLI::ValidationError("--shard", "expected K/N with 1 <= K <= N, got " + shard_text);
+  }
+}
+
+void TrialStudy::add_options(CLI::App& command) {
+  add_common_options(command, options_, shard_text_);
+  add_study_options(command);
+}
+
+void TrialStudy::run(const StudyContext& context) {
+  finish_common_options(options_, shard_text_);
+  RunInfo info;
+  run_trial_study(*this, options_, make_policy_factory(options_.policy), context, info);
+}
+
+void TrialStudy::write_figures(const FigureInput& in, std::vector<std::string>&) const {
+  const std::string panel = phase_error_panel();
+  if (!panel.empty()) write_fig9(in.out_dir + "/fig9_phase_error.svg", {{panel, &in.records}});
+}
+
+std::vector<TrialSpec> make_trials(const TrialStudy& study, const EvaluationOptions& o) {
+  if (o.duration_s && !(*o.duration_s > 0)) throw std::invalid_argument("--duration must be > 0");
+  TrialList trials(o, study_rules(study, o));
+  study.make_trials(trials);
+  return trials.take();
+}
+
+long total_trials(const TrialStudy& study, const EvaluationOptions& o) {
+  const long n = long(make_trials(study, o).size());
+  return o.trials_limit >= 0 ? std::min(n, o.trials_limit) : n;
+}
+
+std::string config_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+ConfigList describe_options(const TrialStudy& study, const EvaluationOptions& o) {
+  ConfigList kv;
+  std::string rules;
+  for (const RuleSpec& r : study_rules(study, o)) rules += (rules.empty() ? "" : ",") + r.label;
+  const phasesync::RateRuleConfig<double> defaults;
+  const std::string reconstructor =
+      o.reconstructor.empty() ? std::string("shipped reconstructor") : o.reconstructor;
+  kv.emplace_back("evaluation", study.name());
+  kv.emplace_back("policy", o.policy);
+  kv.emplace_back("rules", rules);
+  kv.emplace_back("kh", config_number(o.gains.kh.value_or(defaults.human_gain)));
+  kv.emplace_back("kr", config_number(o.gains.kr.value_or(defaults.robot_gain)));
+  kv.emplace_back("krrc", config_number(o.gains.krrc.value_or(defaults.rrc_gain)));
+  kv.emplace_back("bound", config_number(o.gains.bound.value_or(defaults.bound)));
+  kv.emplace_back("harness", o.harness ? "true" : "false");
+  kv.emplace_back("human_phase",
+                  o.sensed_human ? "estimated from IMUs (" + reconstructor + ")" : "true clock");
+  kv.emplace_back("seed", std::to_string(o.seed));
+  kv.emplace_back("trials_limit", std::to_string(o.trials_limit));
+  kv.emplace_back("duration_s", o.duration_s ? config_number(*o.duration_s) : "protocol");
+  study.describe(kv);
+  return kv;
+}
+
+}  // namespace phasesync_sim
