@@ -13,6 +13,7 @@
 
 #include "phasesync/imu_recording.hpp"
 #include "phasesync_sim/imu_model.hpp"
+#include "phasesync_sim/json_output.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 
 using namespace phasesync_sim;
@@ -406,10 +407,11 @@ TEST_CASE("The corpus generator's files load with the library loader", "[imu]") 
     total += loaded.size();
   }
   CHECK(total == summary.total_samples);
-  std::ifstream json(o.out_dir + "/corpus.json");
-  std::stringstream text;
-  text << json.rdbuf();
-  CHECK(text.str().find("\"test_recordings\": [2]") != std::string::npos);
-  CHECK(text.str().find("\"file\": \"recording_01.csv\"") != std::string::npos);
+  const Json corpus = read_json_file(o.out_dir + "/corpus.json");
+  CHECK(corpus.at("split").at("test_recordings") == Json::array({2}));
+  REQUIRE(corpus.at("files").size() == 3);
+  CHECK(corpus.at("files").at(1).at("file") == "recording_01.csv");
+  CHECK(corpus.at("files").at(2).at("split") == "test");
+  CHECK(corpus.at("total_samples") == summary.total_samples);
   std::filesystem::remove_all(o.out_dir);
 }
