@@ -1,5 +1,6 @@
 #include "phasesync_sim/rollout.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -59,11 +60,9 @@ struct GroupStats {
   double correlation() const { return 0.5 * (side[0].correlation() + side[1].correlation()); }
 };
 
-}  // namespace
+using Sync = phasesync::PhaseSynchronizer<double>;
 
-RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy& policy,
-                          const RolloutConfig& cfg) {
-  using Sync = phasesync::PhaseSynchronizer<double>;
+void validate(const phasesync::MotionBankView<double>& bank, const RolloutConfig& cfg) {
   if (const phasesync::Validation v = Sync::validate(bank, cfg.synchronizer); !v) {
     throw std::invalid_argument(std::string("rollout: ") + v.message);
   }
@@ -72,209 +71,325 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
       !(cfg.cadence.after > 0)) {
     throw std::invalid_argument("rollout: durations and cadences must be positive");
   }
+}
 
+// (Re)starts the synchronizer at a delivered phase and cadence, with `rule` in place of the
+// configured one when given (the warm-up's fixed clock).
+void start_synchronizer(Sync& sync, const phasesync::MotionBankView<double>& bank,
+                        const RolloutConfig& cfg, double delivered_phase, double cadence,
+                        const phasesync::RateRule* rule = nullptr) {
+  phasesync::SynchronizerConfig<double> c = cfg.synchronizer;
+  if (rule) c.rate.rule = *rule;
+  c.initial_phase_cycles = delivered_phase;
+  c.initial_cadence_scale = cadence;
+  sync.init(bank, c);
+}
+
+// The human phase source of a rollout: the human's true clock (what the metrics compare against)
+// and what the rule under test is given of it: the true clock itself, or from the onset on the
+// estimate of the IMU -> reconstruction -> estimator chain (cfg.human_sensing).
+class HumanPhaseSource {
+ public:
+  HumanPhaseSource(const RolloutConfig& cfg, double f_nominal_hz, double length_s)
+      : cfg_(cfg),
+        f_nominal_hz_(f_nominal_hz),
+        unwrapped_(cfg.start_phase_cycles),
+        sensed_cadence_(cfg.cadence.after) {
+    if (!cfg.human_sensing.enabled) return;
+    // The kinematic human's phase equals the rollout's human clock from the onset on (shift and
+    // offset included), so it never jumps (human_sensing.hpp).
+    sensed_ = std::make_unique<SensedHuman>(
+        cfg.human_sensing, cfg.variant,
+        cfg.start_phase_cycles + cfg.onset_common_shift_cycles + cfg.onset_human_offset_cycles,
+        cfg.cadence.initial, cfg.cadence.after, cfg.cadence.step_time_s, length_s,
+        cfg.sim.seed ^ 0x5eed5e45ULL);
+  }
+
+  // The onset: the protocol's common shift and human-only offset move the human's clock.
+  void at_onset() { unwrapped_ += cfg_.onset_common_shift_cycles + cfg_.onset_human_offset_cycles; }
+
+  // Fills the synchronizer's human-side input for the control step at t.
+  void fill(double t, double cadence, bool after_onset, phasesync::SynchronizerInput<double>& in) {
+    in.human_phase_cycles = phasesync::wrap_unit_cycles(unwrapped_);
+    in.human_phase_valid = true;
+    in.cadence_scale = cadence;
+    if (!sensed_) return;
+    estimate_ = sensed_->update(t);
+    if (!after_onset) return;
+    unwrapped_ = estimate_.true_phase_unwrapped;  // the truth, for the metrics
+    in.human_phase_cycles = estimate_.phase_cycles;
+    in.human_phase_valid = estimate_.valid;
+    // While invalid the synchronizer holds its last cadence anyway; keep the input legal.
+    if (estimate_.valid && estimate_.cadence_scale > 0) sensed_cadence_ = estimate_.cadence_scale;
+    in.cadence_scale = sensed_cadence_;
+  }
+
+  // The true clock advances one control step at the commanded cadence.
+  void advance(double cadence, double dt) { unwrapped_ += cadence * f_nominal_hz_ * dt; }
+
+  double true_unwrapped() const { return unwrapped_; }
+  // The chain's estimate of this step; null with the true clock.
+  const HumanPhaseEstimate* estimate() const { return sensed_ ? &estimate_ : nullptr; }
+
+ private:
+  const RolloutConfig& cfg_;
+  double f_nominal_hz_;
+  double unwrapped_;
+  std::unique_ptr<SensedHuman> sensed_;
+  HumanPhaseEstimate estimate_;
+  double sensed_cadence_;
+};
+
+// The robot's own gait phase from its hip angles (hip_phase_observer.hpp). It only feeds the
+// statistics; a whole-cycle search once a second keeps the tracking search (around the previous
+// estimate) honest. NaN when it has no estimate or the rollout does not observe it.
+class RobotPhaseTracker {
+ public:
+  RobotPhaseTracker(const phasesync::MotionBankView<double>& bank, const RolloutConfig& cfg)
+      : observer_(bank, cfg.variant), enabled_(cfg.observe_robot_phase) {}
+
+  double update(long k, const JointVector& q_robot, double cycle_hz, double dt) {
+    observer_.push(q_robot[index(Joint::LeftHip)], q_robot[index(Joint::RightHip)]);
+    double phi_r = kNoPhase;
+    if (!enabled_) return phi_r;
+    const bool full = !std::isfinite(last_) || k % 60 == 0;
+    const bool have = observer_.estimate(cycle_hz, dt, phi_r, full ? nullptr : &last_);
+    last_ = have ? phi_r : kNoPhase;
+    return have ? phi_r : kNoPhase;
+  }
+
+ private:
+  static constexpr double kNoPhase = std::numeric_limits<double>::quiet_NaN();
+  HipPhaseObserver observer_;
+  bool enabled_;
+  double last_ = kNoPhase;
+};
+
+// The metrics of a rollout (RolloutMetrics), accumulated sample by sample.
+class RolloutMetricsAccumulator {
+ public:
+  explicit RolloutMetricsAccumulator(const RolloutConfig& cfg)
+      : cfg_(cfg),
+        eval_start_s_(cfg.warmup_s + cfg.stats_skip_s),
+        eval_end_s_(cfg.warmup_s + cfg.duration_s) {}
+
+  bool evaluating(double t) const { return t >= eval_start_s_ && t < eval_end_s_; }
+
+  // One control step: its sample, the synchronizer's output and the sensed estimate (or null).
+  void add(const RolloutSample& s, const phasesync::SynchronizerOutput<double>& out,
+           bool after_onset, const HumanPhaseEstimate* estimate, RolloutMetrics& m) {
+    if (after_onset && out.jumped) {
+      ++jumps_;
+      if (out.jump_cycles < 0) ++backward_jumps_;
+    }
+    if (!s.evaluating) return;
+    const double t = s.time_s;
+    ++m.evaluated_steps;
+    if (std::isfinite(s.robot_phase_observer)) {
+      phase_all_.add(s.robot_phase_observer, s.human_phase);
+      if (t >= eval_end_s_ - cfg_.steady_window_s) {
+        phase_steady_.add(s.robot_phase_observer, s.human_phase);
+      }
+    }
+    for (int g = 0; g < 3; ++g) to_ref_[g].add(s.q_robot, s.q_ref, phasesync::JointGroup(g));
+    to_human_hip_.add(s.q_robot, s.q_human, phasesync::JointGroup::Hip);
+    if (t < cfg_.warmup_s + cfg_.acquisition_window_s) {
+      acq_hip_.add(s.q_robot, s.q_ref, phasesync::JointGroup::Hip);
+    }
+    for (int side = 0; side < 2; ++side) {
+      const int j = phasesync::joint_index(phasesync::JointGroup::Hip, phasesync::Side(side));
+      hip_min_[0][side] = std::min(hip_min_[0][side], s.q_robot[j]);
+      hip_max_[0][side] = std::max(hip_max_[0][side], s.q_robot[j]);
+      hip_min_[1][side] = std::min(hip_min_[1][side], s.q_ref[j]);
+      hip_max_[1][side] = std::max(hip_max_[1][side], s.q_ref[j]);
+    }
+    m.max_abs_delta = std::max(m.max_abs_delta, std::fabs(out.delta));
+    if (estimate) {
+      estimate_error_.add(s.estimated_human_phase, s.human_phase);
+      estimate_valid_steps_ += s.human_phase_valid ? 1 : 0;
+      reconstructed_hip_.add(estimate->reconstructed_hip_rad, estimate->true_hip_rad);
+    }
+  }
+
+  // The means, RMSEs, correlations and counts into m (after the last step).
+  void finish(bool sensed, RolloutMetrics& m) const {
+    if (sensed && m.evaluated_steps > 0) {
+      m.human_estimate_mae_deg = estimate_error_.mae_deg();
+      m.human_estimate_valid_fraction = double(estimate_valid_steps_) / double(m.evaluated_steps);
+      m.reconstructed_hip_rmse_deg = reconstructed_hip_.rmse() * kRadToDeg;
+    }
+    m.phase_mae_deg = phase_all_.mae_deg();
+    m.steady_phase_mae_deg = phase_steady_.mae_deg();
+    m.hip_rmse_to_ref_deg = to_ref_[0].rmse_deg();
+    m.knee_rmse_to_ref_deg = to_ref_[1].rmse_deg();
+    m.ankle_rmse_to_ref_deg = to_ref_[2].rmse_deg();
+    m.hip_correlation = to_ref_[0].correlation();
+    m.knee_correlation = to_ref_[1].correlation();
+    m.ankle_correlation = to_ref_[2].correlation();
+    m.hip_rmse_to_human_deg = to_human_hip_.rmse_deg();
+    m.ref0to2s_hip_rmse_deg = acq_hip_.rmse_deg();
+    double ratio = 0;
+    for (int side = 0; side < 2; ++side) {
+      const double ref_pp = hip_max_[1][side] - hip_min_[1][side];
+      ratio += ref_pp > 0 ? (hip_max_[0][side] - hip_min_[0][side]) / ref_pp : 0.0;
+    }
+    m.hip_amplitude_ratio = m.evaluated_steps > 0 ? 0.5 * ratio : 0.0;
+    m.onset_jumps = jumps_;
+    m.backward_jumps = backward_jumps_;
+  }
+
+ private:
+  const RolloutConfig& cfg_;
+  double eval_start_s_, eval_end_s_;
+  phasesync::CircularErrorStats<double> phase_all_, phase_steady_, estimate_error_;
+  long estimate_valid_steps_ = 0;
+  PairStats reconstructed_hip_;
+  GroupStats to_ref_[3], to_human_hip_, acq_hip_;
+  double hip_min_[2][2] = {{1e9, 1e9}, {1e9, 1e9}}, hip_max_[2][2] = {{-1e9, -1e9}, {-1e9, -1e9}};
+  long jumps_ = 0, backward_jumps_ = 0;
+};
+
+// What the policy is given and what it answers (Eq. 5's observation from the reference and the
+// sensors); a failed observation or act counts as a policy failure and commands zero.
+JointVector policy_action(Policy& policy, const phasesync::SynchronizerOutput<double>& out,
+                          const SensorReading& sensors, const JointVector& previous_action,
+                          const Model& model, double stride, double f_nominal,
+                          ActorObservation& obs, RolloutMetrics& m) {
+  phasesync::ActorObservationInput<double> oi;
+  oi.reference = &out;
+  oi.torso_orientation = sensors.imu_orientation;
+  oi.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
+  oi.joint_position_rad = sensors.joint_position_rad;
+  oi.joint_velocity_radps = sensors.joint_velocity_radps;
+  oi.previous_action = previous_action;
+  oi.neutral_pose_rad = model.neutral_pose_rad;
+  oi.stride_length_m = stride;
+  oi.nominal_cycle_frequency_hz = f_nominal;
+  JointVector action = JointVector::Zero();
+  if (phasesync::is_error(phasesync::build_actor_observation(oi, obs)) ||
+      !policy.act(obs, action) || !action.allFinite()) {
+    ++m.policy_failures;
+    action.setZero();
+  }
+  return clip_action(action, policy.action_clip());
+}
+
+// The sample of control step t: the true state at t, the instant the reference frame refers to.
+RolloutSample sample_at(double t, double human_unwrapped, double delivered_unwrapped,
+                        const phasesync::SynchronizerInput<double>& in,
+                        const phasesync::SynchronizerOutput<double>& out, const ExoSim& sim,
+                        const phasesync::MotionBankView<double>& bank, const RolloutConfig& cfg,
+                        double cadence, const JointVector& action) {
+  RolloutSample s;
+  s.time_s = t;
+  s.human_phase = phasesync::wrap_unit_cycles(human_unwrapped);
+  s.estimated_human_phase = in.human_phase_cycles;
+  s.human_phase_valid = in.human_phase_valid;
+  s.delivered_phase = out.delivered_phase_cycles;
+  s.robot_phase_adapter = out.robot_phase_cycles;
+  s.delta = out.delta;
+  s.human_error = out.human_error_cycles;
+  s.filtered_robot_error = out.filtered_robot_error_cycles;
+  s.lag_cycles = human_unwrapped - delivered_unwrapped;
+  s.jumped = out.jumped;
+  s.q_robot = sim.joint_positions();
+  s.q_ref = out.current.joint_position_rad;
+  JointVector qd_unused;
+  phasesync::interpolate_joints(bank, cfg.variant, s.human_phase * bank.frames_per_cycle(), cadence,
+                                s.q_human, qd_unused);
+  s.action = action;
+  const RootState root = sim.root_state();
+  s.torso_x_m = root.x_m;
+  s.torso_z_m = root.z_m;
+  s.torso_pitch_rad = root.pitch_rad;
+  return s;
+}
+
+// Actuator derating at t, then one control step of physics.
+void step_physics(ExoSim& sim, const RolloutConfig& cfg, double t, const JointVector& action,
+                  const Policy& policy, RolloutSample& s) {
+  if (cfg.derating.enabled) {
+    const bool derated = t >= cfg.derating.start_s && t < cfg.derating.end_s;
+    sim.set_torque_capability(derated ? cfg.derating.scale : JointVector::Constant(1.0));
+    s.torque_capability = derated ? cfg.derating.scale.minCoeff() : 1.0;
+  }
+  sim.step(action_to_joint_targets(sim.model(), action, phasesync::paper::kActionScaleRad,
+                                   policy.action_clip()));
+}
+
+}  // namespace
+
+RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy& policy,
+                          const RolloutConfig& cfg) {
+  validate(bank, cfg);
   RolloutResult result;
   result.config = cfg;
   RolloutMetrics& m = result.metrics;
-  std::vector<RolloutSample>& samples = result.samples;
-
   const int n = bank.frames_per_cycle();
   const double f_nominal = bank.nominal_cycle_frequency_hz();
   const double dt = kControlDt;
   const long onset_step = std::lround(cfg.warmup_s / dt);
   const long total_steps = onset_step + std::lround(cfg.duration_s / dt);
-  const double eval_start_s = cfg.warmup_s + cfg.stats_skip_s;
-  const double eval_end_s = cfg.warmup_s + cfg.duration_s;
 
   ExoSim sim(cfg.sim);
-  const Model& model = sim.model();
   {
     phasesync::ReferenceFrame<double> f0;
     phasesync::query_frame(bank, cfg.variant,
                            phasesync::PhaseCursor<double>::from_phase(cfg.start_phase_cycles, n),
                            cfg.cadence.at(0.0), f0);
-    sim.reset(initial_state_from_reference(model, f0, true));
+    sim.reset(initial_state_from_reference(sim.model(), f0, true));
   }
   policy.reset();
-
   // Warm-up: FC continuation with aligned clocks; the rule under test from the onset on.
   Sync sync;
-  auto start_rule = [&](double delivered_phase, double cadence) {
-    phasesync::SynchronizerConfig<double> c = cfg.synchronizer;
-    c.initial_phase_cycles = delivered_phase;
-    c.initial_cadence_scale = cadence;
-    sync.init(bank, c);
-  };
-  double human_unwrapped = cfg.start_phase_cycles;
   if (onset_step > 0) {
-    phasesync::SynchronizerConfig<double> warm = cfg.synchronizer;
-    warm.rate.rule = phasesync::RateRule::FixedClock;
-    warm.initial_phase_cycles = cfg.start_phase_cycles;
-    warm.initial_cadence_scale = cfg.cadence.at(0.0);
-    sync.init(bank, warm);
+    const phasesync::RateRule fixed_clock = phasesync::RateRule::FixedClock;
+    start_synchronizer(sync, bank, cfg, cfg.start_phase_cycles, cfg.cadence.at(0.0), &fixed_clock);
   }
   phasesync::PhaseUnwrapper<double> delivered_unwrap;
   delivered_unwrap.update(cfg.start_phase_cycles);
-  HipPhaseObserver observer(bank, cfg.variant);
+  HumanPhaseSource human(cfg, f_nominal, double(total_steps) * dt + 1.0);
+  RobotPhaseTracker robot_phase(bank, cfg);
+  RolloutMetricsAccumulator metrics(cfg);
   const double stride = bank.variant(cfg.variant).stride_length_m;
-
   JointVector previous_action = JointVector::Zero();
   phasesync::SynchronizerInput<double> in;
   phasesync::SynchronizerOutput<double> out;
   ActorObservation obs;
-  phasesync::CircularErrorStats<double> phase_all, phase_steady, estimate_error;
-  long estimate_valid_steps = 0;
-  PairStats reconstructed_hip;
-  std::unique_ptr<SensedHuman> sensed;
-  double sensed_cadence = cfg.cadence.after;
-  if (cfg.human_sensing.enabled) {
-    // The kinematic human's phase equals the rollout's human clock from the onset on (shift and
-    // offset included), so it never jumps (human_sensing.hpp).
-    sensed = std::make_unique<SensedHuman>(
-        cfg.human_sensing, cfg.variant,
-        cfg.start_phase_cycles + cfg.onset_common_shift_cycles + cfg.onset_human_offset_cycles,
-        cfg.cadence.initial, cfg.cadence.after, cfg.cadence.step_time_s,
-        double(total_steps) * dt + 1.0, cfg.sim.seed ^ 0x5eed5e45ULL);
-  }
-  GroupStats to_ref[3], to_human_hip, acq_hip;
-  double hip_min[2][2] = {{1e9, 1e9}, {1e9, 1e9}}, hip_max[2][2] = {{-1e9, -1e9}, {-1e9, -1e9}};
-  long jumps_at_onset = 0, backward_at_onset = 0;
-  double last_phi_r = std::numeric_limits<double>::quiet_NaN();
 
   for (long k = 0; k < total_steps; ++k) {
     const double t = double(k) * dt;
     const double cadence = cfg.cadence.at(t);
     if (k == onset_step) {
       const double phi_d = onset_step > 0 ? sync.cursor().phase_cycles(n) : cfg.start_phase_cycles;
-      start_rule(phasesync::wrap_unit_cycles(phi_d + cfg.onset_common_shift_cycles), cadence);
-      human_unwrapped += cfg.onset_common_shift_cycles + cfg.onset_human_offset_cycles;
-      jumps_at_onset = 0;
-      backward_at_onset = 0;
+      start_synchronizer(sync, bank, cfg,
+                         phasesync::wrap_unit_cycles(phi_d + cfg.onset_common_shift_cycles),
+                         cadence);
+      human.at_onset();
     }
     const bool after_onset = k >= onset_step;
-
     const SensorReading& sensors = sim.sensors();
-    in.human_phase_cycles = phasesync::wrap_unit_cycles(human_unwrapped);
-    in.human_phase_valid = true;
-    in.cadence_scale = cadence;
-    HumanPhaseEstimate estimate;
-    if (sensed) {
-      estimate = sensed->update(t);
-      if (after_onset) {
-        human_unwrapped = estimate.true_phase_unwrapped;  // the truth, for the metrics
-        in.human_phase_cycles = estimate.phase_cycles;
-        in.human_phase_valid = estimate.valid;
-        // While invalid the synchronizer holds its last cadence anyway; keep the input legal.
-        if (estimate.valid && estimate.cadence_scale > 0) sensed_cadence = estimate.cadence_scale;
-        in.cadence_scale = sensed_cadence;
-      }
-    }
+    human.fill(t, cadence, after_onset, in);
     in.variant = cfg.variant;
     in.joint_position_rad = sensors.joint_position_rad;
     in.joint_velocity_radps = sensors.joint_velocity_radps;
     in.dt_s = dt;
-    const phasesync::Result r = sync.step(in, out);
-    if (phasesync::is_error(r)) {
+    if (const phasesync::Result r = sync.step(in, out); phasesync::is_error(r)) {
       throw std::runtime_error(std::string("rollout: synchronizer step failed: ") +
                                phasesync::to_string(r));
     }
     const double delivered_unwrapped = delivered_unwrap.update(out.delivered_phase_cycles);
-
-    phasesync::ActorObservationInput<double> oi;
-    oi.reference = &out;
-    oi.torso_orientation = sensors.imu_orientation;
-    oi.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
-    oi.joint_position_rad = sensors.joint_position_rad;
-    oi.joint_velocity_radps = sensors.joint_velocity_radps;
-    oi.previous_action = previous_action;
-    oi.neutral_pose_rad = model.neutral_pose_rad;
-    oi.stride_length_m = stride;
-    oi.nominal_cycle_frequency_hz = f_nominal;
-    JointVector action = JointVector::Zero();
-    if (phasesync::is_error(phasesync::build_actor_observation(oi, obs)) ||
-        !policy.act(obs, action) || !action.allFinite()) {
-      ++m.policy_failures;
-      action.setZero();
-    }
-    action = clip_action(action, policy.action_clip());
-
-    // Sample the true state at time t, the instant the reference frame refers to.
-    RolloutSample s;
-    s.time_s = t;
-    s.human_phase = phasesync::wrap_unit_cycles(human_unwrapped);
-    s.estimated_human_phase = in.human_phase_cycles;
-    s.human_phase_valid = in.human_phase_valid;
-    s.delivered_phase = out.delivered_phase_cycles;
-    s.robot_phase_adapter = out.robot_phase_cycles;
-    s.delta = out.delta;
-    s.human_error = out.human_error_cycles;
-    s.filtered_robot_error = out.filtered_robot_error_cycles;
-    s.lag_cycles = human_unwrapped - delivered_unwrapped;
-    s.jumped = out.jumped;
-    s.q_robot = sim.joint_positions();
-    s.q_ref = out.current.joint_position_rad;
-    JointVector qd_unused;
-    phasesync::interpolate_joints(bank, cfg.variant, s.human_phase * n, cadence, s.q_human,
-                                  qd_unused);
-    s.action = action;
-    const RootState root = sim.root_state();
-    s.torso_x_m = root.x_m;
-    s.torso_z_m = root.z_m;
-    s.torso_pitch_rad = root.pitch_rad;
-    observer.push(s.q_robot[index(Joint::LeftHip)], s.q_robot[index(Joint::RightHip)]);
-    // The observer only feeds the statistics; a whole-cycle search once a second keeps the
-    // tracking search (around the previous estimate) honest.
-    double phi_r = std::numeric_limits<double>::quiet_NaN();
-    bool have_phase = false;
-    if (cfg.observe_robot_phase) {
-      const bool full = !std::isfinite(last_phi_r) || k % 60 == 0;
-      have_phase = observer.estimate(cadence * f_nominal, dt, phi_r, full ? nullptr : &last_phi_r);
-      last_phi_r = have_phase ? phi_r : std::numeric_limits<double>::quiet_NaN();
-    }
-    s.robot_phase_observer = phi_r;
-
-    if (after_onset && out.jumped) {
-      ++jumps_at_onset;
-      if (out.jump_cycles < 0) ++backward_at_onset;
-    }
-    s.evaluating = t >= eval_start_s && t < eval_end_s;
-    if (s.evaluating) {
-      ++m.evaluated_steps;
-      if (have_phase) {
-        phase_all.add(phi_r, s.human_phase);
-        if (t >= eval_end_s - cfg.steady_window_s) phase_steady.add(phi_r, s.human_phase);
-      }
-      for (int g = 0; g < 3; ++g) to_ref[g].add(s.q_robot, s.q_ref, phasesync::JointGroup(g));
-      to_human_hip.add(s.q_robot, s.q_human, phasesync::JointGroup::Hip);
-      if (t < cfg.warmup_s + cfg.acquisition_window_s) {
-        acq_hip.add(s.q_robot, s.q_ref, phasesync::JointGroup::Hip);
-      }
-      for (int side = 0; side < 2; ++side) {
-        const int j = phasesync::joint_index(phasesync::JointGroup::Hip, phasesync::Side(side));
-        hip_min[0][side] = std::min(hip_min[0][side], s.q_robot[j]);
-        hip_max[0][side] = std::max(hip_max[0][side], s.q_robot[j]);
-        hip_min[1][side] = std::min(hip_min[1][side], s.q_ref[j]);
-        hip_max[1][side] = std::max(hip_max[1][side], s.q_ref[j]);
-      }
-      m.max_abs_delta = std::max(m.max_abs_delta, std::fabs(out.delta));
-      if (sensed) {
-        estimate_error.add(s.estimated_human_phase, s.human_phase);
-        estimate_valid_steps += s.human_phase_valid ? 1 : 0;
-        reconstructed_hip.add(estimate.reconstructed_hip_rad, estimate.true_hip_rad);
-      }
-    }
-
-    // Actuator derating, then one control step of physics.
-    if (cfg.derating.enabled) {
-      const bool derated = t >= cfg.derating.start_s && t < cfg.derating.end_s;
-      sim.set_torque_capability(derated ? cfg.derating.scale : JointVector::Constant(1.0));
-      s.torque_capability = derated ? cfg.derating.scale.minCoeff() : 1.0;
-    }
-    sim.step(action_to_joint_targets(model, action, phasesync::paper::kActionScaleRad,
-                                     policy.action_clip()));
+    const JointVector action = policy_action(policy, out, sensors, previous_action, sim.model(),
+                                             stride, f_nominal, obs, m);
+    RolloutSample s = sample_at(t, human.true_unwrapped(), delivered_unwrapped, in, out, sim, bank,
+                                cfg, cadence, action);
+    s.robot_phase_observer = robot_phase.update(k, s.q_robot, cadence * f_nominal, dt);
+    s.evaluating = metrics.evaluating(t);
+    metrics.add(s, out, after_onset, human.estimate(), m);
+    step_physics(sim, cfg, t, action, policy, s);
     previous_action = action;
-    human_unwrapped += cadence * f_nominal * dt;
-    samples.push_back(s);
+    human.advance(cadence, dt);
+    result.samples.push_back(s);
     ++m.steps;
     m.final_lag_cycles = s.lag_cycles;
     if (sim.fallen()) {
@@ -284,32 +399,9 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
       break;
     }
   }
-
   m.completed = !m.fell && m.steps == total_steps;
-  if (sensed && m.evaluated_steps > 0) {
-    m.human_estimate_mae_deg = estimate_error.mae_deg();
-    m.human_estimate_valid_fraction = double(estimate_valid_steps) / double(m.evaluated_steps);
-    m.reconstructed_hip_rmse_deg = reconstructed_hip.rmse() * kRadToDeg;
-  }
-  m.phase_mae_deg = phase_all.mae_deg();
-  m.steady_phase_mae_deg = phase_steady.mae_deg();
-  m.hip_rmse_to_ref_deg = to_ref[0].rmse_deg();
-  m.knee_rmse_to_ref_deg = to_ref[1].rmse_deg();
-  m.ankle_rmse_to_ref_deg = to_ref[2].rmse_deg();
-  m.hip_correlation = to_ref[0].correlation();
-  m.knee_correlation = to_ref[1].correlation();
-  m.ankle_correlation = to_ref[2].correlation();
-  m.hip_rmse_to_human_deg = to_human_hip.rmse_deg();
-  m.ref0to2s_hip_rmse_deg = acq_hip.rmse_deg();
-  double ratio = 0;
-  for (int side = 0; side < 2; ++side) {
-    const double ref_pp = hip_max[1][side] - hip_min[1][side];
-    ratio += ref_pp > 0 ? (hip_max[0][side] - hip_min[0][side]) / ref_pp : 0.0;
-  }
-  m.hip_amplitude_ratio = m.evaluated_steps > 0 ? 0.5 * ratio : 0.0;
-  m.onset_jumps = jumps_at_onset;
-  m.backward_jumps = backward_at_onset;
-  if (!cfg.record) samples.clear();
+  metrics.finish(human.estimate() != nullptr, m);
+  if (!cfg.record) result.samples.clear();
   return result;
 }
 
