@@ -83,9 +83,9 @@ inline constexpr double kShapeLearningRate = 1.0;
 // Cadence range the oscillator may take (scale of f_nom); the paper evaluates 0.5-1.6.
 inline constexpr double kMinCadenceScale = 0.3;
 inline constexpr double kMaxCadenceScale = 2.5;
-// Re-seed omega from the crossing period when 2 pi / T and omega differ by more than 15 %.
+// Re-seed omega from the crossing period when 2 pi / T and omega differ by more than 8 %.
 inline constexpr double kReseedRatio = 0.08;
-// Lock-in offset calibration, two cascaded EMAs of 1.5 s each (ripple at 2 omega below 0.1 %).
+// Lock-in offset calibration, two cascaded EMAs of 10 s each (ripple at 2 omega below 0.1 %).
 inline constexpr double kCalibrationTimeConstantS = 10.0;
 // Portrait offset calibration (circular EMA while the oscillator is locked).
 inline constexpr double kPortraitCalibrationTimeConstantS = 2.0;
@@ -310,263 +310,19 @@ class HumanPhaseEstimator {
     return Result::Ok;
   }
 
+  // One sample: the five stages of the header comment on a copy of the state, committed at the
+  // end (a rejected input leaves the state untouched).
   Result step(const Input& in, Output& out) noexcept {
     if (const Result r = check_input(in); is_error(r)) return r;
-    State s = state_;  // work on a copy; commit at the end
-    const Config& c = config_;
-    const S two_pi = S(2) * kPi<S>;
-    S dt = in.dt_s;
-    bool gap = false;
-    if (dt > c.max_gap_s) {
-      // Dropout: the oscillator cannot be propagated honestly across it; start over.
-      const std::int64_t restarts = s.restarts + 1;
-      s = State{};
-      s.omega = two_pi * c.nominal_frequency_hz;
-      s.omega_average = s.omega;
-      s.restarts = restarts;
-      gap = true;
-      dt = S(1) / S(paper::kControlRateHz);
-    }
-    const S theta = in.hip_angle_rad;
-
-    // 1. Normalizer.
-    if (!s.started) {
-      s.started = true;
-      s.mean = theta;
-      s.variance = S(0);
-      s.last_x = S(0);
-    }
-    const S a_norm = S(1) - std::exp(-dt / c.normalizer_time_constant_s);
-    const S dev = theta - s.mean;
-    s.mean += a_norm * dev;
-    s.variance += a_norm * (dev * dev - s.variance);
-    const S amplitude = std::sqrt(S(2) * s.variance);
-    // Floor the divisor at half the standstill amplitude so noise at rest does not explode x.
-    const S divisor = std::fmax(amplitude, S(0.5) * c.min_amplitude_rad);
-    S x = (theta - s.mean) / divisor;
-    x = std::fmin(std::fmax(x, S(-3)), S(3));
-
-    // 2. Phase portrait (Quintero & Gregg 2018).
-    // The integral is centred by its own EMA: an off-centre portrait distorts psi badly.
-    s.integral += dt * (theta - s.mean) - dt * s.integral / c.integral_leak_time_constant_s;
-    s.integral_mean += a_norm * (s.integral - s.integral_mean);
-    S y;
-    if (in.has_thigh_angular_velocity) {
-      y = -in.thigh_angular_velocity_radps / (s.omega * divisor);
-    } else {
-      y = s.omega * (s.integral - s.integral_mean) / divisor;
-    }
-    const S psi = std::atan2(y, x);  // rad; increases with time
-
-    // Upward zero crossings of x with hysteresis; crossing time interpolated within the step. Only
-    // the time since the last crossing is kept (bounded by the standstill restart), never an
-    // absolute clock, so a float estimator keeps its resolution however long it runs.
-    s.time_since_crossing += dt;
-    // Below the standstill amplitude x is mostly sensor noise: no crossing is counted.
-    const bool moving = amplitude >= c.min_amplitude_rad;
-    if (x < -c.crossing_hysteresis && moving) s.armed = true;
-    bool crossed = false;
-    if (s.armed && moving && s.last_x < S(0) && x >= S(0)) {
-      const S frac = (x - s.last_x) > S(0) ? -s.last_x / (x - s.last_x) : S(1);
-      const S after = (S(1) - frac) * dt;  // from the crossing to this sample
-      if (s.crossings > 0) s.period = s.time_since_crossing - after;
-      s.time_since_crossing = after;
-      ++s.crossings;
-      s.armed = false;
-      crossed = true;
-    }
-    s.last_x = x;
-
-    const S omega_min = two_pi * c.nominal_frequency_hz * c.min_cadence_scale;
-    const S omega_max = two_pi * c.nominal_frequency_hz * c.max_cadence_scale;
-
-    // 3. Adaptive frequency oscillator (Righetti et al. 2006; Ronsse et al. 2011).
-    if (s.bootstrapped) {
-      // Predict to this sample's time first, so the coupling compares x and phi at the same
-      // instant (coupling the previous phi biases the lock by omega dt, 1/62 cycle at 60 Hz).
-      const S phi_pred = s.phi + dt * s.omega;
-      // Ronsse et al. 2011: the oscillator learns the signal's shape as a Fourier series in phi
-      // and is driven by the residual F = x - x_hat, not by x itself. Driving by x (Righetti's
-      // plain AFO) ripples the phase at 2 omega by K / (4 omega), 1.4 % of a cycle at K = 2 even
-      // for a pure sinusoid; the residual vanishes once the shape is learned, and so does the
-      // ripple. As in Ronsse's formulation the fundamental has a learned amplitude only (a cos
-      // phi, no sine term), so a phase error cannot be absorbed by the shape: it stays in F and
-      // the coupling corrects phi. Harmonics h >= 2 have cos and sin terms.
-      S x_hat = s.harmonic[0] + s.harmonic[1] * std::cos(phi_pred);
-      for (int h = 2; h <= kHarmonics; ++h) {
-        x_hat += s.harmonic[2 * h - 1] * std::cos(S(h) * phi_pred) +
-                 s.harmonic[2 * h] * std::sin(S(h) * phi_pred);
-      }
-      const S residual = x - x_hat;
-      const S eta = c.shape_learning_rate * dt;
-      s.harmonic[0] += eta * residual;
-      s.harmonic[1] += S(2) * eta * residual * std::cos(phi_pred);
-      for (int h = 2; h <= kHarmonics; ++h) {
-        s.harmonic[2 * h - 1] += S(2) * eta * residual * std::cos(S(h) * phi_pred);
-        s.harmonic[2 * h] += S(2) * eta * residual * std::sin(S(h) * phi_pred);
-      }
-      const S drive = -residual * std::sin(phi_pred);
-      s.phi = phi_pred + dt * c.coupling_gain * drive;
-      s.omega += dt * c.frequency_gain * drive;
-      s.omega = std::fmin(std::fmax(s.omega, omega_min), omega_max);
-      s.phi = std::remainder(s.phi, two_pi);  // keep it bounded; only its circle matters
-    }
-    if (crossed && s.crossings >= 2) {
-      const S omega_t = two_pi / s.period;
-      if (omega_t >= omega_min && omega_t <= omega_max) {
-        if (!s.bootstrapped) {
-          s.bootstrapped = true;
-          s.omega = omega_t;
-          s.omega_average = omega_t;
-          // x crosses zero upward where its fundamental cos(phi) does: phi = -pi/2 there, plus
-          // the time since the interpolated crossing. (The portrait angle would do as well once
-          // the normalizer has settled, but it is distorted while the running mean converges.)
-          s.phi = -S(0.5) * kPi<S> + omega_t * s.time_since_crossing;
-          s.harmonic = {};
-          s.harmonic[1] = S(1);  // x is normalized: a sinusoid has amplitude 1
-          s.c1_re = s.c2_re = S(0.5);
-          s.c1_im = s.c2_im = S(0);
-        } else if (std::fabs(omega_t - s.omega) > c.reseed_ratio * s.omega) {
-          s.omega = omega_t;
-          ++s.reseeds;
-        } else {
-          // Event-based frequency correction beside the AFO's own learning: the crossing period
-          // is an unbiased (if once-per-cycle) measure of omega, the AFO's a smooth but slow one.
-          s.omega += c.period_pull_gain * (omega_t - s.omega);
-        }
-      }
-    }
-
-    // 4. Lock-in offset calibration and the portrait's offset.
-    const S a_freq = S(1) - std::exp(-dt / c.frequency_average_time_constant_s);
-    s.omega_average += a_freq * (s.omega - s.omega_average);
-    S osc_cal = S(0), coherence = S(0);
-    if (s.bootstrapped) {
-      const S a_cal = S(1) - std::exp(-dt / c.calibration_time_constant_s);
-      s.c1_re += a_cal * (x * std::cos(s.phi) - s.c1_re);
-      s.c1_im += a_cal * (-x * std::sin(s.phi) - s.c1_im);
-      s.c2_re += a_cal * (s.c1_re - s.c2_re);
-      s.c2_im += a_cal * (s.c1_im - s.c2_im);
-      coherence = std::sqrt(s.c2_re * s.c2_re + s.c2_im * s.c2_im);
-      const S arg_c = coherence > S(0) ? std::atan2(s.c2_im, s.c2_re) : S(0);
-      // x = theta - EMA(theta) is theta through the high-pass s tau / (1 + s tau), which leads
-      // the fundamental by atan(1 / (omega tau)) (0.013 cycle at nominal cadence, tau = 2 s);
-      // the lock-in sees the same x, so that lead is taken out here, analytically.
-      const S lead = std::atan(S(1) / (s.omega * c.normalizer_time_constant_s));
-      osc_cal =
-          wrap_unit_cycles((s.phi + arg_c - lead) / two_pi - c.reference_fundamental_phase_cycles);
-    }
-    const S psi_cycles = wrap_unit_cycles(psi / two_pi);
-    const S portrait_offset = s.portrait_calibrated ? std::atan2(s.p_im, s.p_re) / two_pi : S(0);
-    const S portrait_cal = wrap_unit_cycles(psi_cycles + portrait_offset);
-
-    // Standstill and convergence.
-    const S period_now = two_pi / s.omega;
-    const S timeout = std::fmax(c.standstill_timeout_s, S(1.5) * period_now);
-    const bool standstill =
-        s.time_since_crossing > timeout || (s.crossings > 0 && amplitude < c.min_amplitude_rad);
-    if (standstill && s.crossings > 0) {
-      // Lose the convergence; keep the normalizer so a restart is seen at once.
-      const State keep = s;
-      s = State{};
-      s.started = true;
-      s.mean = keep.mean;
-      s.variance = keep.variance;
-      s.integral = keep.integral;
-      s.integral_mean = keep.integral_mean;
-      s.last_x = x;
-      s.omega = two_pi * c.nominal_frequency_hz;
-      s.omega_average = s.omega;
-      s.restarts = keep.restarts + 1;
-      s.reseeds = keep.reseeds;
-      s.portrait_calibrated = false;
-      s.last_output = keep.last_output;
-    }
-    const bool frequency_stable =
-        std::fabs(s.omega - s.omega_average) <= c.frequency_stability_tolerance * s.omega_average;
-    const bool converged = s.bootstrapped && s.crossings >= c.min_cycles && !standstill;
-    // A calibrated portrait that disagrees with the oscillator by more than disagreement_cycles
-    // means the oscillator is lagging a cadence change it has not yet seen in omega (the portrait
-    // reacts within a sample): unlock at once. For at most max_disagreement_s, so a portrait whose
-    // own calibration went wrong cannot hold the oscillator off for ever.
-    const bool portrait_usable =
-        s.portrait_calibrated && s.locked_time >= c.portrait_min_calibration_s;
-    const bool disagree = portrait_usable && std::fabs(circular_difference_cycles(
-                                                 osc_cal, portrait_cal)) > c.disagreement_cycles;
-    s.disagree_time = disagree ? s.disagree_time + dt : S(0);
-    const bool locked =
-        converged && frequency_stable && !(disagree && s.disagree_time <= c.max_disagreement_s);
-
-    // Portrait offset: follows the oscillator while it is locked.
-    if (locked) {
-      const S target = two_pi * circular_difference_cycles(osc_cal, psi_cycles);
-      if (!s.portrait_calibrated) {
-        s.p_re = std::cos(target);
-        s.p_im = std::sin(target);
-        s.portrait_calibrated = true;
-      } else {
-        const S a_p = S(1) - std::exp(-dt / c.portrait_calibration_time_constant_s);
-        s.p_re += a_p * (std::cos(target) - s.p_re);
-        s.p_im += a_p * (std::sin(target) - s.p_im);
-      }
-    }
-
-    // 5. Blend and validity.
-    const S slew = dt / c.blend_time_s;
-    if (locked) s.locked_time += dt;
-    const bool fallback = c.portrait_fallback && converged && portrait_usable && !locked;
-    if (locked) {
-      s.weight = std::fmin(S(1), s.weight + slew);
-    } else if (fallback) {
-      s.weight = std::fmax(S(0), s.weight - slew);
-    }
-    const bool valid = locked || fallback;
-    S phase = s.last_output;
-    if (converged) {
-      // The portrait enters the output only once it is usable (its offset has followed a locked
-      // oscillator for portrait_min_calibration_s), and then with its offset as updated above.
-      // A freshly calibrated portrait carries its harmonic distortion at that one instant (up to
-      // 0.15 cycle on the hip curve) until its EMA averages it out, so blending it in at once
-      // would put that error into the first valid seconds.
-      const S w = portrait_usable ? s.weight : S(1);
-      const S base = portrait_usable
-                         ? wrap_unit_cycles(psi_cycles + std::atan2(s.p_im, s.p_re) / two_pi)
-                         : osc_cal;
-      phase = wrap_unit_cycles(base + w * circular_difference_cycles(osc_cal, base));
-    } else if (s.bootstrapped) {
-      phase = osc_cal;
-    }
-    s.last_output = phase;
-
-    out.phase_cycles = phase;
-    const S omega_out = s.bootstrapped ? s.omega : two_pi * c.nominal_frequency_hz;
-    out.frequency_hz = omega_out / two_pi;
-    out.cadence_scale = out.frequency_hz / c.nominal_frequency_hz;
-    out.valid = valid;
-    out.confidence =
-        !valid ? S(0)
-               : (locked ? S(0.5) + S(0.5) * std::fmin(S(1), S(2) * coherence) * s.weight : S(0.5));
-    HumanPhaseDiagnostics<S>& d = out.diagnostics;
-    d.mode = !valid ? HumanPhaseMode::Invalid
-                    : (locked && s.weight >= S(1) ? HumanPhaseMode::Oscillator
-                                                  : HumanPhaseMode::PhasePortrait);
-    d.oscillator_phase_cycles = osc_cal;
-    d.portrait_phase_cycles = portrait_cal;
-    d.raw_portrait_phase_cycles = psi_cycles;
-    d.blend_weight = s.weight;
-    d.amplitude_rad = amplitude;
-    d.mean_rad = s.mean;
-    d.lock_coherence = coherence;
-    d.crossing_period_s = s.period;
-    d.time_since_crossing_s = s.time_since_crossing;
-    d.cycles_since_start = s.crossings;
-    d.restarts = s.restarts;
-    d.reseeds = s.reseeds;
-    d.standstill = standstill;
-    d.gap = gap;
-
+    State s = state_;
+    Step k = begin_step(s, in.dt_s);
+    normalize(s, k, in.hip_angle_rad);
+    phase_portrait(s, k, in);
+    oscillate(s, k);
+    calibrate_offsets(s, k);
+    blend(s, k, out);
     state_ = s;
-    return valid ? Result::Ok : Result::HumanPhaseUnavailable;
+    return k.valid ? Result::Ok : Result::HumanPhaseUnavailable;
   }
 
   // The state a test can compare before and after a rejected call.
@@ -614,6 +370,319 @@ class HumanPhaseEstimator {
              last_output == o.last_output && restarts == o.restarts && reseeds == o.reseeds;
     }
   };
+
+  // What the stages of one step hand on to each other.
+  struct Step {
+    S dt = S(0);
+    bool gap = false;
+    S theta = S(0);      // hip angle
+    S a_norm = S(0);     // the normalizer's EMA factor of this step
+    S amplitude = S(0);  // A = sqrt(2) sigma
+    S divisor = S(0);    // A, floored
+    S x = S(0);          // normalized hip angle
+    S psi = S(0);        // portrait angle, rad
+    bool crossed = false;
+    S omega_min = S(0), omega_max = S(0);
+    S osc_cal = S(0), coherence = S(0), psi_cycles = S(0), portrait_cal = S(0);
+    bool standstill = false, converged = false, portrait_usable = false, locked = false;
+    bool valid = false;
+  };
+
+  // The step's time: after a sample gap longer than max_gap_s the oscillator cannot be propagated
+  // honestly across it, so everything starts over at one control period.
+  Step begin_step(State& s, S dt_s) const noexcept {
+    const Config& c = config_;
+    Step k;
+    k.dt = dt_s;
+    if (k.dt > c.max_gap_s) {
+      const std::int64_t restarts = s.restarts + 1;
+      s = State{};
+      s.omega = two_pi_ * c.nominal_frequency_hz;
+      s.omega_average = s.omega;
+      s.restarts = restarts;
+      k.gap = true;
+      k.dt = S(1) / S(paper::kControlRateHz);
+    }
+    return k;
+  }
+
+  // 1. Normalizer: EMA mean and variance of theta; x = (theta - m) / A, clipped to +-3.
+  void normalize(State& s, Step& k, S theta) const noexcept {
+    const Config& c = config_;
+    k.theta = theta;
+    if (!s.started) {
+      s.started = true;
+      s.mean = theta;
+      s.variance = S(0);
+      s.last_x = S(0);
+    }
+    const S a_norm = S(1) - std::exp(-k.dt / c.normalizer_time_constant_s);
+    const S dev = theta - s.mean;
+    s.mean += a_norm * dev;
+    s.variance += a_norm * (dev * dev - s.variance);
+    k.amplitude = std::sqrt(S(2) * s.variance);
+    // Floor the divisor at half the standstill amplitude so noise at rest does not explode x.
+    k.divisor = std::fmax(k.amplitude, S(0.5) * c.min_amplitude_rad);
+    S x = (theta - s.mean) / k.divisor;
+    k.x = std::fmin(std::fmax(x, S(-3)), S(3));
+    k.a_norm = a_norm;
+  }
+
+  // 2. Phase portrait (Quintero & Gregg 2018): psi = atan2(y, x), and the upward zero crossings
+  // of x that bootstrap and pull the oscillator.
+  void phase_portrait(State& s, Step& k, const Input& in) const noexcept {
+    const Config& c = config_;
+    // The integral is centred by its own EMA: an off-centre portrait distorts psi badly.
+    s.integral += k.dt * (k.theta - s.mean) - k.dt * s.integral / c.integral_leak_time_constant_s;
+    s.integral_mean += k.a_norm * (s.integral - s.integral_mean);
+    S y;
+    if (in.has_thigh_angular_velocity) {
+      y = -in.thigh_angular_velocity_radps / (s.omega * k.divisor);
+    } else {
+      y = s.omega * (s.integral - s.integral_mean) / k.divisor;
+    }
+    k.psi = std::atan2(y, k.x);  // rad; increases with time
+
+    // Upward zero crossings of x with hysteresis; crossing time interpolated within the step. Only
+    // the time since the last crossing is kept (bounded by the standstill restart), never an
+    // absolute clock, so a float estimator keeps its resolution however long it runs.
+    s.time_since_crossing += k.dt;
+    // Below the standstill amplitude x is mostly sensor noise: no crossing is counted.
+    const bool moving = k.amplitude >= c.min_amplitude_rad;
+    const S x = k.x;
+    if (x < -c.crossing_hysteresis && moving) s.armed = true;
+    if (s.armed && moving && s.last_x < S(0) && x >= S(0)) {
+      const S frac = (x - s.last_x) > S(0) ? -s.last_x / (x - s.last_x) : S(1);
+      const S after = (S(1) - frac) * k.dt;  // from the crossing to this sample
+      if (s.crossings > 0) s.period = s.time_since_crossing - after;
+      s.time_since_crossing = after;
+      ++s.crossings;
+      s.armed = false;
+      k.crossed = true;
+    }
+    s.last_x = x;
+  }
+
+  // 3. Adaptive frequency oscillator (Righetti et al. 2006; Ronsse et al. 2011), then the
+  // crossing period: bootstrap at the second crossing, re-seed omega on a large difference, else
+  // pull omega towards it.
+  void oscillate(State& s, Step& k) const noexcept {
+    const Config& c = config_;
+    const S two_pi = two_pi_;
+    k.omega_min = two_pi * c.nominal_frequency_hz * c.min_cadence_scale;
+    k.omega_max = two_pi * c.nominal_frequency_hz * c.max_cadence_scale;
+    if (s.bootstrapped) propagate_oscillator(s, k);
+    if (!k.crossed || s.crossings < 2) return;
+    const S omega_t = two_pi / s.period;
+    if (!(omega_t >= k.omega_min && omega_t <= k.omega_max)) return;
+    if (!s.bootstrapped) {
+      s.bootstrapped = true;
+      s.omega = omega_t;
+      s.omega_average = omega_t;
+      // x crosses zero upward where its fundamental cos(phi) does: phi = -pi/2 there, plus
+      // the time since the interpolated crossing. (The portrait angle would do as well once
+      // the normalizer has settled, but it is distorted while the running mean converges.)
+      s.phi = -S(0.5) * kPi<S> + omega_t * s.time_since_crossing;
+      s.harmonic = {};
+      s.harmonic[1] = S(1);  // x is normalized: a sinusoid has amplitude 1
+      s.c1_re = s.c2_re = S(0.5);
+      s.c1_im = s.c2_im = S(0);
+    } else if (std::fabs(omega_t - s.omega) > c.reseed_ratio * s.omega) {
+      s.omega = omega_t;
+      ++s.reseeds;
+    } else {
+      // Event-based frequency correction beside the AFO's own learning: the crossing period
+      // is an unbiased (if once-per-cycle) measure of omega, the AFO's a smooth but slow one.
+      s.omega += c.period_pull_gain * (omega_t - s.omega);
+    }
+  }
+
+  // The oscillator's phase, frequency and learned shape over one step.
+  void propagate_oscillator(State& s, const Step& k) const noexcept {
+    const Config& c = config_;
+    const S dt = k.dt;
+    // Predict to this sample's time first, so the coupling compares x and phi at the same
+    // instant (coupling the previous phi biases the lock by omega dt, 1/62 cycle at 60 Hz).
+    const S phi_pred = s.phi + dt * s.omega;
+    // Ronsse et al. 2011: the oscillator learns the signal's shape as a Fourier series in phi
+    // and is driven by the residual F = x - x_hat, not by x itself. Driving by x (Righetti's
+    // plain AFO) ripples the phase at 2 omega by K / (4 omega), 1.4 % of a cycle at K = 2 even
+    // for a pure sinusoid; the residual vanishes once the shape is learned, and so does the
+    // ripple. As in Ronsse's formulation the fundamental has a learned amplitude only (a cos
+    // phi, no sine term), so a phase error cannot be absorbed by the shape: it stays in F and
+    // the coupling corrects phi. Harmonics h >= 2 have cos and sin terms.
+    S x_hat = s.harmonic[0] + s.harmonic[1] * std::cos(phi_pred);
+    for (int h = 2; h <= kHarmonics; ++h) {
+      x_hat += s.harmonic[2 * h - 1] * std::cos(S(h) * phi_pred) +
+               s.harmonic[2 * h] * std::sin(S(h) * phi_pred);
+    }
+    const S residual = k.x - x_hat;
+    const S eta = c.shape_learning_rate * dt;
+    s.harmonic[0] += eta * residual;
+    s.harmonic[1] += S(2) * eta * residual * std::cos(phi_pred);
+    for (int h = 2; h <= kHarmonics; ++h) {
+      s.harmonic[2 * h - 1] += S(2) * eta * residual * std::cos(S(h) * phi_pred);
+      s.harmonic[2 * h] += S(2) * eta * residual * std::sin(S(h) * phi_pred);
+    }
+    const S drive = -residual * std::sin(phi_pred);
+    s.phi = phi_pred + dt * c.coupling_gain * drive;
+    s.omega += dt * c.frequency_gain * drive;
+    s.omega = std::fmin(std::fmax(s.omega, k.omega_min), k.omega_max);
+    s.phi = std::remainder(s.phi, two_pi_);  // keep it bounded; only its circle matters
+  }
+
+  // 4. Offset calibration: the lock-in demodulation gives the oscillator's offset to the
+  // reference; then standstill, convergence and lock; the portrait's offset follows a locked
+  // oscillator.
+  void calibrate_offsets(State& s, Step& k) const noexcept {
+    const Config& c = config_;
+    const S two_pi = two_pi_;
+    const S dt = k.dt;
+    const S a_freq = S(1) - std::exp(-dt / c.frequency_average_time_constant_s);
+    s.omega_average += a_freq * (s.omega - s.omega_average);
+    if (s.bootstrapped) {
+      const S a_cal = S(1) - std::exp(-dt / c.calibration_time_constant_s);
+      s.c1_re += a_cal * (k.x * std::cos(s.phi) - s.c1_re);
+      s.c1_im += a_cal * (-k.x * std::sin(s.phi) - s.c1_im);
+      s.c2_re += a_cal * (s.c1_re - s.c2_re);
+      s.c2_im += a_cal * (s.c1_im - s.c2_im);
+      k.coherence = std::sqrt(s.c2_re * s.c2_re + s.c2_im * s.c2_im);
+      const S arg_c = k.coherence > S(0) ? std::atan2(s.c2_im, s.c2_re) : S(0);
+      // x = theta - EMA(theta) is theta through the high-pass s tau / (1 + s tau), which leads
+      // the fundamental by atan(1 / (omega tau)) (0.013 cycle at nominal cadence, tau = 2 s);
+      // the lock-in sees the same x, so that lead is taken out here, analytically.
+      const S lead = std::atan(S(1) / (s.omega * c.normalizer_time_constant_s));
+      k.osc_cal =
+          wrap_unit_cycles((s.phi + arg_c - lead) / two_pi - c.reference_fundamental_phase_cycles);
+    }
+    k.psi_cycles = wrap_unit_cycles(k.psi / two_pi);
+    const S portrait_offset = s.portrait_calibrated ? std::atan2(s.p_im, s.p_re) / two_pi : S(0);
+    k.portrait_cal = wrap_unit_cycles(k.psi_cycles + portrait_offset);
+    assess_lock(s, k);
+    if (k.locked) follow_portrait_offset(s, k);
+  }
+
+  // Standstill (which loses the convergence), convergence and lock.
+  void assess_lock(State& s, Step& k) const noexcept {
+    const Config& c = config_;
+    const S period_now = two_pi_ / s.omega;
+    const S timeout = std::fmax(c.standstill_timeout_s, S(1.5) * period_now);
+    k.standstill =
+        s.time_since_crossing > timeout || (s.crossings > 0 && k.amplitude < c.min_amplitude_rad);
+    if (k.standstill && s.crossings > 0) lose_convergence(s, k.x);
+    const bool frequency_stable =
+        std::fabs(s.omega - s.omega_average) <= c.frequency_stability_tolerance * s.omega_average;
+    k.converged = s.bootstrapped && s.crossings >= c.min_cycles && !k.standstill;
+    // A calibrated portrait that disagrees with the oscillator by more than disagreement_cycles
+    // means the oscillator is lagging a cadence change it has not yet seen in omega (the portrait
+    // reacts within a sample): unlock at once. For at most max_disagreement_s, so a portrait whose
+    // own calibration went wrong cannot hold the oscillator off for ever.
+    k.portrait_usable = s.portrait_calibrated && s.locked_time >= c.portrait_min_calibration_s;
+    const bool disagree =
+        k.portrait_usable &&
+        std::fabs(circular_difference_cycles(k.osc_cal, k.portrait_cal)) > c.disagreement_cycles;
+    s.disagree_time = disagree ? s.disagree_time + k.dt : S(0);
+    k.locked =
+        k.converged && frequency_stable && !(disagree && s.disagree_time <= c.max_disagreement_s);
+  }
+
+  // Lose the convergence; keep the normalizer so a restart is seen at once.
+  void lose_convergence(State& s, S x) const noexcept {
+    const State keep = s;
+    s = State{};
+    s.started = true;
+    s.mean = keep.mean;
+    s.variance = keep.variance;
+    s.integral = keep.integral;
+    s.integral_mean = keep.integral_mean;
+    s.last_x = x;
+    s.omega = two_pi_ * config_.nominal_frequency_hz;
+    s.omega_average = s.omega;
+    s.restarts = keep.restarts + 1;
+    s.reseeds = keep.reseeds;
+    s.portrait_calibrated = false;
+    s.last_output = keep.last_output;
+  }
+
+  // The portrait's offset: a circular EMA of (oscillator - portrait) while the oscillator is
+  // locked.
+  void follow_portrait_offset(State& s, const Step& k) const noexcept {
+    const S target = two_pi_ * circular_difference_cycles(k.osc_cal, k.psi_cycles);
+    if (!s.portrait_calibrated) {
+      s.p_re = std::cos(target);
+      s.p_im = std::sin(target);
+      s.portrait_calibrated = true;
+    } else {
+      const S a_p = S(1) - std::exp(-k.dt / config_.portrait_calibration_time_constant_s);
+      s.p_re += a_p * (std::cos(target) - s.p_re);
+      s.p_im += a_p * (std::sin(target) - s.p_im);
+    }
+  }
+
+  // 5. Fallback and blend: the weight slews towards the oscillator while it is locked and towards
+  // the portrait while it falls back; the output never jumps. Then the output and diagnostics.
+  void blend(State& s, Step& k, Output& out) const noexcept {
+    const Config& c = config_;
+    const S slew = k.dt / c.blend_time_s;
+    if (k.locked) s.locked_time += k.dt;
+    const bool fallback = c.portrait_fallback && k.converged && k.portrait_usable && !k.locked;
+    if (k.locked) {
+      s.weight = std::fmin(S(1), s.weight + slew);
+    } else if (fallback) {
+      s.weight = std::fmax(S(0), s.weight - slew);
+    }
+    k.valid = k.locked || fallback;
+    S phase = s.last_output;
+    if (k.converged) {
+      // The portrait enters the output only once it is usable (its offset has followed a locked
+      // oscillator for portrait_min_calibration_s), and then with its offset as updated above.
+      // A freshly calibrated portrait carries its harmonic distortion at that one instant (up to
+      // 0.15 cycle on the hip curve) until its EMA averages it out, so blending it in at once
+      // would put that error into the first valid seconds.
+      const S w = k.portrait_usable ? s.weight : S(1);
+      const S base = k.portrait_usable
+                         ? wrap_unit_cycles(k.psi_cycles + std::atan2(s.p_im, s.p_re) / two_pi_)
+                         : k.osc_cal;
+      phase = wrap_unit_cycles(base + w * circular_difference_cycles(k.osc_cal, base));
+    } else if (s.bootstrapped) {
+      phase = k.osc_cal;
+    }
+    s.last_output = phase;
+    write_output(s, k, phase, out);
+  }
+
+  void write_output(const State& s, const Step& k, S phase, Output& out) const noexcept {
+    const Config& c = config_;
+    out.phase_cycles = phase;
+    const S omega_out = s.bootstrapped ? s.omega : two_pi_ * c.nominal_frequency_hz;
+    out.frequency_hz = omega_out / two_pi_;
+    out.cadence_scale = out.frequency_hz / c.nominal_frequency_hz;
+    out.valid = k.valid;
+    out.confidence =
+        !k.valid ? S(0)
+                 : (k.locked ? S(0.5) + S(0.5) * std::fmin(S(1), S(2) * k.coherence) * s.weight
+                             : S(0.5));
+    HumanPhaseDiagnostics<S>& d = out.diagnostics;
+    d.mode = !k.valid ? HumanPhaseMode::Invalid
+                      : (k.locked && s.weight >= S(1) ? HumanPhaseMode::Oscillator
+                                                      : HumanPhaseMode::PhasePortrait);
+    d.oscillator_phase_cycles = k.osc_cal;
+    d.portrait_phase_cycles = k.portrait_cal;
+    d.raw_portrait_phase_cycles = k.psi_cycles;
+    d.blend_weight = s.weight;
+    d.amplitude_rad = k.amplitude;
+    d.mean_rad = s.mean;
+    d.lock_coherence = k.coherence;
+    d.crossing_period_s = s.period;
+    d.time_since_crossing_s = s.time_since_crossing;
+    d.cycles_since_start = s.crossings;
+    d.restarts = s.restarts;
+    d.reseeds = s.reseeds;
+    d.standstill = k.standstill;
+    d.gap = k.gap;
+  }
+
+  static constexpr S two_pi_ = S(2) * kPi<S>;
 
   Config config_{};
   State state_{};
