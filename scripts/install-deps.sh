@@ -9,8 +9,9 @@
 #                                        10-20x slower)
 set -euo pipefail
 
+# clang and libclang-rt-14-dev: the libFuzzer harnesses of tests/fuzz/ (docs/fuzzing.md).
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
-  libbullet-dev)
+  libbullet-dev clang libclang-rt-14-dev)
 for arg in "$@"; do
   case "$arg" in
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;

@@ -8,8 +8,12 @@
 #                    except the consumer builds, plus the trainers' smoke trainings (label
 #                    trainer: a few iterations on small networks, losses finite, checkpoints and
 #                    exported weights reload).
+#  3. build-fuzz:    clang, libFuzzer, ASan + UBSan: the six loader harnesses of tests/fuzz/, each
+#                    replaying its regression inputs and then fuzzing for PHASESYNC_FUZZ_SECONDS
+#                    (default 8; docs/fuzzing.md has the command for long runs).
 # Environment: PHASESYNC_PROPERTY_CASES (random cases per property test, default 100000),
-#              PHASESYNC_JOBS (parallel build and test jobs, default 2).
+#              PHASESYNC_JOBS (parallel build and test jobs, default 2),
+#              PHASESYNC_FUZZ_SECONDS (fuzzing time per loader harness, default 8).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -34,5 +38,11 @@ cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
 cmake --build build-release -j "$jobs"
 # The consumer builds do not depend on the build type and already ran in build-test.
 ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude consumer
+
+echo "== build-fuzz: clang, libFuzzer, ASan + UBSan: the loader harnesses =="
+cmake -S tests/fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ \
+  "-DPHASESYNC_FUZZ_SECONDS=${PHASESYNC_FUZZ_SECONDS:-8}"
+cmake --build build-fuzz -j "$jobs"
+ctest --test-dir build-fuzz --output-on-failure -j "$jobs"
 
 echo "== all tests passed =="

@@ -3,26 +3,46 @@
 // "DoesNotAllocateMemoryAfterConstruction" tests.
 #define CATCH_CONFIG_MAIN
 #include <catch2/catch.hpp>
+#include <malloc.h>
+
 #include <cstdlib>
 #include <new>
 
 #include "support/allocation_guard.hpp"
+#include "support/peak_bytes.hpp"
 
 namespace phasesync_test {
 std::atomic<long> g_allocation_count{0};
+std::atomic<long> g_live_bytes{0};
+std::atomic<long> g_peak_live_bytes{0};
 }
 
 namespace {
+// Live bytes through operator new (malloc_usable_size, so frees need no size), and their peak, for
+// the loaders' memory bounds (support/peak_bytes.hpp).
+void* track(void* p) {
+  if (p == nullptr) return p;
+  const long live = phasesync_test::g_live_bytes.fetch_add(long(malloc_usable_size(p))) +
+                    long(malloc_usable_size(p));
+  long peak = phasesync_test::g_peak_live_bytes.load();
+  while (live > peak && !phasesync_test::g_peak_live_bytes.compare_exchange_weak(peak, live)) {
+  }
+  return p;
+}
+void counted_free(void* p) {
+  if (p != nullptr) phasesync_test::g_live_bytes.fetch_sub(long(malloc_usable_size(p)));
+  std::free(p);
+}
 void* counted_alloc(std::size_t n) {
   phasesync_test::g_allocation_count.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return track(p);
   throw std::bad_alloc();
 }
 void* counted_aligned_alloc(std::size_t n, std::align_val_t a) {
   phasesync_test::g_allocation_count.fetch_add(1, std::memory_order_relaxed);
   const std::size_t align = static_cast<std::size_t>(a);
   const std::size_t size = ((n == 0 ? 1 : n) + align - 1) / align * align;
-  if (void* p = std::aligned_alloc(align, size)) return p;
+  if (void* p = std::aligned_alloc(align, size)) return track(p);
   throw std::bad_alloc();
 }
 }  // namespace
@@ -41,39 +61,39 @@ void* operator new[](std::size_t n, std::align_val_t a) {
 }
 void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
   phasesync_test::g_allocation_count.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
+  return track(std::malloc(n == 0 ? 1 : n));
 }
 void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
   phasesync_test::g_allocation_count.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
+  return track(std::malloc(n == 0 ? 1 : n));
 }
 void operator delete(void* p, const std::nothrow_t&) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete[](void* p, const std::nothrow_t&) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete(void* p) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete[](void* p) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
+  counted_free(p);
 }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
+  counted_free(p);
 }

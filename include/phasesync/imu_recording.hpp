@@ -104,7 +104,7 @@ inline bool load_imu_recording(const std::string& path, ImuRecording& out, std::
   using detail::fail;
   using detail::located_error;
   detail::CsvLineReader reader(path);
-  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", "cannot open file"));
+  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", reader.open_error()));
   std::string line;
   if (!detail::next_content_line(reader, line)) {
     return fail(error,

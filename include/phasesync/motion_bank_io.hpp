@@ -161,7 +161,7 @@ bool load_motion_bank_csv(const std::string& path, MotionBank<S, MaxVariants, Ma
   using detail::fail;
   using detail::located_error;
   detail::CsvLineReader reader(path);
-  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", "cannot open file"));
+  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", reader.open_error()));
   std::string line;
   // Line 1: the magic (also the version).
   if (!reader.next(line) || detail::trim(line) != kMotionBankMagic) {

@@ -98,7 +98,7 @@ inline bool parse_source_gait_csv(const std::string& path, SourceGaitTable& tabl
   using detail::fail;
   using detail::located_error;
   detail::CsvLineReader reader(path);
-  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", "cannot open file"));
+  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", reader.open_error()));
   if (expected_rows < 4) {
     return fail(error, located_error(path, 0, "rows", "expected row count must be at least 4"));
   }

@@ -226,6 +226,24 @@ class RecurrentActor {
  private:
   static S sigmoid(S v) noexcept { return S(1) / (S(1) + std::exp(-v)); }
 
+  // Every extent of an actor tensor must be in [1, kMaxExtent] before anything is allocated or
+  // looped over: an empty dimension beside a huge one ([0, 2^63-1]) once kept Eigen iterating over
+  // 2^63 empty columns, and extents that fit an int keep 3 * H and the sizes below exact.
+  static constexpr std::int64_t kMaxExtent = std::int64_t(1) << 24;
+  static bool check_extents(const SafetensorsFile& f, const TensorInfo& t, std::string* error) {
+    for (std::size_t i = 0; i < t.shape.size(); ++i) {
+      if (t.shape[i] < 1 || t.shape[i] > kMaxExtent) {
+        return detail::actor_fail(error, f.path() + ": tensor '" + t.name + "': shape " +
+                                             shape_to_string(t.shape) + ": extent " +
+                                             std::to_string(i) + " must be in [1, " +
+                                             std::to_string(kMaxExtent) + "]");
+      }
+    }
+    return true;
+  }
+
+  // Converted straight into the matrix (no whole-tensor temporary: a large F16 file would
+  // otherwise cost the file, a converted copy and the matrix).
   template <typename M>
   static bool read_matrix(const SafetensorsFile& f, const std::string& name, M& out,
                           std::string* error) {
@@ -236,11 +254,14 @@ class RecurrentActor {
       return detail::actor_fail(error, f.path() + ": tensor '" + name + "': shape " +
                                            shape_to_string(t->shape) + ", expected 2 dimensions");
     }
-    std::vector<S> v;
-    if (!f.read_tensor(name, v, error)) return false;
+    if (!check_extents(f, *t, error)) return false;
     const Eigen::Index rows = Eigen::Index(t->shape[0]), cols = Eigen::Index(t->shape[1]);
-    out = Eigen::Map<const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        v.data(), rows, cols);
+    out.resize(rows, cols);
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        out(r, c) = f.element<S>(*t, std::uint64_t(r) * std::uint64_t(cols) + std::uint64_t(c));
+      }
+    }
     return true;
   }
 
@@ -256,9 +277,9 @@ class RecurrentActor {
           error, f.path() + ": tensor '" + name + "': shape " + shape_to_string(t->shape) +
                      (allow_row ? ", expected [n] or [1, n]" : ", expected [n]"));
     }
-    std::vector<S> v;
-    if (!f.read_tensor(name, v, error)) return false;
-    out = Eigen::Map<const VectorX<S>>(v.data(), Eigen::Index(v.size()));
+    if (!check_extents(f, *t, error)) return false;
+    out.resize(Eigen::Index(t->numel));
+    for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = f.element<S>(*t, std::uint64_t(i));
     return true;
   }
 
@@ -365,12 +386,17 @@ class RecurrentActor {
     const std::string rnn = "memory_a.rnn.";
     const long g = long(w.weight_hh.rows());
     const long h = long(w.weight_hh.cols());
-    if (h <= 0 || g != 3 * h) {
+    // g / 3 != h, not g != 3 * h: in-memory weights have no extent cap, and 3 * h can overflow.
+    if (h <= 0 || g % 3 != 0 || g / 3 != h) {
       return fail(rnn + "weight_hh_l0", "shape " + detail::shape_text(g, h) +
                                             ", a GRU needs [3H, H] with H > 0 (an LSTM has 4H "
                                             "rows and is not supported)");
     }
-    if (w.weight_ih.rows() != g || w.weight_ih.cols() <= 0) {
+    if (h > kMaxExtent) {
+      return fail(rnn + "weight_hh_l0", "hidden size " + std::to_string(h) + " exceeds " +
+                                            std::to_string(kMaxExtent));
+    }
+    if (w.weight_ih.rows() != g || w.weight_ih.cols() <= 0 || w.weight_ih.cols() > kMaxExtent) {
       return fail(rnn + "weight_ih_l0",
                   "shape " +
                       detail::shape_text(long(w.weight_ih.rows()), long(w.weight_ih.cols())) +
@@ -397,7 +423,7 @@ class RecurrentActor {
     for (std::size_t l = 0; l < w.layer_weights.size(); ++l) {
       const std::string name = "actor." + std::to_string(2 * l);
       const MatrixX<S>& m = w.layer_weights[l];
-      if (m.cols() != in || m.rows() <= 0) {
+      if (m.cols() != in || m.rows() <= 0 || m.rows() > kMaxExtent) {
         return fail(name + ".weight",
                     "shape " + detail::shape_text(long(m.rows()), long(m.cols())) +
                         ", expected [out, " + std::to_string(in) + "] (input = " +

@@ -10,15 +10,20 @@
 // Not real-time: loading reads the whole file into memory and allocates. It builds with
 // -fno-exceptions -fno-rtti: no throw, no try, no typeid; numbers go through std::from_chars. Every
 // check that can fail reports "<file>: <where>: <reason>" through the `error` out-parameter and
-// returns false; a malformed file never crashes the reader (tests/test_safetensors.cpp truncates,
-// corrupts and fuzzes files under AddressSanitizer). Checks, in order:
-//   - the file exists and is at most kSafetensorsMaxFileBytes (1 GiB);
-//   - the header length N is at most kSafetensorsMaxHeaderBytes (100 MB) and 8 + N <= file size;
+// returns false; a malformed file never crashes, hangs or allocates without bound
+// (tests/test_safetensors.cpp holds the regression cases, tests/fuzz/ the libFuzzer harnesses,
+// docs/fuzzing.md). Checks, in order, against SafetensorsLimits (defaults in brackets):
+//   - the path is a regular file (not a directory or device) of at most max_file_bytes [1 GiB];
+//   - the header length N is at most max_header_bytes [100 MB] and 8 + N <= file size;
 //   - the header is one JSON object: strings with escapes, numbers, arrays and objects only,
 //     nesting depth at most kJsonMaxDepth, no duplicate keys, nothing but whitespace after it;
+//     its members are parsed one at a time (no document tree of the whole header), and no array or
+//     object inside holds more than max_container_items [4096] entries, so the parser's memory is
+//     a small multiple of N (at most ~8 N, tested; the tensor table itself is ~3-5 N);
 //   - per tensor: exactly the fields dtype, shape and data_offsets; dtype one of F32, F64, F16,
-//     BF16; shape non-negative integers with an overflow-checked product; data_offsets two integers
-//     with end - begin == numel * dtype size;
+//     BF16; at most max_dims [32] extents, each at most max_extent [2^24], the element count at
+//     most max_elements [2^29] (products overflow-checked; a zero extent does not excuse a huge
+//     one: [0, 2^63-1] is refused); data_offsets two integers with end - begin == numel * size;
 //   - all tensors together cover the byte buffer exactly: sorted by offset they start at 0, follow
 //     each other without gap or overlap, and the last one ends at file size - 8 - N.
 #pragma once
@@ -36,10 +41,25 @@
 #include <utility>
 #include <vector>
 
+#include "phasesync/detail/input_file.hpp"
+
 namespace phasesync {
 
 inline constexpr std::uint64_t kSafetensorsMaxFileBytes = std::uint64_t(1) << 30;  // 1 GiB
-inline constexpr std::uint64_t kSafetensorsMaxHeaderBytes = 100'000'000;           // 100 MB
+// The reference implementation's header limit.
+inline constexpr std::uint64_t kSafetensorsMaxHeaderBytes = 100'000'000;  // 100 MB
+
+// What the reader accepts from an untrusted file (see the header comment). The defaults admit any
+// network this project ships or trains with a wide margin (the paper's actor: 100 k elements, its
+// largest extent 768); tighten them for a small target, loosen them for a larger model.
+struct SafetensorsLimits {
+  std::uint64_t max_file_bytes = kSafetensorsMaxFileBytes;
+  std::uint64_t max_header_bytes = kSafetensorsMaxHeaderBytes;
+  std::uint64_t max_dims = 32;                          // numpy's NPY_MAXDIMS
+  std::uint64_t max_extent = std::uint64_t(1) << 24;    // per shape entry (16.8 M)
+  std::uint64_t max_elements = std::uint64_t(1) << 29;  // per tensor (1 GiB of F16)
+  std::uint64_t max_container_items = 4096;  // entries of one JSON array or object below the root
+};
 
 // ------------------------------------------------------------------------------------------------
 // A small, strict JSON reader (the subset a safetensors header needs, plus general numbers so the
@@ -94,7 +114,46 @@ inline const char* json_kind_name(JsonValue::Kind k) {
 
 class JsonParser {
  public:
-  explicit JsonParser(std::string_view text) : s_(text) {}
+  // max_container_items bounds every array and object below the top-level value, so the tree a
+  // member builds stays small however long the text is.
+  explicit JsonParser(std::string_view text,
+                      std::size_t max_container_items = std::numeric_limits<std::size_t>::max())
+      : s_(text), max_items_(max_container_items) {}
+
+  // Streaming over a top-level object, one member at a time (the caller keeps what it needs and
+  // drops the member's tree): begin_object(), then next_member() until `done`, then finish().
+  // Duplicate top-level keys are the caller's to detect (it knows what it keeps).
+  bool begin_object(std::string& error) {
+    skip_ws();
+    if (!expect('{')) {
+      error = error_;
+      return false;
+    }
+    first_member_ = true;
+    return true;
+  }
+  bool next_member(std::string& key, std::size_t& key_offset, JsonValue& value, bool& done,
+                   std::string& error) {
+    done = false;
+    if (!member(key, key_offset, value, done)) {
+      error = error_;
+      return false;
+    }
+    return true;
+  }
+  bool finish(std::string& error) {
+    skip_ws();
+    if (pos_ != s_.size()) {
+      fail("unexpected '" + printable(s_[pos_]) + "' after the end of the JSON value");
+      error = error_;
+      return false;
+    }
+    return true;
+  }
+  // Reports a caller's finding at a byte offset in the parser's format ("byte <offset>: ...").
+  static std::string at(std::size_t offset, const std::string& reason) {
+    return "byte " + std::to_string(offset) + ": " + reason;
+  }
 
   // Parses the whole text as one value followed only by whitespace. On failure `error` holds
   // "byte <offset>: <reason>".
@@ -104,13 +163,7 @@ class JsonParser {
       error = error_;
       return false;
     }
-    skip_ws();
-    if (pos_ != s_.size()) {
-      fail("unexpected '" + printable(s_[pos_]) + "' after the end of the JSON value");
-      error = error_;
-      return false;
-    }
-    return true;
+    return finish(error);
   }
 
  private:
@@ -191,6 +244,10 @@ class JsonParser {
         if (!expect(':')) return false;
         skip_ws();
         v.keys.push_back(std::move(key));
+      }
+      if (v.items.size() >= max_items_) {
+        return fail(std::string("more than ") + std::to_string(max_items_) + " entries in " +
+                    (is_object ? "an object" : "an array"));
       }
       v.items.emplace_back();
       if (!value(v.items.back(), depth + 1)) return false;
@@ -335,9 +392,42 @@ class JsonParser {
     return true;
   }
 
+  bool member(std::string& key, std::size_t& key_offset, JsonValue& out, bool& done) {
+    skip_ws();
+    if (first_member_) {
+      first_member_ = false;
+      if (pos_ < s_.size() && s_[pos_] == '}') {
+        ++pos_;
+        done = true;
+        return true;
+      }
+    } else {
+      if (pos_ < s_.size() && s_[pos_] == '}') {
+        ++pos_;
+        done = true;
+        return true;
+      }
+      if (!expect(',')) return false;
+      skip_ws();
+    }
+    if (pos_ >= s_.size()) return fail("expected an object key, found end of text");
+    if (s_[pos_] != '"') {
+      return fail("expected an object key in double quotes, found '" + printable(s_[pos_]) + "'");
+    }
+    key_offset = pos_;
+    key.clear();
+    if (!string(key)) return false;
+    skip_ws();
+    if (!expect(':')) return false;
+    skip_ws();
+    return value(out, 2);
+  }
+
   std::string_view s_;
   std::size_t pos_ = 0;
   std::string error_;
+  std::size_t max_items_ = std::numeric_limits<std::size_t>::max();
+  bool first_member_ = true;
 };
 
 // Parses `text` as one JSON value; on failure `error` is "byte <offset>: <reason>".
@@ -444,29 +534,27 @@ inline std::string shape_to_string(const std::vector<std::int64_t>& shape) {
 class SafetensorsFile {
  public:
   // Reads and validates a whole file. On failure the object is left empty.
-  bool load(const std::string& path, std::string* error) {
+  bool load(const std::string& path, std::string* error, const SafetensorsLimits& limits = {}) {
     clear();
-    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    std::uint64_t size = 0;
+    std::string reason;
+    if (!detail::check_input_file(path, limits.max_file_bytes, size, reason)) {
+      return detail::safetensors_fail(error, path + ": " + reason);
+    }
+    std::ifstream in(path, std::ios::binary);
     if (!in.is_open()) return detail::safetensors_fail(error, path + ": cannot open file");
-    const std::streamoff size = in.tellg();
-    if (size < 0) return detail::safetensors_fail(error, path + ": cannot determine file size");
-    if (std::uint64_t(size) > kSafetensorsMaxFileBytes) {
-      return detail::safetensors_fail(error, path + ": file is " + std::to_string(size) +
-                                                 " bytes, more than the limit of " +
-                                                 std::to_string(kSafetensorsMaxFileBytes));
-    }
     std::string bytes(static_cast<std::size_t>(size), '\0');
-    in.seekg(0);
-    if (size > 0 && !in.read(bytes.data(), size)) {
-      return detail::safetensors_fail(error, path + ": read failed");
+    if (size > 0 && !in.read(bytes.data(), static_cast<std::streamsize>(size))) {
+      return detail::safetensors_fail(error, path + ": read failed (file shorter than its size?)");
     }
-    return parse(std::move(bytes), path, error);
+    return parse(std::move(bytes), path, error, limits);
   }
 
   // Validates an in-memory file image; `label` names it in error messages.
-  bool parse(std::string bytes, const std::string& label, std::string* error) {
+  bool parse(std::string bytes, const std::string& label, std::string* error,
+             const SafetensorsLimits& limits = {}) {
     clear();
-    if (!parse_impl(bytes, label, error)) {
+    if (!parse_impl(bytes, label, error, limits)) {
       clear();
       return false;
     }
@@ -530,42 +618,45 @@ class SafetensorsFile {
     return true;
   }
 
+  // Element i (row-major) of a tensor of this file, converted to S; i < t.numel. For loaders that
+  // fill their own storage without an intermediate copy of the whole tensor.
+  template <typename S>
+  S element(const TensorInfo& t, std::uint64_t i) const {
+    const auto* p = reinterpret_cast<const unsigned char*>(bytes_.data()) + data_start_ + t.begin;
+    const std::size_t k = static_cast<std::size_t>(i);
+    switch (t.dtype) {
+      case TensorDType::F32: {
+        std::uint32_t bits = 0;
+        for (int b = 3; b >= 0; --b) bits = (bits << 8) | p[4 * k + std::size_t(b)];
+        float f;
+        std::memcpy(&f, &bits, sizeof f);
+        return static_cast<S>(f);
+      }
+      case TensorDType::F64: {
+        const std::uint64_t bits = detail::read_le_u64(p + 8 * k);
+        double d;
+        std::memcpy(&d, &bits, sizeof d);
+        return static_cast<S>(d);
+      }
+      case TensorDType::F16:
+        return static_cast<S>(
+            detail::half_to_float(std::uint16_t(p[2 * k] | (std::uint16_t(p[2 * k + 1]) << 8))));
+      case TensorDType::BF16: {
+        const std::uint32_t bits =
+            (std::uint32_t(p[2 * k]) << 16) | (std::uint32_t(p[2 * k + 1]) << 24);
+        float f;
+        std::memcpy(&f, &bits, sizeof f);
+        return static_cast<S>(f);
+      }
+    }
+    return S(0);
+  }
+
  private:
   template <typename S>
   void convert(const TensorInfo& t, std::vector<S>& out) const {
     out.resize(static_cast<std::size_t>(t.numel));
-    const auto* p = reinterpret_cast<const unsigned char*>(bytes_.data()) + data_start_ + t.begin;
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      switch (t.dtype) {
-        case TensorDType::F32: {
-          std::uint32_t bits = 0;
-          for (int b = 3; b >= 0; --b) bits = (bits << 8) | p[4 * i + std::size_t(b)];
-          float f;
-          std::memcpy(&f, &bits, sizeof f);
-          out[i] = static_cast<S>(f);
-          break;
-        }
-        case TensorDType::F64: {
-          const std::uint64_t bits = detail::read_le_u64(p + 8 * i);
-          double d;
-          std::memcpy(&d, &bits, sizeof d);
-          out[i] = static_cast<S>(d);
-          break;
-        }
-        case TensorDType::F16:
-          out[i] = static_cast<S>(
-              detail::half_to_float(std::uint16_t(p[2 * i] | (std::uint16_t(p[2 * i + 1]) << 8))));
-          break;
-        case TensorDType::BF16: {
-          const std::uint32_t bits =
-              (std::uint32_t(p[2 * i]) << 16) | (std::uint32_t(p[2 * i + 1]) << 24);
-          float f;
-          std::memcpy(&f, &bits, sizeof f);
-          out[i] = static_cast<S>(f);
-          break;
-        }
-      }
-    }
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = element<S>(t, i);
   }
 
   static bool parse_dtype(std::string_view s, TensorDType& d) {
@@ -584,7 +675,7 @@ class SafetensorsFile {
   }
 
   bool parse_tensor(const std::string& label, const std::string& name, const detail::JsonValue& v,
-                    TensorInfo& t, std::string* error) {
+                    const SafetensorsLimits& limits, TensorInfo& t, std::string* error) {
     using detail::JsonValue;
     const std::string where = label + ": tensor '" + name + "'";
     auto fail = [&](const std::string& reason) {
@@ -617,6 +708,10 @@ class SafetensorsFile {
       return fail(std::string("field 'shape': must be an array, found ") +
                   detail::json_kind_name(shape->kind));
     }
+    if (shape->items.size() > limits.max_dims) {
+      return fail("field 'shape': " + std::to_string(shape->items.size()) +
+                  " dimensions, more than the limit of " + std::to_string(limits.max_dims));
+    }
     t.numel = 1;
     for (std::size_t i = 0; i < shape->items.size(); ++i) {
       std::uint64_t extent = 0;
@@ -636,6 +731,21 @@ class SafetensorsFile {
       }
       t.numel *= extent;
     }
+    // After the overflow checks (which name the more specific cause), the caps. A zero extent
+    // would make any other extent "free", and loops over the rows or columns of an empty matrix
+    // still run once per column: [0, 2^63-1] hung a loader before this check.
+    for (std::size_t i = 0; i < t.shape.size(); ++i) {
+      if (std::uint64_t(t.shape[i]) > limits.max_extent) {
+        return fail("field 'shape': element " + std::to_string(i) + " is " +
+                    std::to_string(t.shape[i]) + ", more than the limit of " +
+                    std::to_string(limits.max_extent) + " per dimension");
+      }
+    }
+    if (t.numel > limits.max_elements) {
+      return fail("field 'shape': " + shape_to_string(t.shape) + " has " +
+                  std::to_string(t.numel) + " elements, more than the limit of " +
+                  std::to_string(limits.max_elements));
+    }
     const std::uint64_t elem = dtype_size(t.dtype);
     if (t.numel > std::numeric_limits<std::uint64_t>::max() / elem) {
       return fail("field 'shape': byte size overflows 64 bits");
@@ -653,13 +763,88 @@ class SafetensorsFile {
     return true;
   }
 
-  bool parse_impl(const std::string& bytes, const std::string& label, std::string* error) {
+  // The header object, one member at a time: each member's tree is bounded by
+  // limits.max_container_items and dropped once it is turned into a TensorInfo or metadata.
+  bool parse_header(std::string_view header, const std::string& label,
+                    const SafetensorsLimits& limits, std::string* error) {
+    using detail::JsonValue;
+    auto json_fail = [&](const std::string& why) {
+      return detail::safetensors_fail(error, label + ": header JSON: " + why);
+    };
+    detail::JsonParser parser(header, static_cast<std::size_t>(limits.max_container_items));
+    std::string why;
+    {
+      // A non-object top-level value gets the same message as before the streaming parser.
+      std::size_t p = 0;
+      while (p < header.size() &&
+             (header[p] == ' ' || header[p] == '\t' || header[p] == '\n' || header[p] == '\r')) {
+        ++p;
+      }
+      if (p < header.size() && header[p] != '{') {
+        JsonValue root;
+        if (!detail::JsonParser(header, static_cast<std::size_t>(limits.max_container_items))
+                 .parse(root, why)) {
+          return json_fail(why);
+        }
+        return json_fail(std::string("must be an object, found ") +
+                         detail::json_kind_name(root.kind));
+      }
+    }
+    if (!parser.begin_object(why)) return json_fail(why);
+    // JSON syntax errors come first wherever they are; the first error in a member's content is
+    // kept (and nothing more is stored) until the whole text has parsed.
+    std::string content_error;
+    std::set<std::string> seen;  // ~80 bytes per key; a tensor entry is at least ~50 header bytes
+    std::string key;
+    JsonValue v;
+    for (;;) {
+      std::size_t key_offset = 0;
+      bool done = false;
+      if (!parser.next_member(key, key_offset, v, done, why)) return json_fail(why);
+      if (done) break;
+      if (!seen.insert(key).second) {
+        return json_fail(detail::JsonParser::at(key_offset, "duplicate key '" + key + "'"));
+      }
+      if (content_error.empty()) member_content(label, key, v, limits, content_error);
+    }
+    if (!parser.finish(why)) return json_fail(why);
+    if (!content_error.empty()) return detail::safetensors_fail(error, std::move(content_error));
+    return true;
+  }
+
+  // One top-level member: the metadata map or a tensor entry. On failure `message` is set.
+  void member_content(const std::string& label, const std::string& key, detail::JsonValue& v,
+                      const SafetensorsLimits& limits, std::string& message) {
+    using detail::JsonValue;
+    if (key == "__metadata__") {
+      if (v.kind != JsonValue::Kind::Object) {
+        message = label + ": field '__metadata__': must be an object of strings, found " +
+                  detail::json_kind_name(v.kind);
+        return;
+      }
+      for (std::size_t j = 0; j < v.keys.size(); ++j) {
+        if (v.items[j].kind != JsonValue::Kind::String) {
+          message = label + ": field '__metadata__." + v.keys[j] + "': must be a string, found " +
+                    detail::json_kind_name(v.items[j].kind);
+          return;
+        }
+        metadata_.emplace_back(v.keys[j], std::move(v.items[j].text));
+      }
+      return;
+    }
+    TensorInfo t;
+    if (!parse_tensor(label, key, v, limits, t, &message)) return;
+    tensors_.push_back(std::move(t));
+  }
+
+  bool parse_impl(const std::string& bytes, const std::string& label, std::string* error,
+                  const SafetensorsLimits& limits) {
     using detail::JsonValue;
     const std::uint64_t size = bytes.size();
-    if (size > kSafetensorsMaxFileBytes) {
+    if (size > limits.max_file_bytes) {
       return detail::safetensors_fail(error, label + ": file is " + std::to_string(size) +
                                                  " bytes, more than the limit of " +
-                                                 std::to_string(kSafetensorsMaxFileBytes));
+                                                 std::to_string(limits.max_file_bytes));
     }
     if (size < 8) {
       return detail::safetensors_fail(error, label + ": file is " + std::to_string(size) +
@@ -667,51 +852,20 @@ class SafetensorsFile {
     }
     const std::uint64_t n =
         detail::read_le_u64(reinterpret_cast<const unsigned char*>(bytes.data()));
-    if (n > kSafetensorsMaxHeaderBytes) {
+    if (n > limits.max_header_bytes) {
       return detail::safetensors_fail(
           error, label + ": header length " + std::to_string(n) + " exceeds the limit of " +
-                     std::to_string(kSafetensorsMaxHeaderBytes) + " bytes");
+                     std::to_string(limits.max_header_bytes) + " bytes");
     }
     if (n > size - 8) {
       return detail::safetensors_fail(error, label + ": header length " + std::to_string(n) +
                                                  " runs past the end of the file (" +
                                                  std::to_string(size) + " bytes)");
     }
-    const std::string_view header(bytes.data() + 8, static_cast<std::size_t>(n));
-    JsonValue root;
-    std::string json_error;
-    if (!detail::parse_json(header, root, json_error)) {
-      return detail::safetensors_fail(error, label + ": header JSON: " + json_error);
+    if (!parse_header(std::string_view(bytes.data() + 8, static_cast<std::size_t>(n)), label,
+                      limits, error)) {
+      return false;
     }
-    if (root.kind != JsonValue::Kind::Object) {
-      return detail::safetensors_fail(error, label + ": header JSON: must be an object, found " +
-                                                 detail::json_kind_name(root.kind));
-    }
-    for (std::size_t i = 0; i < root.keys.size(); ++i) {
-      const std::string& key = root.keys[i];
-      const JsonValue& v = root.items[i];
-      if (key == "__metadata__") {
-        if (v.kind != JsonValue::Kind::Object) {
-          return detail::safetensors_fail(error, label +
-                                                     ": field '__metadata__': must be an "
-                                                     "object of strings, found " +
-                                                     detail::json_kind_name(v.kind));
-        }
-        for (std::size_t j = 0; j < v.keys.size(); ++j) {
-          if (v.items[j].kind != JsonValue::Kind::String) {
-            return detail::safetensors_fail(error, label + ": field '__metadata__." + v.keys[j] +
-                                                       "': must be a string, found " +
-                                                       detail::json_kind_name(v.items[j].kind));
-          }
-          metadata_.emplace_back(v.keys[j], v.items[j].text);
-        }
-        continue;
-      }
-      TensorInfo t;
-      if (!parse_tensor(label, key, v, t, error)) return false;
-      tensors_.push_back(std::move(t));
-    }
-
     // The tensors must tile the byte buffer exactly.
     const std::uint64_t buffer = size - 8 - n;
     std::vector<const TensorInfo*> order;

@@ -3,6 +3,11 @@
 // numbers go through std::from_chars (locale-independent, no exceptions, rejects trailing junk),
 // and every failure is reported as "<file>:<line>: field '<name>': <reason>" so a user can go
 // straight to the offending cell.
+//
+// Bounds on untrusted files: the path must be a regular file of at most kCsvMaxFileBytes (checked
+// before the first read, so a directory, FIFO or device is refused with its own message instead of
+// reading as an empty file or blocking), which bounds every line, the line count and what a loader
+// keeps (each loader stores a small multiple of the text it reads: at most ~10 x the file size).
 #pragma once
 
 #include <charconv>
@@ -14,13 +19,28 @@
 #include <utility>
 #include <vector>
 
+#include "phasesync/detail/input_file.hpp"
+
+namespace phasesync {
+// Largest CSV file a loader reads (a 24-column IMU recording at 100 Hz: ~2 h). 64 MiB.
+inline constexpr std::uint64_t kCsvMaxFileBytes = std::uint64_t(64) << 20;
+}  // namespace phasesync
+
 namespace phasesync::detail {
 
 // Reads a text file line by line and keeps the 1-based line number for error messages.
 class CsvLineReader {
  public:
-  explicit CsvLineReader(const std::string& path) : path_(path), in_(path) {}
+  explicit CsvLineReader(const std::string& path, std::uint64_t max_bytes = kCsvMaxFileBytes)
+      : path_(path) {
+    std::uint64_t size = 0;
+    if (check_input_file(path, max_bytes, size, open_error_)) in_.open(path, std::ios::binary);
+    if (open_error_.empty() && !in_.is_open()) open_error_ = "cannot open file";
+  }
   bool is_open() const { return in_.is_open(); }
+  // Why the file could not be opened ("cannot open file: ...", "is a directory, expected a file",
+  // "file is N bytes, more than the limit of M"); empty when it is open.
+  const std::string& open_error() const { return open_error_; }
   const std::string& path() const { return path_; }
   int line_number() const { return line_number_; }
 
@@ -35,6 +55,7 @@ class CsvLineReader {
  private:
   std::string path_;
   std::ifstream in_;
+  std::string open_error_;
   int line_number_ = 0;
 };
 
@@ -48,13 +69,18 @@ inline bool is_blank(std::string_view s) {
   return trim(s).empty();
 }
 
+// Most cells split_fields() returns; the rest of a longer line stays in the last cell, so a line
+// of a million commas costs one small vector (every format has far fewer columns, so the row is
+// then refused for its column count).
+inline constexpr std::size_t kCsvMaxFields = 4096;
+
 // Splits on ',' (no quoting: none of the project's formats has text cells that need it).
 inline void split_fields(std::string_view line, std::vector<std::string_view>& fields) {
   fields.clear();
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
+    if (comma == std::string_view::npos || fields.size() + 1 >= kCsvMaxFields) {
       fields.push_back(trim(line.substr(start)));
       return;
     }
