@@ -131,7 +131,7 @@ TEST_CASE("IMU recording: every error names file, line, field and reason", "[imu
     ImuRecording out;
     std::string error;
     CHECK_FALSE(load_imu_recording("/nonexistent/x.csv", out, &error));
-    CHECK(error == "/nonexistent/x.csv: field 'file': cannot open file");
+    CHECK(error == "/nonexistent/x.csv: field 'file': cannot open file: No such file or directory");
   }
   SECTION("empty file and comments only") {
     expect_error("imu_empty.csv", {}, "<file>:1: field 'time_s': empty file: no header row");

@@ -393,7 +393,7 @@ TEST_CASE("reconstructor: malformed weight files fail with clear messages", "[re
     JointAngleReconstructor<float> r;
     std::string error;
     CHECK_FALSE(r.load(path + ".does-not-exist", &error));
-    CHECK(error == path + ".does-not-exist: cannot open file");
+    CHECK(error == path + ".does-not-exist: cannot open file: No such file or directory");
   }
   SECTION("a failed load unloads a loaded object") {
     JointAngleReconstructor<double> r = load_test_model<double>();
