@@ -253,3 +253,16 @@ TEST_CASE("loader limits: CSV files above kCsvMaxFileBytes and very wide rows", 
                      " bytes, more than the limit of " + std::to_string(kCsvMaxFileBytes));
   std::filesystem::remove(big);
 }
+
+TEST_CASE("loader limits: a name from the file cannot split the message", "[limits]") {
+  // Found by fuzz_safetensors: a tensor name with an escaped newline gave a two-line message.
+  const std::string bytes =
+      image(R"({"memory_a.\n.weight_ih_l0":{"dtype":"F32","shape":[0,9223372036854775807],)"
+            R"("data_offsets":[0,0]}})");
+  SafetensorsFile f;
+  std::string error;
+  CHECK_FALSE(f.parse(bytes, "x.safetensors", &error));
+  CHECK(error ==
+        "x.safetensors: tensor 'memory_a.\\x0a.weight_ih_l0': field 'shape': element 1 is "
+        "9223372036854775807, more than the limit of 16777216 per dimension");
+}

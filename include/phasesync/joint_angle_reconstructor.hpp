@@ -252,7 +252,7 @@ class JointAngleReconstructor {
   bool load(const SafetensorsFile& f, std::string* error) {
     unload();
     auto fail = [&](const std::string& where, const std::string& reason) {
-      if (error != nullptr) *error = f.path() + ": " + where + ": " + reason;
+      if (error != nullptr) *error = detail::one_line(f.path() + ": " + where + ": " + reason);
       return false;
     };
     auto w = std::make_unique<Weights>();
@@ -407,7 +407,7 @@ class JointAngleReconstructor {
 
   bool install(std::unique_ptr<Weights> w, std::string* error, const std::string& label) {
     auto fail = [&](const std::string& where, const std::string& reason) {
-      if (error != nullptr) *error = label + ": " + where + ": " + reason;
+      if (error != nullptr) *error = detail::one_line(label + ": " + where + ": " + reason);
       return false;
     };
     std::string bad;
@@ -421,7 +421,7 @@ class JointAngleReconstructor {
           }
         });
     if (!bad.empty()) {
-      if (error != nullptr) *error = label + ": " + bad;
+      if (error != nullptr) *error = detail::one_line(label + ": " + bad);
       return false;
     }
     for (int c = 0; c < C; ++c) {

@@ -81,7 +81,7 @@ struct RecurrentActorLoadOptions {
 namespace detail {
 
 inline bool actor_fail(std::string* error, std::string message) {
-  if (error != nullptr) *error = std::move(message);
+  if (error != nullptr) *error = one_line(std::move(message));
   return false;
 }
 

@@ -455,7 +455,7 @@ inline void append_json_string(std::string& out, std::string_view s) {
 }
 
 inline bool safetensors_fail(std::string* error, std::string message) {
-  if (error != nullptr) *error = std::move(message);
+  if (error != nullptr) *error = one_line(std::move(message));
   return false;
 }
 

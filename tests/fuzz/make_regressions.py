@@ -58,6 +58,11 @@ write("safetensors", "shape_33_dims.safetensors",
       safetensors({"n": {"dtype": "F32", "shape": [1] * 33, "data_offsets": [0, 4]}}, b"\0" * 4))
 write("safetensors", "extent_above_cap.safetensors",
       safetensors({"n": {"dtype": "F16", "shape": [0, 2**24 + 1], "data_offsets": [0, 0]}}))
+# Found by fuzz_safetensors: a tensor name with an escaped newline made a two-line message.
+newline = safetensors('{"memory_a.\\n.weight_ih_l0":{"dtype":"F32","shape":[0,9223372036854775807],'
+                      '"data_offsets":[0,0]}}', raw=True)
+write("safetensors", "name_with_newline.safetensors", newline)
+write("recurrent_actor", "name_with_newline.safetensors", newline)
 write("safetensors", "header_length_max.safetensors", struct.pack("<Q", 2**64 - 1) + b"{}")
 write("safetensors", "nested_arrays.safetensors", safetensors('{"a":' + "[" * 64 + "]" * 64 + "}",
                                                                raw=True))

@@ -140,7 +140,7 @@ inline std::string number_error_reason(NumberStatus s, std::string_view cell) {
 // Writes an error message if the caller asked for one; always returns false so loaders can
 // `return fail(...)`.
 inline bool fail(std::string* error, std::string message) {
-  if (error != nullptr) *error = std::move(message);
+  if (error != nullptr) *error = one_line(std::move(message));
   return false;
 }
 

@@ -14,6 +14,25 @@
 
 namespace phasesync::detail {
 
+// A loader's message stays one line whatever the file holds: control characters taken from it (a
+// tensor name with an escaped "\n", a '\r' inside a CSV cell) are written as \xNN.
+inline std::string one_line(std::string message) {
+  std::string out;
+  out.reserve(message.size());
+  static const char* hex = "0123456789abcdef";
+  for (const char c : message) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 // True when `path` is a readable regular file of at most `max_bytes`; then `size` holds its length.
 // Otherwise `reason` is one short clause for "<file>: <reason>" ("is a directory, expected a
 // file", "cannot open file: No such file or directory", "file is N bytes, more than the limit
