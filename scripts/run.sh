@@ -25,9 +25,9 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_SIM=ON \
 cmake --build build -j "${PHASESYNC_JOBS:-2}"
 
 sim=./build/sim/phasesync-sim
-"$sim" paper --no-csv --out out/paper "$@"
-"$sim" derating --no-csv --out out/derating "$@"
-"$sim" consistency --no-csv --sensed-human --out out/consistency-sensed "$@"
+"$sim" paper --no-csv --overwrite --out out/paper "$@"
+"$sim" derating --no-csv --overwrite --out out/derating "$@"
+"$sim" consistency --no-csv --sensed-human --overwrite --out out/consistency-sensed "$@"
 for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed; do
   echo
   cat "out/$dir/table.md"

@@ -59,14 +59,15 @@ target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
 if(PHASESYNC_BUILD_SIM_TESTS)
   set(PHASESYNC_SIM_SMOKE "${CMAKE_CURRENT_BINARY_DIR}/cli-smoke")
-  set(PHASESYNC_SIM_SMOKE_ARGS --harness --quiet --duration 2)
+  set(PHASESYNC_SIM_SMOKE_ARGS --harness --quiet --duration 2 --overwrite)
   foreach(k 1 2)
     add_test(NAME sim_cli_consistency_shard${k}
       COMMAND phasesync-sim consistency ${PHASESYNC_SIM_SMOKE_ARGS} --trials-limit 2
         --shard ${k}/2 --out ${PHASESYNC_SIM_SMOKE}/shard${k})
     set_tests_properties(sim_cli_consistency_shard${k} PROPERTIES FIXTURES_SETUP sim_cli_shards)
   endforeach()
-  add_test(NAME sim_cli_merge COMMAND phasesync-sim merge --quiet ${PHASESYNC_SIM_SMOKE}/shard1
+  add_test(NAME sim_cli_merge COMMAND phasesync-sim merge --quiet --overwrite
+    ${PHASESYNC_SIM_SMOKE}/shard1
     ${PHASESYNC_SIM_SMOKE}/shard2 --out ${PHASESYNC_SIM_SMOKE}/merged)
   set_tests_properties(sim_cli_merge PROPERTIES FIXTURES_REQUIRED sim_cli_shards
     FIXTURES_SETUP sim_cli_merged)
@@ -79,13 +80,18 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME sim_cli_grid COMMAND phasesync-sim grid ${PHASESYNC_SIM_SMOKE_ARGS}
     --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/grid)
   add_test(NAME sim_cli_derating COMMAND phasesync-sim derating --harness --quiet --duration 3
+    --overwrite
     --starts 1 --derate-start 2.5 --derate-end 3.5 --out ${PHASESYNC_SIM_SMOKE}/derating)
-  add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC
+  add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC --overwrite
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   set_tests_properties(sim_cli_rollout PROPERTIES FIXTURES_SETUP sim_cli_rollout)
   add_test(NAME sim_cli_bad_shard COMMAND phasesync-sim consistency --shard 3/2)
+  # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
+  add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
+    $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
+  set_tests_properties(sim_cli_interrupt PROPERTIES LABELS sim)
   # The human-side chain alone on the shipped reconstructor (docs/human-phase.md).
-  add_test(NAME sim_cli_human COMMAND phasesync-sim human --repeats 1 --quiet
+  add_test(NAME sim_cli_human COMMAND phasesync-sim human --repeats 1 --quiet --overwrite
     --out ${PHASESYNC_SIM_SMOKE}/human)
   add_test(NAME sim_cli_human_summary
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/human/summary.json)
@@ -98,6 +104,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
   # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).
   add_test(NAME sim_cli_free_default_policy COMMAND phasesync-sim paper --quiet --duration 2
+    --overwrite
     --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/free)
   add_test(NAME sim_cli_free_default_policy_summary
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/free/consistency/summary.json)

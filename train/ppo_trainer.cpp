@@ -24,6 +24,7 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -283,7 +284,12 @@ double selfcheck_export(ActorCritic& net, const std::string& path, double action
 }
 
 // ------------------------------------------------------------------------------------------------
-// Checkpoints: model.pt (parameters and normalizer buffers), optim.pt, state.txt.
+// Checkpoints: model.pt (parameters and normalizer buffers), optim.pt, state.txt, in one
+// generation directory <dir>/gen-<iteration>/, and the symlink <dir>/current naming the complete
+// one. A save writes a new generation, then replaces `current` with one rename (atomic), then
+// deletes the older generations; a kill at any point leaves `current` on the old or on the new
+// generation, never on a mix of the two. (A checkpoint of the earlier layout, the three files in
+// <dir> itself, still loads.)
 
 struct TrainState {
   long iteration = 0;
@@ -295,7 +301,9 @@ struct TrainState {
 void save_checkpoint(const fs::path& dir, ActorCritic& net, torch::optim::Adam& opt,
                      const TrainState& st) {
   fs::create_directories(dir);
-  const fs::path tmp = dir / "tmp";
+  const std::string gen = "gen-" + std::to_string(st.iteration);
+  const fs::path tmp = dir / (gen + ".tmp");
+  fs::remove_all(tmp);
   fs::create_directories(tmp);
   torch::save(net, (tmp / "model.pt").string());
   torch::save(opt, (tmp / "optim.pt").string());
@@ -303,13 +311,30 @@ void save_checkpoint(const fs::path& dir, ActorCritic& net, torch::optim::Adam& 
     std::ofstream f(tmp / "state.txt");
     f << std::setprecision(17) << "iteration " << st.iteration << "\nsamples " << st.samples
       << "\nwall_s " << st.wall_s << "\nlr " << st.lr << "\n";
+    f.close();
+    if (!f) throw std::runtime_error("cannot write " + (tmp / "state.txt").string());
   }
-  for (const char* name : {"model.pt", "optim.pt", "state.txt"}) fs::rename(tmp / name, dir / name);
-  fs::remove_all(tmp);
+  // A second save of the same iteration gets a fresh name: the generation `current` names is
+  // never written to.
+  fs::path final_dir = dir / gen;
+  for (int k = 1; fs::exists(final_dir); ++k) final_dir = dir / (gen + "." + std::to_string(k));
+  fs::rename(tmp, final_dir);
+  const fs::path link_tmp = dir / "current.tmp";
+  fs::remove(link_tmp);
+  fs::create_directory_symlink(final_dir.filename(), link_tmp);
+  fs::rename(link_tmp, dir / "current");  // the switch: atomic replace of the symlink
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    const bool generation = name.rfind("gen-", 0) == 0;
+    const bool legacy = name == "model.pt" || name == "optim.pt" || name == "state.txt";
+    if ((generation && name != final_dir.filename().string()) || legacy) fs::remove_all(e.path());
+  }
 }
 
-bool load_checkpoint(const fs::path& dir, ActorCritic& net, torch::optim::Adam& opt,
+bool load_checkpoint(const fs::path& dir_or_run, ActorCritic& net, torch::optim::Adam& opt,
                      TrainState& st) {
+  const fs::path dir =
+      fs::exists(dir_or_run / "current") ? fs::path(dir_or_run / "current") : dir_or_run;
   if (!fs::exists(dir / "state.txt") || !fs::exists(dir / "model.pt")) return false;
   torch::load(net, (dir / "model.pt").string());
   torch::load(opt, (dir / "optim.pt").string());

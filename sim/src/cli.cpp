@@ -3,11 +3,13 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <vector>
 
 #include "phasesync_sim/figures.hpp"
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/study.hpp"
 #include "phasesync_sim/trial_records.hpp"
@@ -32,19 +34,24 @@ struct PaperCommand {
     if (!options.rules.empty()) throw CLI::ValidationError("--rule", "not for paper");
     finish_common_options(options, shard_text);
     const PolicyFactory factory = make_policy_factory(options.policy);
+    // OUT as a whole is complete or absent; each OUT/<study> also carries its own mark, so a
+    // shard's OUT/<study> can be merged on its own.
+    StagedOutput root(options.out_dir, options.overwrite);
     std::vector<std::pair<std::string, std::vector<TrialRecord>>> panels;
     for (const StudyEntry& entry : study_registry()) {
       if (!entry.in_paper) continue;
       const std::unique_ptr<TrialStudy> study = make_trial_study(entry.name);
       EvaluationOptions o = options;
-      o.out_dir = options.out_dir + "/" + entry.name;
+      o.out_dir = root.path() + "/" + entry.name;
+      o.overwrite = false;
       RunInfo info;
       std::vector<TrialRecord> records = run_trial_study(*study, o, factory, context, info);
       if (!study->phase_error_panel().empty()) {
         panels.emplace_back(study->phase_error_panel(), std::move(records));
       }
     }
-    if (options.shard_count == 1) write_combined_fig9(options.out_dir, panels);
+    if (options.shard_count == 1) write_combined_fig9(root.path(), panels);
+    root.commit(context.version + ": paper");
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("paper evaluation: %.1f s wall on %d thread(s)\n", wall, options.threads);
@@ -65,8 +72,22 @@ struct MergeCommand {
   std::vector<std::string> dirs;
   std::string out = "phasesync-sim-out";
   bool quiet = false;
+  bool overwrite = false;
+
+  void check_inputs() const {
+    std::error_code ec;
+    const std::filesystem::path target = std::filesystem::weakly_canonical(out, ec);
+    for (const std::string& d : dirs) {
+      if (std::filesystem::weakly_canonical(d, ec) == target) {
+        throw std::runtime_error("merge: --out " + out + " is one of the inputs");
+      }
+      require_complete_output(d);
+    }
+  }
 
   void run(const StudyContext& context) const {
+    check_inputs();
+    StagedOutput root(out, overwrite);
     std::map<std::string, std::vector<std::string>> groups;
     for (const std::string& d : dirs) {
       RunInfo info;
@@ -83,8 +104,14 @@ struct MergeCommand {
       RunInfo info;
       std::vector<TrialRecord> recs = merge_shards(g->second, info);
       info.version = context.version;
+      if (studies == 1) {
+        write_run_directory(*study, root.path(), info, recs, context.bank, g->second);
+      } else {
+        StagedOutput sub(root.path() + "/" + entry.name, false);
+        write_run_directory(*study, sub.path(), info, recs, context.bank, g->second);
+        sub.commit(context.version + ": merged " + entry.name);
+      }
       const std::string dir = studies == 1 ? out : out + "/" + entry.name;
-      write_run_directory(*study, dir, info, recs, context.bank, g->second);
       if (!quiet) {
         std::fprintf(stderr, "merged %zu shard(s), %zu %s trials -> %s/summary.json\n",
                      g->second.size(), recs.size(), entry.name.c_str(), dir.c_str());
@@ -98,7 +125,8 @@ struct MergeCommand {
       throw std::runtime_error("merge: " + groups.begin()->second.front() +
                                " is from an unknown study '" + groups.begin()->first + "'");
     }
-    if (studies > 1) PaperCommand::write_combined_fig9(out, panels);
+    if (studies > 1) PaperCommand::write_combined_fig9(root.path(), panels);
+    root.commit(context.version + ": merged");
   }
 };
 
@@ -108,6 +136,10 @@ int run_command_line(int argc, const char* const* argv, const std::string& versi
   CLI::App app{"phasesync-sim: the PhaseSync-Exo evaluations in the Bullet reference simulator"};
   app.set_version_flag("--version", version);
   app.require_subcommand(1);
+  // One line per error, naming the option and what it accepts (strict_number.hpp).
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return "phasesync-sim: " + std::string(e.what()) + " (--help lists the options)\n";
+  });
 
   std::vector<std::pair<CLI::App*, std::unique_ptr<Study>>> studies;
   for (const StudyEntry& entry : study_registry()) {
@@ -125,6 +157,7 @@ int run_command_line(int argc, const char* const* argv, const std::string& versi
       ->check(CLI::ExistingDirectory);
   merge_cmd->add_option("--out", merge.out, "output directory")->capture_default_str();
   merge_cmd->add_flag("--quiet", merge.quiet, "no messages");
+  merge_cmd->add_flag("--overwrite", merge.overwrite, "replace an earlier run in --out");
 
   try {
     app.parse(argc, argv);

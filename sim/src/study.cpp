@@ -5,10 +5,12 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync_sim/figures.hpp"
+#include "phasesync_sim/strict_number.hpp"
 
 namespace phasesync_sim {
 
@@ -93,13 +95,29 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
                  "shipped sim/policies/wfc_policy.safetensors), feed-through, or a .safetensors "
                  "actor file")
       ->capture_default_str();
-  app.add_option("--rule", o.rules,
-                 "rule(s) under test, comma list of FC, FC-reset, RRC, HCA (default: the "
-                 "protocol's)");
-  app.add_option("--kh", o.gains.kh, "HCA human gain k_h (default 6)");
-  app.add_option("--kr", o.gains.kr, "HCA robot gain k_r (default 1.5)");
-  app.add_option("--krrc", o.gains.krrc, "RRC gain (default 1.5)");
-  app.add_option("--bound", o.gains.bound, "rate bound b (default 0.10)");
+  app.add_option_function<std::string>(
+      "--rule",
+      [&o](const std::string& text) {
+        // parse_rules names an unknown rule; an empty list or an empty item is refused here.
+        if (text.empty() || text.front() == ',' || text.back() == ',' ||
+            text.find(",,") != std::string::npos) {
+          throw CLI::ValidationError("--rule", "expected a comma list of FC, FC-reset, RRC, "
+                                               "HCA, got '" + text.substr(0, 64) + "'");
+        }
+        try {
+          parse_rules(text);
+        } catch (const std::exception& e) {
+          throw CLI::ValidationError("--rule", e.what());
+        }
+        o.rules = text;
+      },
+      "rule(s) under test, comma list of FC, FC-reset, RRC, HCA (default: the protocol's)");
+  // Gains: non-negative and well inside what keeps the rate rule's arithmetic finite; the bound
+  // must be below 1 so the cursor always moves forward (reference_rate.hpp).
+  add_number_option(app, "--kh", o.gains.kh, 0.0, 1000.0, "HCA human gain k_h (default 6)");
+  add_number_option(app, "--kr", o.gains.kr, 0.0, 1000.0, "HCA robot gain k_r (default 1.5)");
+  add_number_option(app, "--krrc", o.gains.krrc, 0.0, 1000.0, "RRC gain (default 1.5)");
+  add_number_option(app, "--bound", o.gains.bound, 0.0, 0.99, "rate bound b (default 0.10)");
   app.add_flag("--harness", o.harness, "test rig: body-weight support and pitch springs");
   app.add_flag("--sensed-human", o.sensed_human,
                "end to end: phi_h estimated from two simulated IMUs (reconstruction + estimator) "
@@ -107,17 +125,21 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
   app.add_option("--reconstructor", o.reconstructor,
                  "reconstructor weights for --sensed-human (default: the shipped "
                  "data/models/joint_angle_reconstructor.safetensors)");
-  app.add_option("--seed", o.seed, "run seed; trial seeds derive from (seed, trial index)")
+  add_number_option(app, "--seed", o.seed, std::uint64_t(0),
+                    std::numeric_limits<std::uint64_t>::max(),
+                    "run seed; trial seeds derive from (seed, trial index)");
+  add_number_option(app, "--threads", o.threads, 1, 256, "worker threads");
+  app.add_option("--out", o.out_dir,
+                 "output directory; written complete or not at all, refused when it holds an "
+                 "earlier run unless --overwrite")
       ->capture_default_str();
-  app.add_option("--threads", o.threads, "worker threads")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  app.add_option("--out", o.out_dir, "output directory")->capture_default_str();
+  app.add_flag("--overwrite", o.overwrite, "replace the earlier run in --out");
   app.add_option("--shard", shard_text, "run only trials with index % N == K-1 (K/N, 1-based)")
       ->capture_default_str();
-  app.add_option("--trials-limit", o.trials_limit,
-                 "keep only the first L trials of the list (smoke tests)");
-  app.add_option("--duration", o.duration_s, "evaluation window length in s (smoke tests)");
+  add_number_option(app, "--trials-limit", o.trials_limit, 1L, 1000000L,
+                    "keep only the first L trials of the list (smoke tests)");
+  add_number_option(app, "--duration", o.duration_s, 0.1, 3600.0,
+                    "evaluation window length in s (smoke tests)");
   app.add_flag(
       "--no-csv", [&o](std::int64_t) { o.write_csv = false; },
       "skip per-rollout CSVs (figure trials are still written)");
@@ -126,10 +148,7 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
 
 void finish_common_options(EvaluationOptions& o, const std::string& shard_text) {
   o.policy = resolve_policy_spec(o.policy, o.harness);
-  if (std::sscanf(shard_text.c_str(), "%d/%d", &o.shard_index, &o.shard_count) != 2 ||
-      o.shard_count < 1 || o.shard_index < 1 || o.shard_index > o.shard_count) {
-    throw CLI::ValidationError("--shard", "expected K/N with 1 <= K <= N, got " + shard_text);
-  }
+  parse_shard(shard_text, o.shard_index, o.shard_count);
 }
 
 void TrialStudy::add_options(CLI::App& command) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/report.hpp"
 #include "phasesync_sim/study.hpp"
 #include "phasesync_sim/trial_records.hpp"
@@ -58,9 +59,11 @@ std::vector<TrialRecord> run_trial_study(const TrialStudy& study, const Evaluati
                                          const PolicyFactory& factory, const StudyContext& context,
                                          RunInfo& info) {
   const auto t0 = std::chrono::steady_clock::now();
-  // Fail before the sweep, not after it, when the output folder cannot be made.
-  std::filesystem::create_directories(o.out_dir);
+  // Before the sweep, not after it: refuses an --out with an earlier run, makes the staging
+  // directory everything is written into (output_directory.hpp).
+  StagedOutput stage(o.out_dir, o.overwrite);
   EvaluationOptions with_models = o;
+  with_models.out_dir = stage.path();
   load_sensing_models(with_models, context.bank);
   std::vector<TrialSpec> all = make_trials(study, with_models);
   const long total =
@@ -76,7 +79,9 @@ std::vector<TrialRecord> run_trial_study(const TrialStudy& study, const Evaluati
   info.shard_index = o.shard_index;
   info.shard_count = o.shard_count;
   info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_run_directory(study, o.out_dir, info, records, context.bank, {o.out_dir});
+  write_run_directory(study, stage.path(), info, records, context.bank, {stage.path()});
+  stage.commit(context.version + ": " + study.name() + " shard " + std::to_string(o.shard_index) +
+               "/" + std::to_string(o.shard_count));
   if (o.quiet) return records;
   if (o.shard_count == 1) {
     std::fprintf(stderr, "%s: %zu trials in %.1f s -> %s/summary.json, table.md\n",

@@ -11,17 +11,34 @@
 #include <string>
 #include <type_traits>
 
+#include "phasesync_sim/strict_number.hpp"
+
 namespace phasesync_sim {
 
 namespace {
 
+// Every cell is read in full (strict_number.hpp): "1.5garbage" or "abc" is an error naming the
+// column, not 1.5 or an exception from std::stod. Reals may be nan or inf (the writer's mark for
+// "not applicable"), nothing else.
 template <typename T>
 void parse_integer(const std::string& s, T& out) {
-  if constexpr (std::is_unsigned_v<T>) {
-    out = T(std::stoull(s));
-  } else {
-    out = T(std::stoll(s));
+  if (!parse_number(std::string_view(s), out)) throw std::invalid_argument("'" + s + "'");
+}
+
+template <typename T>
+T parse_real(const std::string& s) {
+  T v{};
+  const char* end = s.data() + s.size();
+  const std::from_chars_result r = std::from_chars(s.data(), end, v);
+  if (s.empty() || r.ec != std::errc() || r.ptr != end) {
+    throw std::invalid_argument("'" + s.substr(0, 40) + "'");
   }
+  return v;
+}
+
+bool parse_bool(const std::string& s) {
+  if (s != "0" && s != "1") throw std::invalid_argument("'" + s.substr(0, 40) + "', expected 0 or 1");
+  return s == "1";
 }
 
 // --- trials.csv columns: one table drives both writing and reading -------------------------------
@@ -34,7 +51,7 @@ struct Column {
 #define PS_COL_D(name, member)                                                \
   Column {                                                                    \
     name, [](const TrialRecord& r) { return g17(r.member); },                 \
-        [](TrialRecord& r, const std::string& s) { r.member = std::stod(s); } \
+        [](TrialRecord& r, const std::string& s) { r.member = parse_real<double>(s); } \
   }
 #define PS_COL_L(name, member)                                                   \
   Column {                                                                       \
@@ -44,7 +61,7 @@ struct Column {
 #define PS_COL_B(name, member)                                                    \
   Column {                                                                        \
     name, [](const TrialRecord& r) { return std::string(r.member ? "1" : "0"); }, \
-        [](TrialRecord& r, const std::string& s) { r.member = s == "1"; }         \
+        [](TrialRecord& r, const std::string& s) { r.member = parse_bool(s); }    \
   }
 #define PS_COL_S(name, member)                                     \
   Column {                                                         \
@@ -179,15 +196,17 @@ void read_trials_files(const std::string& dir, RunInfo& info, std::vector<TrialR
         if (value.empty()) fail("empty kind");
         info.study = value;
       } else if (key == "shard") {
-        if (std::sscanf(value.c_str(), "%d/%d", &info.shard_index, &info.shard_count) != 2) {
-          fail("bad shard " + value);
+        try {
+          parse_shard(value, info.shard_index, info.shard_count);
+        } catch (const std::exception&) {
+          fail("shard: expected K/N with 1 <= K <= N, got '" + value.substr(0, 40) + "'");
         }
       } else if (key == "total_trials") {
-        info.total_trials = std::stol(value);
+        info.total_trials = number_in_range(value, 0L, 100000000L, path + ": total_trials");
       } else if (key == "threads") {
-        info.threads = std::stoi(value);
+        info.threads = number_in_range(value, 1, 256, path + ": threads");
       } else if (key == "wall_time_s") {
-        info.wall_time_s = std::stod(value);
+        info.wall_time_s = number_in_range(value, 0.0, 1e9, path + ": wall_time_s");
       } else if (key.rfind("config.", 0) == 0) {
         info.config.emplace_back(key.substr(7), value);
       }
@@ -205,29 +224,54 @@ void read_trials_files(const std::string& dir, RunInfo& info, std::vector<TrialR
     }
     if (v.size() != header.size()) fail("expected " + std::to_string(header.size()) + " fields");
     TrialRecord r;
-    try {
-      for (std::size_t i = 0; i < cols.size(); ++i) cols[i].set(r, v[std::size_t(map[i])]);
-    } catch (const std::exception& e) {
-      fail(std::string("bad value: ") + e.what());
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      try {
+        cols[i].set(r, v[std::size_t(map[i])]);
+      } catch (const std::exception& e) {
+        fail(std::string("column ") + cols[i].name + ": not a valid value: " + e.what());
+      }
     }
     records.push_back(std::move(r));
   }
   if (header.empty()) throw std::runtime_error(path + ": no header");
+  if (info.study.empty() || info.shard_count < 1 || info.total_trials < 0) {
+    throw std::runtime_error(path + ": the # kind, # shard or # total_trials line is missing");
+  }
   // Curves.
   const std::string cpath = dir + "/curves.csv";
   std::ifstream c(cpath);
   if (!c) throw std::runtime_error("cannot read " + cpath);
-  std::map<long, std::vector<float>> curves;
+  // One row per trial, in the trials' order (the writer's), every value a number or nan.
+  std::size_t row = 0;
+  long cline = 0;
   while (std::getline(c, line)) {
+    ++cline;
     if (line.empty() || line[0] == '#' || line.rfind("index,", 0) == 0) continue;
+    const auto cfail = [&](const std::string& what) {
+      throw std::runtime_error(cpath + ":" + std::to_string(cline) + ": " + what);
+    };
     const std::vector<std::string> v = split_csv(line);
-    if (v.size() < 3) throw std::runtime_error(cpath + ": short row");
-    std::vector<float>& curve = curves[std::stol(v[0])];
-    for (std::size_t i = 3; i < v.size(); ++i) curve.push_back(std::stof(v[i]));
+    if (v.size() < 3) cfail("short row (index, rule, sham, values...)");
+    if (row >= records.size()) cfail("more rows than trials.csv has trials");
+    TrialRecord& r = records[row++];
+    long index = -1;
+    if (!parse_number(std::string_view(v[0]), index) || index != r.spec.index ||
+        v[1] != r.spec.rule || v[2] != (r.spec.sham ? "1" : "0")) {
+      cfail("row for trial '" + v[0].substr(0, 20) + "' where trials.csv has trial " +
+            std::to_string(r.spec.index) + " (" + r.spec.rule + ")");
+    }
+    r.phase_error_curve_deg.clear();
+    for (std::size_t i = 3; i < v.size(); ++i) {
+      try {
+        r.phase_error_curve_deg.push_back(parse_real<float>(v[i]));
+      } catch (const std::exception& e) {
+        cfail("value " + std::to_string(i - 2) + ": not a number: " + e.what());
+      }
+    }
   }
-  for (TrialRecord& r : records) {
-    auto it = curves.find(r.spec.index);
-    if (it != curves.end()) r.phase_error_curve_deg = it->second;
+  if (row != records.size()) {
+    throw std::runtime_error(cpath + ": " + std::to_string(row) + " curve rows for " +
+                             std::to_string(records.size()) + " trials (file cut short?)");
   }
 }
 

@@ -53,6 +53,7 @@ struct EvaluationOptions {
   bool write_csv = true;             // per-rollout CSVs (figure trials are always written)
   bool quiet = false;
   std::string out_dir = "phasesync-sim-out";
+  bool overwrite = false;  // replace an earlier run in out_dir (output_directory.hpp)
   // End to end (issue 5): the rule under test gets phi_h from IMU -> reconstruction -> estimator
   // (human_sensing.hpp) instead of the true clock. `reconstructor` is the weights file; the
   // models are loaded once by load_sensing_models() before the trial list is made.

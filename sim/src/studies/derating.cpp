@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "phasesync_sim/strict_number.hpp"
 #include "phasesync_sim/study.hpp"
 #include "phasesync_sim/tables.hpp"
 
@@ -151,14 +152,14 @@ class DeratingStudy final : public TrialStudy {
 
  protected:
   void add_study_options(CLI::App& sub) override {
-    sub.add_option("--derate-scale", d_.scale, "torque capability during the drop")
-        ->capture_default_str();
-    sub.add_option("--derate-start", d_.start_s, "drop start, s from t = 0")->capture_default_str();
-    sub.add_option("--derate-end", d_.end_s, "drop end, s from t = 0")->capture_default_str();
+    add_number_option(sub, "--derate-scale", d_.scale, 0.0, 1.0,
+                      "torque capability during the drop");
+    add_number_option(sub, "--derate-start", d_.start_s, 0.0, 3600.0, "drop start, s from t = 0");
+    add_number_option(sub, "--derate-end", d_.end_s, 0.0, 3600.0, "drop end, s from t = 0");
     sub.add_option("--derate-joints", d_.joints, "all, or comma list of hip/knee/ankle/joint names")
         ->capture_default_str();
-    sub.add_option("--starts", d_.starts, "start phases k/starts")->capture_default_str();
-    sub.add_option("--cadence", d_.cadence, "cadence scale")->capture_default_str();
+    add_number_option(sub, "--starts", d_.starts, 1, 1000, "start phases k/starts");
+    add_number_option(sub, "--cadence", d_.cadence, 0.1, 10.0, "cadence scale");
   }
 
  private:

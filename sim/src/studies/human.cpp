@@ -3,6 +3,7 @@
 // clock; summary.json, table.md, the repeat-0 series and its figure. The measurement itself is
 // human_eval.cpp.
 #include <CLI/CLI.hpp>
+#include <limits>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,8 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync_sim/output_directory.hpp"
+#include "phasesync_sim/strict_number.hpp"
 #include "phasesync_sim/human_eval.hpp"
 #include "phasesync_sim/json_output.hpp"
 #include "phasesync_sim/report_vocabulary.hpp"
@@ -424,22 +427,26 @@ class HumanStudy final : public Study {
                    "reconstructor weights (default: the shipped "
                    "data/models/joint_angle_reconstructor.safetensors)")
         ->check(CLI::ExistingFile);
-    cmd.add_option("--variant", o.variant, "amplitude variant 0-16")->capture_default_str();
-    cmd.add_option("--seed", o.seed, "run seed; IMU seeds derive from (seed, repeat)")
-        ->capture_default_str();
-    cmd.add_option("--repeats", o.repeats, "repeats with different IMU seeds")
-        ->capture_default_str()
-        ->check(CLI::Range(1, 1000));
+    add_number_option(cmd, "--variant", o.variant, 0, 16, "amplitude variant");
+    add_number_option(cmd, "--seed", o.seed, std::uint64_t(0),
+                      std::numeric_limits<std::uint64_t>::max(),
+                      "run seed; IMU seeds derive from (seed, repeat)");
+    add_number_option(cmd, "--repeats", o.repeats, 1, 1000, "repeats with different IMU seeds");
     cmd.add_flag(
         "--no-gyro", [&o](std::int64_t) { o.use_thigh_gyro = false; },
         "do not give the thigh gyro to the estimator");
     cmd.add_option("--out", o.out_dir, "output directory")->capture_default_str();
     cmd.add_flag("--quiet", o.quiet, "print nothing");
+    cmd.add_flag("--overwrite", overwrite_, "replace the earlier run in --out");
   }
 
   void run(const StudyContext& context) override {
+    StagedOutput stage(o_.out_dir, overwrite_);  // output_directory.hpp: complete or absent
     const HumanEvalResult r = run_human_eval(o_, context.bank);
-    write_human_eval_outputs(o_, r);
+    HumanEvalOptions staged = o_;
+    staged.out_dir = stage.path();
+    write_human_eval_outputs(staged, r);
+    stage.commit(context.version + ": human");
     if (o_.quiet) return;
     std::printf("%s", human_eval_table_md(o_, r).c_str());
     std::fprintf(stderr, "human: %d repeat(s) in %.1f s -> %s/summary.json, table.md\n", o_.repeats,
@@ -448,6 +455,7 @@ class HumanStudy final : public Study {
 
  private:
   HumanEvalOptions o_;
+  bool overwrite_ = false;
 };
 
 }  // namespace

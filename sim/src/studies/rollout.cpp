@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "phasesync_sim/figures.hpp"
+#include "phasesync_sim/strict_number.hpp"
 #include "phasesync_sim/study.hpp"
 #include "phasesync_sim/tables.hpp"
 
@@ -109,19 +110,19 @@ class RolloutStudy final : public TrialStudy {
  protected:
   void add_study_options(CLI::App& sub) override {
     SingleRolloutOptions& r = r_;
-    sub.add_option("--variant", r.variant, "motion variant 0-16")->capture_default_str();
-    sub.add_option("--cadence", r.cadence, "cadence scale")->capture_default_str();
-    sub.add_option("--cadence-step-to", r.cadence_step_to, "cadence after the onset");
-    sub.add_option("--start-phase", r.start_phase_cycles, "phase at t = 0 (cycles)")
-        ->capture_default_str();
-    sub.add_option("--offset", r.human_offset_cycles, "human-only offset at onset (cycles)")
-        ->capture_default_str();
-    sub.add_option("--shift", r.common_shift_cycles, "common shift at onset (cycles)")
-        ->capture_default_str();
-    sub.add_option("--warmup", r.warmup_s, "FC warm-up before the onset (s)")
-        ->capture_default_str();
-    sub.add_option("--length", r.duration_s, "evaluation length after the onset (s)")
-        ->capture_default_str();
+    add_number_option(sub, "--variant", r.variant, 0, 16, "motion variant");
+    add_number_option(sub, "--cadence", r.cadence, 0.1, 10.0, "cadence scale");
+    add_number_option(sub, "--cadence-step-to", r.cadence_step_to, 0.1, 10.0,
+                      "cadence after the onset");
+    add_number_option(sub, "--start-phase", r.start_phase_cycles, -1.0, 1.0,
+                      "phase at t = 0 (cycles)");
+    add_number_option(sub, "--offset", r.human_offset_cycles, -1.0, 1.0,
+                      "human-only offset at onset (cycles)");
+    add_number_option(sub, "--shift", r.common_shift_cycles, -1.0, 1.0,
+                      "common shift at onset (cycles)");
+    add_number_option(sub, "--warmup", r.warmup_s, 0.0, 600.0, "FC warm-up before the onset (s)");
+    add_number_option(sub, "--length", r.duration_s, 0.1, 3600.0,
+                      "evaluation length after the onset (s)");
   }
 
  private:

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Complete or absent (issue 15; sim/include/phasesync_sim/output_directory.hpp): interrupts a run
+# with SIGINT and with SIGKILL at several points and checks that
+#  - no --out exists afterwards unless the run had finished (then it is marked complete),
+#  - `merge` refuses what the interrupted run left (the staging directory),
+#  - a rerun into the same --out gives the same summary.json as an uninterrupted run (the run's
+#    wall time and version aside),
+#  - --out with an earlier run is refused without --overwrite and replaced with it.
+#   interrupt_test.sh <phasesync-sim> <work dir>
+set -euo pipefail
+sim="$1" work="$2"
+rm -rf "$work"
+mkdir -p "$work"
+args=(consistency --harness --quiet --duration 2 --trials-limit 3 --threads 1 --seed 7)
+
+# summary.json without the fields that depend on the machine or the moment.
+summary() {
+  python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+for k in ("wall_time_s", "version"): d.pop(k, None)
+print(json.dumps(d, sort_keys=True))' "$1/summary.json"
+}
+
+start=$(date +%s%N)
+"$sim" "${args[@]}" --out "$work/reference"
+run_ms=$((($(date +%s%N) - start) / 1000000))
+reference=$(summary "$work/reference")
+echo "uninterrupted run: ${run_ms} ms"
+
+# The earlier run is refused, then replaced with --overwrite.
+if "$sim" "${args[@]}" --out "$work/reference" 2> "$work/refused.txt"; then
+  echo "FAIL: a second run into the same --out was accepted" >&2
+  exit 1
+fi
+grep -q "holds an earlier run" "$work/refused.txt"
+"$sim" "${args[@]}" --out "$work/reference" --overwrite
+[ "$(summary "$work/reference")" = "$reference" ]
+
+checked=0
+for sig in INT KILL; do
+  for percent in 5 30 60 90; do
+    out="$work/run_${sig}_${percent}"
+    delay_ms=$((run_ms * percent / 100))
+    "$sim" "${args[@]}" --out "$out" &
+    pid=$!
+    sleep "$(printf '%d.%03d' $((delay_ms / 1000)) $((delay_ms % 1000)))"
+    kill -s "$sig" "$pid" 2> /dev/null || true
+    wait "$pid" 2> /dev/null || true
+    if [ -e "$out" ]; then
+      # Finished before the signal: complete, and mergeable.
+      [ -f "$out/COMPLETE" ] || { echo "FAIL: $out exists without COMPLETE" >&2; exit 1; }
+      echo "SIG$sig at ${percent}%: the run had finished"
+    else
+      left="$out.incomplete"
+      if [ -d "$left" ]; then
+        if "$sim" merge --quiet "$left" --out "$work/merged_${sig}_${percent}" \
+          2> "$work/merge_${sig}_${percent}.txt"; then
+          echo "FAIL: merge accepted the interrupted $left" >&2
+          exit 1
+        fi
+        grep -q "not a complete run" "$work/merge_${sig}_${percent}.txt"
+        [ ! -e "$work/merged_${sig}_${percent}" ]
+        echo "SIG$sig at ${percent}%: no --out; merge refuses the staging directory"
+        checked=$((checked + 1))
+      else
+        echo "SIG$sig at ${percent}%: no --out, nothing left"
+      fi
+      "$sim" "${args[@]}" --out "$out"
+    fi
+    [ "$(summary "$out")" = "$reference" ] || { echo "FAIL: $out differs" >&2; exit 1; }
+    [ ! -e "$out.incomplete" ] || { echo "FAIL: $out.incomplete left behind" >&2; exit 1; }
+  done
+done
+[ "$checked" -ge 2 ] || { echo "FAIL: only $checked interruptions hit a running run" >&2; exit 1; }
+echo "interrupt test: $checked interrupted runs refused by merge, every rerun equal to the reference"
