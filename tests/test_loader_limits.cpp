@@ -103,8 +103,9 @@ TEST_CASE("loader limits: a GRU hidden size above INT64_MAX / 3 does not overflo
   loose.max_extent = ~std::uint64_t(0);
   REQUIRE(f.load(path, &error, loose));
   CHECK_FALSE(actor.load(f, &error));
-  CHECK(error == path + ": tensor 'memory_a.rnn.weight_ih_l0': shape [0, 4]: extent 0 must be in "
-                        "[1, 16777216]");
+  CHECK(error == path +
+                     ": tensor 'memory_a.rnn.weight_ih_l0': shape [0, 4]: extent 0 must be in "
+                     "[1, 16777216]");
   // In memory: [3H + 1, H] and [3H, H] are told apart with g / 3, not 3 * h.
   RecurrentActorWeights<double> w;
   w.weight_hh.resize(7, 2);
@@ -144,7 +145,8 @@ TEST_CASE("loader limits: the header parser's memory is a small multiple of the 
     std::string header = "{";
     for (int i = 0; header.size() < target; ++i) {
       if (i > 0) header += ",";
-      header += "\"t" + std::to_string(i) + "\":{\"dtype\":\"F16\",\"shape\":[0],\"data_offsets\":[0,0]}";
+      header +=
+          "\"t" + std::to_string(i) + "\":{\"dtype\":\"F16\",\"shape\":[0],\"data_offsets\":[0,0]}";
     }
     header += "}";
     std::string bytes = image(header);
@@ -161,8 +163,7 @@ TEST_CASE("loader limits: the header parser's memory is a small multiple of the 
   }
 }
 
-TEST_CASE("loader limits: F16 weights are converted without a whole-tensor temporary",
-          "[limits]") {
+TEST_CASE("loader limits: F16 weights are converted without a whole-tensor temporary", "[limits]") {
   // Issue 15: a 100 MB F16 file cost 884 MB (file, a double copy, the matrix). The conversion now
   // goes straight into the matrix: besides the file image nothing of the tensor's size is
   // allocated through operator new (Eigen's matrices use malloc and are not counted here).
@@ -190,8 +191,7 @@ TEST_CASE("loader limits: F16 weights are converted without a whole-tensor tempo
   CHECK(peak.peak_bytes() < largest_tensor_as_double / 4);
 }
 
-TEST_CASE("loader limits: a directory, a FIFO or a missing path gets its own message",
-          "[limits]") {
+TEST_CASE("loader limits: a directory, a FIFO or a missing path gets its own message", "[limits]") {
   // Issue 15: --policy <a directory> reported "file is 9223372036854775807 bytes".
   const std::string dir = phasesync_test::temp_dir();
   const std::string fifo = dir + "/a_fifo";

@@ -67,7 +67,8 @@ void StagedOutput::commit(const std::string& header) {
     if (ec) throw std::runtime_error("cannot move the earlier " + out_ + " aside: " + ec.message());
   }
   fs::rename(staging_, out_, ec);
-  if (ec) throw std::runtime_error("cannot rename " + staging_ + " to " + out_ + ": " + ec.message());
+  if (ec)
+    throw std::runtime_error("cannot rename " + staging_ + " to " + out_ + ": " + ec.message());
   committed_ = true;
   fs::remove_all(replaced, ec);
 }
@@ -94,9 +95,9 @@ void require_complete_output(const std::string& dir) {
     const std::uintmax_t actual = fs::file_size(dir + "/" + name, ec);
     if (ec || actual != bytes) {
       throw std::runtime_error(dir + ": not a complete run (" + name +
-                               (ec ? " is missing" : " is " + std::to_string(actual) +
-                                                         " bytes, the run wrote " +
-                                                         std::to_string(bytes)) +
+                               (ec ? " is missing"
+                                   : " is " + std::to_string(actual) + " bytes, the run wrote " +
+                                         std::to_string(bytes)) +
                                ")");
     }
     ++files;

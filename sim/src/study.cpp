@@ -101,8 +101,10 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
         // parse_rules names an unknown rule; an empty list or an empty item is refused here.
         if (text.empty() || text.front() == ',' || text.back() == ',' ||
             text.find(",,") != std::string::npos) {
-          throw CLI::ValidationError("--rule", "expected a comma list of FC, FC-reset, RRC, "
-                                               "HCA, got '" + text.substr(0, 64) + "'");
+          throw CLI::ValidationError("--rule",
+                                     "expected a comma list of FC, FC-reset, RRC, "
+                                     "HCA, got '" +
+                                         text.substr(0, 64) + "'");
         }
         try {
           parse_rules(text);

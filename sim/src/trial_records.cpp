@@ -37,7 +37,8 @@ T parse_real(const std::string& s) {
 }
 
 bool parse_bool(const std::string& s) {
-  if (s != "0" && s != "1") throw std::invalid_argument("'" + s.substr(0, 40) + "', expected 0 or 1");
+  if (s != "0" && s != "1")
+    throw std::invalid_argument("'" + s.substr(0, 40) + "', expected 0 or 1");
   return s == "1";
 }
 
@@ -48,9 +49,9 @@ struct Column {
   std::function<void(TrialRecord&, const std::string&)> set;
 };
 
-#define PS_COL_D(name, member)                                                \
-  Column {                                                                    \
-    name, [](const TrialRecord& r) { return g17(r.member); },                 \
+#define PS_COL_D(name, member)                                                         \
+  Column {                                                                             \
+    name, [](const TrialRecord& r) { return g17(r.member); },                          \
         [](TrialRecord& r, const std::string& s) { r.member = parse_real<double>(s); } \
   }
 #define PS_COL_L(name, member)                                                   \

@@ -15,8 +15,8 @@ using Bank = phasesync::MotionBank<double, 2, 4>;
 
 // Every number of a bank, in file order (bit patterns compared, so -0.0 != 0.0 and NaN == NaN).
 std::string fingerprint(const Bank& bank) {
-  std::string s = std::to_string(bank.num_variants()) + "/" +
-                  std::to_string(bank.frames_per_cycle()) + "/";
+  std::string s =
+      std::to_string(bank.num_variants()) + "/" + std::to_string(bank.frames_per_cycle()) + "/";
   auto put = [&](double x) { s.append(reinterpret_cast<const char*>(&x), sizeof x); };
   put(bank.frame_rate_hz());
   for (int v = 0; v < bank.num_variants(); ++v) {

@@ -24,15 +24,15 @@ int main(int argc, char** argv) {
   // A complete reconstructor of the small fuzz architecture: small weights, unit deviations.
   phasesync::ReconstructorWeights<double, FuzzReconstructorDims> w;
   int k = 0;
-  w.for_each_tensor([&](const std::string& name, const std::vector<std::int64_t>&, double* data,
-                        std::size_t n) {
-    const bool unit = name.find("_std") != std::string::npos ||
-                      name.find("norm") != std::string::npos;
-    for (std::size_t i = 0; i < n; ++i) data[i] = unit ? 1.0 : 0.01 * double(k++ % 17 - 8);
-  });
-  if (!phasesync::save_safetensors(dir + "/joint_angle_reconstructor/small.safetensors",
-                                   phasesync::reconstructor_tensors(w), &error,
-                                   phasesync::reconstructor_metadata<FuzzReconstructorDims>(1e-5))) {
+  w.for_each_tensor(
+      [&](const std::string& name, const std::vector<std::int64_t>&, double* data, std::size_t n) {
+        const bool unit =
+            name.find("_std") != std::string::npos || name.find("norm") != std::string::npos;
+        for (std::size_t i = 0; i < n; ++i) data[i] = unit ? 1.0 : 0.01 * double(k++ % 17 - 8);
+      });
+  if (!phasesync::save_safetensors(
+          dir + "/joint_angle_reconstructor/small.safetensors", phasesync::reconstructor_tensors(w),
+          &error, phasesync::reconstructor_metadata<FuzzReconstructorDims>(1e-5))) {
     std::fprintf(stderr, "%s\n", error.c_str());
     return 1;
   }

@@ -88,8 +88,8 @@ CLI::Option* add_number_option(CLI::App& app, const std::string& name, Target& t
       [&target, lo, hi, name](const std::string& text) {
         T v{};
         if (!parse_number(std::string_view(text), v) || v < lo || v > hi) {
-          throw CLI::ValidationError(name, "expected " + range_text(lo, hi) + ", got '" +
-                                               text.substr(0, 64) + "'");
+          throw CLI::ValidationError(
+              name, "expected " + range_text(lo, hi) + ", got '" + text.substr(0, 64) + "'");
         }
         target = v;
       },

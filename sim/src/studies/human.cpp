@@ -3,21 +3,21 @@
 // clock; summary.json, table.md, the repeat-0 series and its figure. The measurement itself is
 // human_eval.cpp.
 #include <CLI/CLI.hpp>
-#include <limits>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/strict_number.hpp"
 #include "phasesync_sim/human_eval.hpp"
 #include "phasesync_sim/json_output.hpp"
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/report_vocabulary.hpp"
+#include "phasesync_sim/strict_number.hpp"
 #include "phasesync_sim/study.hpp"
 #include "phasesync_sim/svg_plot.hpp"
 
