@@ -130,7 +130,7 @@ TEST_CASE("loader limits: the header parser's memory is a small multiple of the 
     std::string meta = "{\"__metadata__\":{\"k0\":\"\"";
     for (int i = 1; meta.size() < target; ++i) meta += ",\"k" + std::to_string(i) + "\":\"\"";
     meta += "}}";
-    for (const std::string* h : {&header, &meta}) {
+    for (const std::string* h : std::vector<const std::string*>{&header, &meta}) {
       std::string bytes = image(*h);
       SafetensorsFile f;
       std::string error;

@@ -14,11 +14,9 @@ mkdir -p "$work"
 args=(consistency --harness --quiet --duration 2 --trials-limit 3 --threads 1 --seed 7)
 
 # summary.json without the fields that depend on the machine or the moment.
+# (summary.json has one key per line.)
 summary() {
-  python3 -c 'import json,sys
-d = json.load(open(sys.argv[1]))
-for k in ("wall_time_s", "version"): d.pop(k, None)
-print(json.dumps(d, sort_keys=True))' "$1/summary.json"
+  grep -v -e '"wall_time_s"' -e '"version"' "$1/summary.json"
 }
 
 start=$(date +%s%N)
