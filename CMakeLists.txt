@@ -99,6 +99,12 @@ endif()
 if(PHASESYNC_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")
   add_subdirectory(examples)
 endif()
+# The Python module `phasesync` (docs/python.md): pybind11 over the library, the batched
+# synchronizer and the simulator's WalkEnv. Off by default (it needs pybind11-dev and python3-dev).
+option(PHASESYNC_BUILD_PYTHON "Build the pybind11 Python module" OFF)
+if(PHASESYNC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 option(PHASESYNC_BUILD_TRAINER "Build the libtorch PPO trainer" OFF)
 if(PHASESYNC_BUILD_TRAINER)
   add_subdirectory(train)

@@ -435,7 +435,7 @@ TEMPLATE_TEST_CASE("recurrent actor: the action bound comes from the file's meta
     CHECK_FALSE(actor.load(path, &error));
     CHECK_FALSE(actor.is_loaded());
     CHECK(error == path + ": field '__metadata__.action_clip': '" + bad +
-                       "' is not a number in [0.01, 100]");
+                       "' is not a number in [0.01, 100] or 'none'");
   }
   // In-memory weights carry the bound too, and it is checked.
   RecurrentActorWeights<S> w = legacy.weights();

@@ -1,11 +1,17 @@
 // The deployable recurrent actor (Section VI-E): observation normalizer -> single-layer GRU ->
-// MLP with ELU between its Linear layers -> mean action, clipped to [-bound, bound].
+// MLP with an activation (ELU, tanh or ReLU) between its Linear layers -> mean action, clipped to
+// [-bound, bound] (or not clipped).
 //
 // Training uses a Gaussian head; at deployment the actor outputs the Gaussian's mean (rsl_rl's
 // act_inference), and the clip to the bound the policy was trained with precedes the action
-// mapping of Eq. 7 (q_des = clip(q0 + 0.5 a, q_min, q_max)). The bound is the file's metadata
-// "action_clip" (paper_defaults.hpp, kActionClip), or kLegacyActionClip = 1 when absent. The
-// paper's network is a 256-unit GRU on the 70-D observation and ELU layers 512-256-128 before the
+// mapping of Eq. 7 (q_des = clip(q0 + 0.5 a, q_min, q_max)). The file's metadata records both:
+//   "action_clip": a number in [0.01, 100] (paper_defaults.hpp, kActionClip), or "none" for a
+//                  policy trained without a clip (rsl_rl's and Isaac Lab's default); absent:
+//                  kLegacyActionClip = 1, except in a file marked "format": "rsl_rl actor" (the
+//                  converter before it recorded the bound), which is refused;
+//   "activation":  "elu" (the default when absent: the paper's and phasesync-train's), "tanh" or
+//                  "relu" (a state dict does not record it, so the converter asks for it).
+// The paper's network is a 256-unit GRU on the 70-D observation and ELU layers 512-256-128 before the
 // six actions; all sizes are read from the file, so a small test policy works the same way
 // (docs/policy-format.md).
 //
@@ -14,7 +20,8 @@
 //   memory_a.rnn.weight_ih_l0 [3H, obs]   memory_a.rnn.weight_hh_l0 [3H, H]
 //   memory_a.rnn.bias_ih_l0   [3H]        memory_a.rnn.bias_hh_l0   [3H]
 //   actor.0.weight [d0, H], actor.0.bias [d0], actor.2.*, actor.4.*, ... (Linear layers at even
-//   indices of the nn.Sequential, ELU at the odd ones; discovered until the next one is missing)
+//   indices of the nn.Sequential, the activation at the odd ones; discovered until the next one
+//   is missing)
 //   optional actor_obs_normalizer._mean, actor_obs_normalizer._std, [obs] or [1, obs]
 //
 // GRU, PyTorch gate order r, z, n (rows [0, H), [H, 2H), [2H, 3H) of the stacked matrices), with
@@ -38,6 +45,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <limits>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -57,6 +65,36 @@ using MatrixX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 // rsl_rl EmpiricalNormalization's default eps, added to the std (see the header comment).
 inline constexpr double kObservationNormalizerEpsilon = 1e-2;
 
+// The activation between the MLP's Linear layers (metadata "activation"): torch's nn.ELU
+// (alpha = 1), nn.Tanh and nn.ReLU.
+enum class Activation : int { Elu = 0, Tanh = 1, Relu = 2 };
+
+constexpr const char* activation_name(Activation a) noexcept {
+  switch (a) {
+    case Activation::Elu:
+      return "elu";
+    case Activation::Tanh:
+      return "tanh";
+    case Activation::Relu:
+      return "relu";
+  }
+  return "?";
+}
+
+// Parses the metadata text ("elu", "tanh", "relu"; exact, lower case). Not real-time.
+inline bool parse_activation(const std::string& text, Activation& out) noexcept {
+  for (Activation a : {Activation::Elu, Activation::Tanh, Activation::Relu}) {
+    if (text == activation_name(a)) {
+      out = a;
+      return true;
+    }
+  }
+  return false;
+}
+
+// The bound of a policy trained without an action clip (metadata "action_clip": "none").
+inline constexpr double kNoActionClip = std::numeric_limits<double>::infinity();
+
 // The weights in memory, for building an actor without a file (tests) or after reading one.
 template <typename S>
 struct RecurrentActorWeights {
@@ -68,8 +106,10 @@ struct RecurrentActorWeights {
   std::vector<VectorX<S>> layer_biases;
   VectorX<S> normalizer_mean;  // empty for no normalizer
   VectorX<S> normalizer_std;
-  // Bound of the output (metadata "action_clip"; paper_defaults.hpp, kActionClip).
+  // Bound of the output (metadata "action_clip"; paper_defaults.hpp, kActionClip); kNoActionClip
+  // (+inf) for none.
   double action_clip = paper::kLegacyActionClip;
+  Activation activation = Activation::Elu;  // metadata "activation"
 };
 
 struct RecurrentActorLoadOptions {
@@ -148,8 +188,10 @@ class RecurrentActor {
   int action_size() const noexcept { return loaded_ ? actions_ : 0; }
   int hidden_size() const noexcept { return loaded_ ? hidden_ : 0; }
   bool has_normalizer() const noexcept { return loaded_ && normalize_; }
-  // The bound act() clips the action to (the policy's training bound).
+  // The bound act() clips the action to (the policy's training bound); +inf when the file says
+  // "none".
   S action_clip() const noexcept { return action_clip_; }
+  Activation activation() const noexcept { return w_.activation; }
   // Output sizes of the Linear layers (the last one is the action size).
   std::vector<int> layer_sizes() const {
     std::vector<int> sizes;
@@ -205,9 +247,7 @@ class RecurrentActor {
         y.noalias() = w_.layer_weights[l] * layer_out_[l - 1];
       }
       y += w_.layer_biases[l];
-      if (l + 1 < layers) {
-        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : std::expm1(y[i]);
-      }
+      if (l + 1 < layers) activate(y);
     }
     const VectorX<S>& mean = layer_out_[layers - 1];
     if (!mean.allFinite() || !h_next_.allFinite()) return Result::ErrorNonFinite;
@@ -225,6 +265,60 @@ class RecurrentActor {
 
  private:
   static S sigmoid(S v) noexcept { return S(1) / (S(1) + std::exp(-v)); }
+
+  // torch's nn.ELU (alpha = 1: x > 0 ? x : expm1(x)), nn.Tanh and nn.ReLU, in place.
+  void activate(VectorX<S>& y) const noexcept {
+    switch (w_.activation) {
+      case Activation::Elu:
+        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : std::expm1(y[i]);
+        break;
+      case Activation::Tanh:
+        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = std::tanh(y[i]);
+        break;
+      case Activation::Relu:
+        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : S(0);
+        break;
+    }
+  }
+
+  // Metadata "action_clip" and "activation" (see the header comment). Not real-time: strtod,
+  // then the whole text must have been a number in range.
+  static bool read_metadata(const SafetensorsFile& f, RecurrentActorWeights<S>& w,
+                            std::string* error) {
+    bool has_clip = false;
+    bool old_converter = false;
+    for (const auto& [key, value] : f.metadata()) {
+      if (key == "format" && value == "rsl_rl actor") old_converter = true;
+      if (key == "activation" && !parse_activation(value, w.activation)) {
+        return detail::actor_fail(error, f.path() + ": field '__metadata__.activation': '" + value +
+                                             "' is not one of elu, tanh, relu");
+      }
+      if (key != "action_clip") continue;
+      has_clip = true;
+      if (value == "none") {
+        w.action_clip = kNoActionClip;
+        continue;
+      }
+      char* end = nullptr;
+      const double v = std::strtod(value.c_str(), &end);
+      if (value.empty() || value.find_first_of(" \t\n\r\f\v") != std::string::npos ||
+          end != value.c_str() + value.size() || !std::isfinite(v) || v < paper::kMinActionClip ||
+          v > paper::kMaxActionClip) {
+        return detail::actor_fail(error, f.path() + ": field '__metadata__.action_clip': '" +
+                                             value + "' is not a number in [0.01, 100] or 'none'");
+      }
+      w.action_clip = v;
+    }
+    if (old_converter && !has_clip) {
+      return detail::actor_fail(
+          error, f.path() +
+                     ": field '__metadata__.action_clip': missing; the file was written by a "
+                     "converter that did not record the action bound (rsl_rl does not clip by "
+                     "default): convert the checkpoint again with "
+                     "tools/convert_rsl_rl_checkpoint.py --action-clip B|none");
+    }
+    return true;
+  }
 
   template <typename M>
   static bool read_matrix(const SafetensorsFile& f, const std::string& name, M& out,
@@ -264,19 +358,7 @@ class RecurrentActor {
 
   static bool weights_from_file(const SafetensorsFile& f, RecurrentActorWeights<S>& w,
                                 std::string* error) {
-    for (const auto& [key, value] : f.metadata()) {
-      if (key != "action_clip") continue;
-      // Not real-time (loading): strtod, then the whole text must have been a number in range.
-      char* end = nullptr;
-      const double v = std::strtod(value.c_str(), &end);
-      if (value.empty() || value.find_first_of(" \t\n\r\f\v") != std::string::npos ||
-          end != value.c_str() + value.size() || !std::isfinite(v) || v < paper::kMinActionClip ||
-          v > paper::kMaxActionClip) {
-        return detail::actor_fail(error, f.path() + ": field '__metadata__.action_clip': '" +
-                                             value + "' is not a number in [0.01, 100]");
-      }
-      w.action_clip = v;
-    }
+    if (!read_metadata(f, w, error)) return false;
     const std::string rnn = "memory_a.rnn.";
     if (f.find(rnn + "weight_ih_l1") != nullptr) {
       return detail::actor_fail(error, f.path() +
@@ -410,9 +492,14 @@ class RecurrentActor {
       in = long(m.rows());
     }
     if (o.expected_action_size >= 0 && in != o.expected_action_size) {
+      // Twice the action size is what rsl_rl's state_dependent_std head gives (mean and std).
+      const bool doubled = in == 2L * o.expected_action_size;
       return fail("actor." + std::to_string(2 * (w.layer_weights.size() - 1)) + ".weight",
                   "the last layer gives " + std::to_string(in) + " actions, expected " +
-                      std::to_string(o.expected_action_size));
+                      std::to_string(o.expected_action_size) +
+                      (doubled ? " (twice that: an rsl_rl state_dependent_std head, mean and std "
+                                 "together, is not supported; docs/policy-format.md)"
+                               : ""));
     }
     const bool has_mean = w.normalizer_mean.size() > 0, has_std = w.normalizer_std.size() > 0;
     if (has_mean != has_std) {
@@ -431,8 +518,13 @@ class RecurrentActor {
                         ", expected the observation size " + std::to_string(obs));
       }
     }
-    if (!(w.action_clip >= paper::kMinActionClip && w.action_clip <= paper::kMaxActionClip)) {
-      return detail::actor_fail(error, label + ": action_clip must be in [0.01, 100]");
+    if (!(w.action_clip >= paper::kMinActionClip && w.action_clip <= paper::kMaxActionClip) &&
+        w.action_clip != kNoActionClip) {
+      return detail::actor_fail(error, label + ": action_clip must be in [0.01, 100] or none");
+    }
+    if (w.activation != Activation::Elu && w.activation != Activation::Tanh &&
+        w.activation != Activation::Relu) {
+      return detail::actor_fail(error, label + ": activation must be elu, tanh or relu");
     }
     if (!(o.normalizer_epsilon >= 0.0) || !std::isfinite(o.normalizer_epsilon)) {
       return detail::actor_fail(error, label + ": normalizer epsilon must be finite and >= 0");

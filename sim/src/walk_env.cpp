@@ -369,8 +369,8 @@ struct WalkEnv::Impl {
     }
   }
 
-  void reset_env(Env& e) {
-    const auto [lo, hi] = cadence_range();
+  // The curriculum's draw of cadence, variant and start phase (Section V).
+  double draw_start(Env& e, double lo, double hi) {
     e.cadence = e.rng.uniform(lo, hi);
     const CurriculumConfig& cc = cfg.curriculum;
     if (cc.high_cadence_probability > 0 && e.rng.uniform01() < cc.high_cadence_probability) {
@@ -383,7 +383,18 @@ struct WalkEnv::Impl {
       const int count = std::min(cc.wfc_mix_num_variants, bank.num_variants());
       e.variant = e.rng.uniform_int(0, count - 1);
     }
-    const double phase = e.rng.uniform01();
+    return e.rng.uniform01();
+  }
+
+  void reset_env(Env& e) {
+    const auto [lo, hi] = cadence_range();
+    double phase = cfg.fixed_start.start_phase_cycles;
+    if (cfg.use_fixed_start) {
+      e.cadence = cfg.fixed_start.cadence_scale;
+      e.variant = cfg.fixed_start.variant;
+    } else {
+      phase = draw_start(e, lo, hi);
+    }
     const int n = bank.frames_per_cycle();
     phasesync::ReferenceFrame<double> f0;
     phasesync::query_frame(bank, e.variant, phasesync::PhaseCursor<double>::from_phase(phase, n),
@@ -594,6 +605,14 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
   Impl& s = *impl_;
   if (const phasesync::Validation v = s.bank.validate(); !v) {
     throw std::invalid_argument(std::string("WalkEnv: bank: ") + v.message);
+  }
+  if (config.use_fixed_start) {
+    const EpisodeStart& f = config.fixed_start;
+    if (!s.bank.has_variant(f.variant) || !std::isfinite(f.start_phase_cycles) ||
+        !(f.cadence_scale > 0) || !std::isfinite(f.cadence_scale)) {
+      throw std::invalid_argument(
+          "WalkEnv: fixed_start needs a bank variant, a finite phase and a positive cadence");
+    }
   }
   s.episode_steps_max = std::max(1L, std::lround(config.episode_length_s / kControlDt));
   const int n = config.num_envs;

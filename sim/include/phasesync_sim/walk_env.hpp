@@ -186,6 +186,15 @@ inline SimConfig training_sim_config() {
   return c;
 }
 
+// A prescribed start for every episode, in place of the curriculum's draw of cadence, variant and
+// start phase (the perturbation draws still happen). It replays a phasesync-sim rollout's start
+// (the Python environment's reset options, docs/python.md).
+struct EpisodeStart {
+  double start_phase_cycles = 0.0;
+  double cadence_scale = 1.0;
+  int variant = 0;
+};
+
 struct WalkEnvConfig {
   int num_envs = 64;
   int num_threads = 2;
@@ -204,6 +213,9 @@ struct WalkEnvConfig {
   // Bound of the actor output before Eq. 7 (actuator.hpp, kActionClip). The trainer records it in
   // the exported policy's metadata; the first run used kLegacyActionClip until iteration 2,850.
   double action_clip = kActionClip;
+  // Off (the default): the curriculum draws each episode's start. On: every episode starts here.
+  bool use_fixed_start = false;
+  EpisodeStart fixed_start{};
 };
 
 // Statistics of the episodes that ended since the last take_episode_stats().
