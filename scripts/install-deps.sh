@@ -7,6 +7,10 @@
 #                                        OpenMP build (the pthread one oversubscribes the cores;
 #                                        without either, torch falls back to the reference BLAS,
 #                                        10-20x slower)
+#   ./scripts/install-deps.sh --python   also the Python module and its tests (docs/python.md):
+#                                        pybind11, NumPy, pytest, matplotlib, and torch for the
+#                                        rsl_rl checkpoint converter's tests (python3-torch is
+#                                        large, about 800 MB installed)
 set -euo pipefail
 
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
@@ -14,8 +18,12 @@ packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchma
 for arg in "$@"; do
   case "$arg" in
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
+    --python)
+      packages+=(pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+        python3-torch)
+      ;;
     *)
-      echo "install-deps: unknown option $arg (expected --trainer)" >&2
+      echo "install-deps: unknown option $arg (expected --trainer or --python)" >&2
       exit 2
       ;;
   esac

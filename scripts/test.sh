@@ -7,13 +7,13 @@
 #                    optional libtorch trainers forced ON; the same tests again at optimized speed,
 #                    except the consumer builds, plus the trainers' smoke trainings (label
 #                    trainer: a few iterations on small networks, losses finite, checkpoints and
-#                    exported weights reload).
+#                    exported weights reload); then pytest over tests/python (docs/python.md).
 # Environment: PHASESYNC_PROPERTY_CASES (random cases per property test, default 100000),
 #              PHASESYNC_JOBS (parallel build and test jobs, default 2).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-./scripts/install-deps.sh --trainer
+./scripts/install-deps.sh --trainer --python
 
 export PHASESYNC_PROPERTY_CASES="${PHASESYNC_PROPERTY_CASES:-100000}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
@@ -30,9 +30,15 @@ ctest --test-dir build-test --output-on-failure -j "$jobs"
 echo "== build-release: Release, -Werror, examples, benchmarks and trainers =="
 cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
   -DPHASESYNC_SANITIZE= -DPHASESYNC_BUILD_TESTS=ON -DPHASESYNC_BUILD_EXAMPLES=ON \
-  -DPHASESYNC_BUILD_BENCHMARKS=ON -DPHASESYNC_BUILD_TRAINER=ON
+  -DPHASESYNC_BUILD_BENCHMARKS=ON -DPHASESYNC_BUILD_TRAINER=ON \
+  -DPHASESYNC_BUILD_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build build-release -j "$jobs"
-# The consumer builds do not depend on the build type and already ran in build-test.
-ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude consumer
+# The consumer builds do not depend on the build type and already ran in build-test; pytest
+# (label python) runs next, on its own.
+ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude "consumer|python"
+
+echo "== pytest: the Python module (docs/python.md) =="
+PYTHONPATH=build-release/python PHASESYNC_BUILD_DIR=build-release \
+  /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python
 
 echo "== all tests passed =="

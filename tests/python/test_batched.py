@@ -50,12 +50,13 @@ def test_batched_equals_single_steps(bank, bank32, mod, rule):
                 cadence_scale=cadence[i], variant=int(variant[i]), joint_position_rad=q[i],
                 joint_velocity_radps=qd[i])
             code = singles[i].check_input(inp)
-            assert out["result"][i] == int(code.value)
             if int(code.value) < 0:
+                assert out["result"][i] == int(code.value)
                 rejected += 1
                 assert np.isnan(out["delta"][i]) and np.isnan(out["joint_position_rad"][i]).all()
                 continue
             s = singles[i].step(inp)
+            assert out["result"][i] == int(s.result.value)  # Ok or HumanPhaseUnavailable
             assert out["delta"][i] == dt(s.delta)
             assert out["delivered_phase_cycles"][i] == s.delivered_phase_cycles
             assert out["robot_phase_cycles"][i] == s.robot_phase_cycles
@@ -72,7 +73,7 @@ def test_batched_equals_single_steps(bank, bank32, mod, rule):
         st = batch.state()
         np.testing.assert_array_equal(st["cursor_frame"], [s.cursor.frame for s in singles])
         np.testing.assert_array_equal(st["cursor_cycle"], [s.cursor.cycle for s in singles])
-    assert rejected >= 3 * 17
+    assert rejected >= 2 * 17  # the NaN and variant rows always; the cadence row when valid
 
 
 def test_batched_shapes_are_checked(bank):
