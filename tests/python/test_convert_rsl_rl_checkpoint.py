@@ -4,8 +4,9 @@ exactly the policy files shipped next to it (which the C++ test [rsl_rl] runs), 
 actor reproduces rsl_rl's actions to <= 1e-5 (float) and <= 1e-12 (double). Each kind of file
 the converter refuses has a test of its message. Needs Debian's python3-torch."""
 
+import contextlib
+import io
 import json
-import pathlib
 import subprocess
 import sys
 
@@ -19,9 +20,31 @@ from conftest import FIXTURES, REPO, RSL_RL_FOLDERS
 TOOL = REPO / "tools" / "convert_rsl_rl_checkpoint.py"
 
 
+sys.path.insert(0, str(TOOL.parent))
+import convert_rsl_rl_checkpoint as tool  # noqa: E402
+
+
+class Run:
+    def __init__(self, returncode, stdout, stderr):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
 def convert(*args):
-    return subprocess.run([sys.executable, str(TOOL), *map(str, args)], capture_output=True,
-                          text=True)
+    """The tool's main() in this process (torch is imported once), as the command line runs it."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = tool.main([str(a) for a in args])
+        except SystemExit as e:  # argparse's usage errors
+            code = e.code
+    return Run(code, out.getvalue(), err.getvalue())
+
+
+def test_command_line():
+    r = subprocess.run([sys.executable, str(TOOL), str(FIXTURES / "v3.3.0" / "model_1500.pt"),
+                        "/nonexistent/dir/p.safetensors", "--activation", "elu"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--action-clip is required" in r.stderr
 
 
 def activation(folder):
@@ -166,7 +189,6 @@ def test_other_files_are_refused(tmp_path):
 
 
 def test_loader_refuses_a_file_of_the_old_converter(tmp_path):
-    sys.path.insert(0, str(REPO / "tools"))
     from convert_rsl_rl_checkpoint import write_safetensors
     src = FIXTURES / "v3.3.0" / "policy_f32.safetensors"
     import struct
