@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Python timing of the bindings (bench/README.md, "Python"): the batched synchronizer step for
 4,096 environments and the per-call overhead of a single Synchronizer.step, with
-time.perf_counter over many calls, pinned to one core. Writes a JSON summary.
+time.perf_counter (wall) and time.thread_time (CPU of the calling thread, which runs the C++ loop)
+over many calls, pinned to one core. On a shared machine the wall figures include the time other
+processes held the core; the CPU figures do not. Writes a JSON summary.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_batched.py --out bench/results/python.json
 """
@@ -17,10 +19,11 @@ import numpy as np
 import phasesync
 
 
-def stats(seconds):
-    us = 1e6 * np.asarray(seconds)
+def stats(seconds, cpu_seconds):
+    us, cpu = 1e6 * np.asarray(seconds), 1e6 * np.asarray(cpu_seconds)
     return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
-            "max_us": float(us.max()), "calls": int(us.size)}
+            "max_us": float(us.max()), "cpu_median_us": float(np.median(cpu)),
+            "cpu_p99_us": float(np.percentile(cpu, 99)), "calls": int(us.size)}
 
 
 def walking_inputs(bank, rng, n):
@@ -38,16 +41,18 @@ def bench_batched(mod, envs, calls, rng):
     phase, q, qd = walking_inputs(bank, rng, envs)
     cadence = rng.uniform(0.8, 1.2, envs)
     f = bank.nominal_cycle_frequency_hz / 60
-    times = []
+    times, cpu = [], []
     for k in range(calls + 20):
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time(), time.perf_counter()
         out = sync.step(phase, cadence, q, qd)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.thread_time()
         if k >= 20:  # warm-up
             times.append(t1 - t0)
+            cpu.append(c1 - c0)
+        assert (out["result"] >= 0).all()
         phase = (phase + cadence * f) % 1.0
         q, qd = out["joint_position_rad"], out["joint_velocity_radps"]
-    return stats(times)
+    return stats(times, cpu)
 
 
 def bench_single(mod, calls, rng):
@@ -66,7 +71,14 @@ def bench_single(mod, calls, rng):
             times.append(t1 - t0)
         inp.human_phase_cycles = (inp.human_phase_cycles + f) % 1.0
         inp.joint_position_rad = out.current.joint_position_rad
-    return stats(times)
+    # One call is far below thread_time's resolution; its CPU time is taken over blocks of 1000.
+    cpu = []
+    for _ in range(max(1, calls // 1000)):
+        c0 = time.thread_time()
+        for _ in range(1000):
+            sync.step(inp)
+        cpu.append((time.thread_time() - c0) / 1000)
+    return stats(times, cpu)
 
 
 def main():
@@ -82,24 +94,27 @@ def main():
     rng = np.random.default_rng(1)
     result = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
                          f"{os.cpu_count()} CPUs, pinned to CPU {core}",
+              "load_average_at_start": os.getloadavg(),
               "python": platform.python_version(), "numpy": np.__version__,
               "phasesync": phasesync.__version__, "envs": a.envs}
     for name, mod in (("float64", phasesync), ("float32", phasesync.f32)):
         batched = bench_batched(mod, a.envs, a.calls, rng)
         single = bench_single(mod, a.single_calls, rng)
-        per_env = batched["median_us"] / a.envs
+        per_env = batched["cpu_median_us"] / a.envs
         result[name] = {
             "batched_step": batched,
             "batched_per_env_us": per_env,
             "single_step": single,
             # What a single call costs on top of the C++ step itself (taken as the batched
-            # per-environment cost): argument conversion, the output object, the call.
-            "single_call_overhead_us": single["median_us"] - per_env,
+            # per-environment CPU cost): argument conversion, the output object, the call.
+            "single_call_overhead_us": single["cpu_median_us"] - per_env,
         }
-        print(f"{name}: batched {a.envs} envs median {batched['median_us'] / 1e3:.3f} ms, p99 "
-              f"{batched['p99_us'] / 1e3:.3f} ms ({per_env:.3f} us/env); single step median "
-              f"{single['median_us']:.2f} us, p99 {single['p99_us']:.2f} us (overhead "
-              f"{result[name]['single_call_overhead_us']:.2f} us)")
+        print(f"{name}: batched {a.envs} envs: wall median {batched['median_us'] / 1e3:.3f} ms, "
+              f"p99 {batched['p99_us'] / 1e3:.3f} ms; CPU median "
+              f"{batched['cpu_median_us'] / 1e3:.3f} ms, p99 {batched['cpu_p99_us'] / 1e3:.3f} ms "
+              f"({per_env:.3f} us/env). Single step: wall median {single['median_us']:.2f} us, "
+              f"p99 {single['p99_us']:.2f} us; CPU {single['cpu_median_us']:.2f} us, of which "
+              f"Python overhead {result[name]['single_call_overhead_us']:.2f} us")
     if a.out:
         with open(a.out, "w") as f:
             json.dump(result, f, indent=1)
