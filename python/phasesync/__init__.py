@@ -22,10 +22,13 @@ __version__ = _core.__version__
 
 
 def data_dir():
-    """The shipped data directory: $PHASESYNC_DATA_DIR, else the source tree's data/ (build
-    tree), else the installed share/phasesync/data."""
-    for candidate in (_os.environ.get("PHASESYNC_DATA_DIR"), _core.SOURCE_DATA_DIR,
-                      _core.INSTALL_DATA_DIR):
+    """The shipped data directory: $PHASESYNC_DATA_DIR, else PREFIX/share/phasesync/data next to
+    an installed package (PREFIX/lib/python3.X/site-packages/phasesync), else the source tree's
+    data/ (build tree), else the configured install prefix's."""
+    here = _os.path.dirname(_os.path.abspath(__file__))
+    relative = _os.path.join(here, "..", "..", "..", "..", "share", "phasesync", "data")
+    for candidate in (_os.environ.get("PHASESYNC_DATA_DIR"), _os.path.normpath(relative),
+                      _core.SOURCE_DATA_DIR, _core.INSTALL_DATA_DIR):
         if candidate and _os.path.isfile(_os.path.join(candidate, "nominal_gait_fukuchi2018.csv")):
             return candidate
     raise FileNotFoundError("phasesync data directory not found; set PHASESYNC_DATA_DIR")
