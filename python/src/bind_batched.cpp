@@ -60,10 +60,16 @@ Column<T> column(const py::object& value, const char* name, py::ssize_t n, py::s
 template <typename S>
 class BatchedSynchronizer {
  public:
+  // Room for 32 estimator candidates (the paper uses 29) instead of the default 64: each state is
+  // 256 B (double) smaller, and 4,096 of them are streamed through the cache every step. A
+  // configuration with more candidates is rejected with the estimator's message.
+  static constexpr int kMaxCandidates = 32;
+  using Sync = PhaseSynchronizer<S, kMaxCandidates>;
+
   BatchedSynchronizer(BankPtr<S> bank, const SynchronizerConfig<S>& config, int num_envs)
       : bank_(std::move(bank)) {
     if (num_envs <= 0) throw py::value_error("num_envs must be positive");
-    check(PhaseSynchronizer<S>::validate(bank_->view(), config), "BatchedSynchronizer");
+    check(Sync::validate(bank_->view(), config), "BatchedSynchronizer");
     syncs_.resize(std::size_t(num_envs));
     for (auto& s : syncs_) check(s.init(bank_->view(), config), "BatchedSynchronizer.init");
   }
@@ -199,7 +205,7 @@ class BatchedSynchronizer {
     py::array_t<std::int64_t> cycle(n), steps(n);
     py::array_t<S> frame(n), filtered(n), held(n);
     for (py::ssize_t i = 0; i < n; ++i) {
-      const PhaseSynchronizer<S>& s = syncs_[std::size_t(i)];
+      const auto& s = syncs_[std::size_t(i)];
       cycle.mutable_data()[i] = s.cursor().cycle;
       frame.mutable_data()[i] = s.cursor().frame;
       filtered.mutable_data()[i] = s.estimator().filtered_offset_cycles();
@@ -218,7 +224,7 @@ class BatchedSynchronizer {
  private:
   static constexpr int kScalars = 8;
   BankPtr<S> bank_;
-  std::vector<PhaseSynchronizer<S>> syncs_;
+  std::vector<Sync> syncs_;
 };
 
 }  // namespace

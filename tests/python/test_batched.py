@@ -84,3 +84,13 @@ def test_batched_shapes_are_checked(bank):
         batch.step(np.zeros(4), joint_position_rad=np.zeros((4, 5)))
     out = batch.step(0.5)  # scalars broadcast
     assert (out["result"] == 0).all()
+
+
+def test_batched_has_room_for_32_candidates(bank):
+    cfg = phasesync.SynchronizerConfig()
+    cfg.estimator.num_candidates = 33
+    phasesync.Synchronizer(bank, cfg)  # the single one has room for 64
+    with pytest.raises(ValueError, match="num_candidates must be in"):
+        phasesync.BatchedSynchronizer(bank, cfg, 4)
+    cfg.estimator.num_candidates = 32
+    assert phasesync.BatchedSynchronizer(bank, cfg, 4).num_envs == 4
