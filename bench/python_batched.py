@@ -81,6 +81,35 @@ def bench_single(mod, calls, rng):
     return stats(times, cpu)
 
 
+def bench_overhead(mod, rounds, rng):
+    """The Python cost of one Synchronizer.step beyond the C++ step: CPU time of 1,000 single
+    calls against that of a batched step over 256 environments (small enough to stay in cache,
+    like the single one), interleaved round by round so both see the same machine."""
+    bank = mod.MotionBank.paper(phasesync.default_gait_csv())
+    cfg = mod.SynchronizerConfig(phasesync.RateRule.HCA)
+    sync, batch = mod.Synchronizer(bank, cfg), mod.BatchedSynchronizer(bank, cfg, 256)
+    phase, q, qd = walking_inputs(bank, rng, 256)
+    inp = mod.SynchronizerInput(human_phase_cycles=float(phase[0]), joint_position_rad=q[0],
+                                joint_velocity_radps=qd[0])
+    f = bank.nominal_cycle_frequency_hz / 60
+    single, batched = [], []
+    for _ in range(rounds):
+        c0 = time.thread_time()
+        for _ in range(1000):  # the cursor advances; the human phase stays (0.5 s of it)
+            out = sync.step(inp)
+        inp.human_phase_cycles = (inp.human_phase_cycles + 1000 * f) % 1.0
+        single.append((time.thread_time() - c0) / 1000)
+        c0 = time.thread_time()
+        for _ in range(4):
+            res = batch.step(phase, None, q, qd)
+            phase = (phase + f) % 1.0
+        batched.append((time.thread_time() - c0) / (4 * 256))
+    del out, res
+    s_us, b_us = 1e6 * np.median(single), 1e6 * np.median(batched)
+    return {"single_call_cpu_us": float(s_us), "cpp_step_cpu_us": float(b_us),
+            "overhead_us": float(s_us - b_us), "rounds": rounds}
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--envs", type=int, default=4096)
@@ -100,21 +129,24 @@ def main():
     for name, mod in (("float64", phasesync), ("float32", phasesync.f32)):
         batched = bench_batched(mod, a.envs, a.calls, rng)
         single = bench_single(mod, a.single_calls, rng)
+        overhead = bench_overhead(mod, max(10, a.single_calls // 1000), rng)
         per_env = batched["cpu_median_us"] / a.envs
         result[name] = {
             "batched_step": batched,
             "batched_per_env_us": per_env,
             "single_step": single,
-            # What a single call costs on top of the C++ step itself (taken as the batched
-            # per-environment CPU cost): argument conversion, the output object, the call.
-            "single_call_overhead_us": single["cpu_median_us"] - per_env,
+            # What a single call costs on top of the C++ step itself: argument conversion, the
+            # output object, the call (bench_overhead).
+            "single_call": overhead,
+            "single_call_overhead_us": overhead["overhead_us"],
         }
         print(f"{name}: batched {a.envs} envs: wall median {batched['median_us'] / 1e3:.3f} ms, "
               f"p99 {batched['p99_us'] / 1e3:.3f} ms; CPU median "
               f"{batched['cpu_median_us'] / 1e3:.3f} ms, p99 {batched['cpu_p99_us'] / 1e3:.3f} ms "
               f"({per_env:.3f} us/env). Single step: wall median {single['median_us']:.2f} us, "
-              f"p99 {single['p99_us']:.2f} us; CPU {single['cpu_median_us']:.2f} us, of which "
-              f"Python overhead {result[name]['single_call_overhead_us']:.2f} us")
+              f"p99 {single['p99_us']:.2f} us; CPU {overhead['single_call_cpu_us']:.2f} us "
+              f"against {overhead['cpp_step_cpu_us']:.2f} us for the C++ step: Python overhead "
+              f"{overhead['overhead_us']:.2f} us")
     if a.out:
         with open(a.out, "w") as f:
             json.dump(result, f, indent=1)
