@@ -10,6 +10,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "phasesync/recurrent_actor.hpp"
@@ -22,8 +23,8 @@ using namespace phasesync;
 namespace {
 
 const std::string kFixtures = std::string(PHASESYNC_TEST_DATA_DIR) + "/rsl_rl-checkpoints/";
-const char* const kFolders[] = {"v2.2.4",      "v3.3.0",      "v3.3.0-log_std",
-                                "v3.3.0-no-normalizer", "v3.3.0-tanh", "v5.4.2"};
+const char* const kFolders[] = {"v2.2.4",      "v3.3.0", "v3.3.0-log_std", "v3.3.0-no-normalizer",
+                                "v3.3.0-tanh", "v5.4.2"};
 
 struct ObservationRow {
   bool reset = false;
@@ -72,8 +73,8 @@ double worst_difference(const std::string& folder, const char* file, const char*
   REQUIRE(actor.load(dir + file, &error));
   CHECK(actor.action_clip() == std::numeric_limits<S>::infinity());  // converted with "none"
   const std::vector<ObservationRow> rows = read_observations(dir + "obs.txt");
-  const std::vector<std::vector<double>> expected = read_actions(dir + "torch_actions.json",
-                                                                 precision);
+  const std::vector<std::vector<double>> expected =
+      read_actions(dir + "torch_actions.json", precision);
   REQUIRE(rows.size() == expected.size());
   REQUIRE(rows.size() == 60);
   VectorX<S> obs(actor.observation_size()), action(actor.action_size());
@@ -114,8 +115,8 @@ TEST_CASE("rsl_rl checkpoints: converted policies reproduce rsl_rl's actions",
   CHECK(tanh_actor.activation() == Activation::Tanh);
 }
 
-TEMPLATE_TEST_CASE("recurrent actor: each activation matches its definition",
-                   "[recurrent_actor]", float, double) {
+TEMPLATE_TEST_CASE("recurrent actor: each activation matches its definition", "[recurrent_actor]",
+                   float, double) {
   using S = TestType;
   RecurrentActor<S> base;
   std::string error;
@@ -137,7 +138,7 @@ TEMPLATE_TEST_CASE("recurrent actor: each activation matches its definition",
         if (l + 1 == w.layer_weights.size()) break;
         for (Eigen::Index i = 0; i < y.size(); ++i) {
           const S x = y[i];
-          y[i] = a == Activation::Elu ? (x > 0 ? x : std::exp(x) - S(1))
+          y[i] = a == Activation::Elu    ? (x > 0 ? x : std::exp(x) - S(1))
                  : a == Activation::Tanh ? std::tanh(x)
                                          : std::max(x, S(0));
         }
@@ -164,8 +165,8 @@ TEST_CASE("recurrent actor: the metadata records the activation and the bound",
   // No activation key: ELU (the paper's network and phasesync-train's files).
   REQUIRE(actor.load(save("elu_default.safetensors", {{"action_clip", "none"}}), &error));
   CHECK(actor.activation() == Activation::Elu);
-  REQUIRE(actor.load(save("relu.safetensors", {{"activation", "relu"}, {"action_clip", "2"}}),
-                     &error));
+  REQUIRE(
+      actor.load(save("relu.safetensors", {{"activation", "relu"}, {"action_clip", "2"}}), &error));
   CHECK(actor.activation() == Activation::Relu);
   CHECK(actor.action_clip() == 2.0);
   for (const char* bad : {"ELU", "gelu", "", " elu"}) {
@@ -173,8 +174,8 @@ TEST_CASE("recurrent actor: the metadata records the activation and the bound",
     const std::string path = save("bad_activation.safetensors", {{"activation", bad}});
     CHECK_FALSE(actor.load(path, &error));
     CHECK_FALSE(actor.is_loaded());
-    CHECK(error == path + ": field '__metadata__.activation': '" + bad +
-                       "' is not one of elu, tanh, relu");
+    CHECK(error ==
+          path + ": field '__metadata__.activation': '" + bad + "' is not one of elu, tanh, relu");
   }
   // A file of the converter before it recorded the bound would be clipped to 1 silently: refused.
   const std::string old = save("old_converter.safetensors", {{"format", "rsl_rl actor"}});

@@ -11,8 +11,8 @@
 //                  converter before it recorded the bound), which is refused;
 //   "activation":  "elu" (the default when absent: the paper's and phasesync-train's), "tanh" or
 //                  "relu" (a state dict does not record it, so the converter asks for it).
-// The paper's network is a 256-unit GRU on the 70-D observation and ELU layers 512-256-128 before the
-// six actions; all sizes are read from the file, so a small test policy works the same way
+// The paper's network is a 256-unit GRU on the 70-D observation and ELU layers 512-256-128 before
+// the six actions; all sizes are read from the file, so a small test policy works the same way
 // (docs/policy-format.md).
 //
 // Weights come from a safetensors file holding an rsl_rl ActorCriticRecurrent state dict

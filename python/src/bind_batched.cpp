@@ -127,7 +127,8 @@ class BatchedSynchronizer {
         if (is_error(res)) {
           for (int k = 0; k < kScalars; ++k) sc[k][i] = nan;
           u[i] = j[i] = sa[i] = false;
-          for (int k = 0; k < kNumJoints; ++k) rq[i * kNumJoints + k] = rqd[i * kNumJoints + k] = nan;
+          for (int k = 0; k < kNumJoints; ++k)
+            rq[i * kNumJoints + k] = rqd[i * kNumJoints + k] = nan;
           for (int k = 0; k < kNumPreviews * kNumJoints; ++k) {
             pq[i * kNumPreviews * kNumJoints + k] = pqd[i * kNumPreviews * kNumJoints + k] = nan;
           }
@@ -238,8 +239,7 @@ void bind_batched(py::module_& m) {
            py::arg("config"), py::arg("num_envs"))
       .def_property_readonly("num_envs", &B::num_envs)
       .def("step", &B::step, py::arg("human_phase_cycles"), py::arg("cadence_scale") = py::none(),
-           py::arg("joint_position_rad") = py::none(),
-           py::arg("joint_velocity_radps") = py::none(),
+           py::arg("joint_position_rad") = py::none(), py::arg("joint_velocity_radps") = py::none(),
            py::arg("human_phase_valid") = py::none(), py::arg("variant") = py::none(),
            py::arg("dt_s") = py::none(), py::arg("human_phase_age_s") = py::none(),
            py::arg("encoder_age_s") = py::none(),

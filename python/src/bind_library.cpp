@@ -90,55 +90,63 @@ void bind_bank(py::module_& m) {
                   "(phasesync.default_gait_csv() is the shipped one).")
       .def_static("load_csv", &bank_from_csv<S>, py::arg("path"),
                   "A bank in the project's CSV format (docs/motion-format.md).")
-      .def_property_readonly("num_variants", [](const Bank<S>& b) { return b.view().num_variants(); })
+      .def_property_readonly("num_variants",
+                             [](const Bank<S>& b) { return b.view().num_variants(); })
       .def_property_readonly("frames_per_cycle",
                              [](const Bank<S>& b) { return b.view().frames_per_cycle(); })
-      .def_property_readonly("frame_rate_hz", [](const Bank<S>& b) { return b.view().frame_rate_hz(); })
+      .def_property_readonly("frame_rate_hz",
+                             [](const Bank<S>& b) { return b.view().frame_rate_hz(); })
       .def_property_readonly("nominal_cycle_frequency_hz",
                              [](const Bank<S>& b) { return b.view().nominal_cycle_frequency_hz(); })
-      .def("amplitude_scales",
-           [](const Bank<S>& b, int v) {
-             require_variant(b, v);
-             const auto& s = b.view().variant(v).scales;
-             return Eigen::Matrix<S, 3, 1>(s.hip, s.knee, s.ankle);
-           },
-           py::arg("variant"), "(hip, knee, ankle) scales of a variant")
-      .def("stride_length_m",
-           [](const Bank<S>& b, int v) {
-             require_variant(b, v);
-             return b.view().variant(v).stride_length_m;
-           },
-           py::arg("variant"))
-      .def("joint_positions_rad",
-           [](const Bank<S>& b, int v) {
-             return per_frame(b, v, {kNumJoints}, [](const MotionFrame<S>& f, S* p) {
-               for (int j = 0; j < kNumJoints; ++j) p[j] = f.joint_position_rad[j];
-             });
-           },
-           py::arg("variant"), "(N, 6) joint positions of one cycle")
-      .def("joint_velocities_radps",
-           [](const Bank<S>& b, int v) {
-             return per_frame(b, v, {kNumJoints}, [](const MotionFrame<S>& f, S* p) {
-               for (int j = 0; j < kNumJoints; ++j) p[j] = f.joint_velocity_radps[j];
-             });
-           },
-           py::arg("variant"), "(N, 6) joint velocities at cadence scale 1")
-      .def("torso_orientations_wxyz",
-           [](const Bank<S>& b, int v) {
-             return per_frame(b, v, {4}, [](const MotionFrame<S>& f, S* p) {
-               const auto q = quat_wxyz(f.torso_orientation);
-               for (int i = 0; i < 4; ++i) p[i] = q[i];
-             });
-           },
-           py::arg("variant"))
-      .def("body_positions_m",
-           [](const Bank<S>& b, int v) {
-             return per_frame(b, v, {kNumBodies, 3}, [](const MotionFrame<S>& f, S* p) {
-               for (int k = 0; k < kNumBodies; ++k)
-                 for (int i = 0; i < 3; ++i) p[3 * k + i] = f.bodies[std::size_t(k)].position_m[i];
-             });
-           },
-           py::arg("variant"), "(N, 7, 3) body positions of the stored cycle")
+      .def(
+          "amplitude_scales",
+          [](const Bank<S>& b, int v) {
+            require_variant(b, v);
+            const auto& s = b.view().variant(v).scales;
+            return Eigen::Matrix<S, 3, 1>(s.hip, s.knee, s.ankle);
+          },
+          py::arg("variant"), "(hip, knee, ankle) scales of a variant")
+      .def(
+          "stride_length_m",
+          [](const Bank<S>& b, int v) {
+            require_variant(b, v);
+            return b.view().variant(v).stride_length_m;
+          },
+          py::arg("variant"))
+      .def(
+          "joint_positions_rad",
+          [](const Bank<S>& b, int v) {
+            return per_frame(b, v, {kNumJoints}, [](const MotionFrame<S>& f, S* p) {
+              for (int j = 0; j < kNumJoints; ++j) p[j] = f.joint_position_rad[j];
+            });
+          },
+          py::arg("variant"), "(N, 6) joint positions of one cycle")
+      .def(
+          "joint_velocities_radps",
+          [](const Bank<S>& b, int v) {
+            return per_frame(b, v, {kNumJoints}, [](const MotionFrame<S>& f, S* p) {
+              for (int j = 0; j < kNumJoints; ++j) p[j] = f.joint_velocity_radps[j];
+            });
+          },
+          py::arg("variant"), "(N, 6) joint velocities at cadence scale 1")
+      .def(
+          "torso_orientations_wxyz",
+          [](const Bank<S>& b, int v) {
+            return per_frame(b, v, {4}, [](const MotionFrame<S>& f, S* p) {
+              const auto q = quat_wxyz(f.torso_orientation);
+              for (int i = 0; i < 4; ++i) p[i] = q[i];
+            });
+          },
+          py::arg("variant"))
+      .def(
+          "body_positions_m",
+          [](const Bank<S>& b, int v) {
+            return per_frame(b, v, {kNumBodies, 3}, [](const MotionFrame<S>& f, S* p) {
+              for (int k = 0; k < kNumBodies; ++k)
+                for (int i = 0; i < 3; ++i) p[3 * k + i] = f.bodies[std::size_t(k)].position_m[i];
+            });
+          },
+          py::arg("variant"), "(N, 7, 3) body positions of the stored cycle")
       .def(
           "query",
           [](const BankPtr<S>& b, int variant, S frame, std::int64_t cycle, S playback_scale,
@@ -169,8 +177,9 @@ void bind_frame(py::module_& m) {
       .def_readonly("playback_scale", &ReferenceFrame<S>::playback_scale)
       .def_readonly("joint_position_rad", &ReferenceFrame<S>::joint_position_rad)
       .def_readonly("joint_velocity_radps", &ReferenceFrame<S>::joint_velocity_radps)
-      .def_property_readonly("torso_orientation_wxyz",
-                             [](const ReferenceFrame<S>& f) { return quat_wxyz(f.torso_orientation); })
+      .def_property_readonly(
+          "torso_orientation_wxyz",
+          [](const ReferenceFrame<S>& f) { return quat_wxyz(f.torso_orientation); })
       .def_property_readonly("body_positions_m",
                              [](const ReferenceFrame<S>& f) { return body_array(f.bodies, 0); })
       .def_property_readonly("body_orientations_wxyz",
@@ -272,7 +281,8 @@ void bind_synchronizer(py::module_& m) {
                                return std::vector<ReferenceFrame<S>>(o.out.previews.begin(),
                                                                      o.out.previews.end());
                              })
-      .def_property_readonly("cadence_scale", [](const O& o) { return o.out.descriptor.cadence_scale; })
+      .def_property_readonly("cadence_scale",
+                             [](const O& o) { return o.out.descriptor.cadence_scale; })
       .def_property_readonly("amplitude_scales",
                              [](const O& o) {
                                const auto& a = o.out.descriptor.amplitude;
@@ -284,8 +294,10 @@ void bind_synchronizer(py::module_& m) {
       .def_property_readonly("playback_scale", [](const O& o) { return o.out.playback_scale; })
       .def_property_readonly("delivered_phase_cycles",
                              [](const O& o) { return o.out.delivered_phase_cycles; })
-      .def_property_readonly("robot_phase_cycles", [](const O& o) { return o.out.robot_phase_cycles; })
-      .def_property_readonly("human_error_cycles", [](const O& o) { return o.out.human_error_cycles; })
+      .def_property_readonly("robot_phase_cycles",
+                             [](const O& o) { return o.out.robot_phase_cycles; })
+      .def_property_readonly("human_error_cycles",
+                             [](const O& o) { return o.out.human_error_cycles; })
       .def_property_readonly("filtered_robot_error_cycles",
                              [](const O& o) { return o.out.filtered_robot_error_cycles; })
       .def_property_readonly("raw_robot_offset_cycles",
@@ -320,14 +332,18 @@ void bind_synchronizer(py::module_& m) {
             return o;
           },
           py::arg("input"))
-      .def("check_input", [](const Sync& s, const In& in) { return s.sync.check_input(in); },
-           py::arg("input"), "The Result step() would give, without stepping")
-      .def("reset", [](Sync& s, S phase) { s.sync.reset(phase); }, py::arg("phase_cycles") = S(0))
+      .def(
+          "check_input", [](const Sync& s, const In& in) { return s.sync.check_input(in); },
+          py::arg("input"), "The Result step() would give, without stepping")
+      .def(
+          "reset", [](Sync& s, S phase) { s.sync.reset(phase); }, py::arg("phase_cycles") = S(0))
       .def_property_readonly("cursor", [](const Sync& s) { return s.sync.cursor(); })
       .def_property_readonly("diagnostics", [](const Sync& s) { return s.sync.diagnostics(); })
-      .def_property_readonly("held_cadence_scale", [](const Sync& s) { return s.sync.held_cadence_scale(); })
-      .def_property_readonly("filtered_robot_error_cycles",
-                             [](const Sync& s) { return s.sync.estimator().filtered_offset_cycles(); })
+      .def_property_readonly("held_cadence_scale",
+                             [](const Sync& s) { return s.sync.held_cadence_scale(); })
+      .def_property_readonly(
+          "filtered_robot_error_cycles",
+          [](const Sync& s) { return s.sync.estimator().filtered_offset_cycles(); })
       .def_property_readonly("config", [](const Sync& s) { return s.sync.config(); })
       .def_property_readonly("bank", [](const Sync& s) { return s.bank; });
 }
@@ -372,8 +388,9 @@ void bind_robot_estimator(py::module_& m) {
           },
           py::arg("variant"), py::arg("delivered_cursor"), py::arg("playback_scale"),
           py::arg("joint_position_rad"), py::arg("joint_velocity_radps"))
-      .def("reset", [](Robot& r, S offset) { r.est.reset(offset, false); },
-           py::arg("filtered_offset_cycles") = S(0))
+      .def(
+          "reset", [](Robot& r, S offset) { r.est.reset(offset, false); },
+          py::arg("filtered_offset_cycles") = S(0))
       .def_property_readonly("filtered_offset_cycles",
                              [](const Robot& r) { return r.est.filtered_offset_cycles(); });
 }

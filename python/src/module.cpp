@@ -76,7 +76,9 @@ void bind_model(py::module_& m) {
   m.attr("JOINT_NAMES") = py::tuple(names);
   m.def(
       "action_to_joint_targets",
-      [](const Eigen::MatrixXd& a, double scale, double clip) { return eq7(a, scale, clip, false); },
+      [](const Eigen::MatrixXd& a, double scale, double clip) {
+        return eq7(a, scale, clip, false);
+      },
       py::arg("action"), py::arg("action_scale") = paper::kActionScaleRad,
       py::arg("action_clip") = paper::kActionClip,
       "Eq. 7: q_des = clip(q0 + scale * clip(a, -bound, bound), q_min, q_max); (N, 6) -> (N, 6)");

@@ -30,7 +30,9 @@ std::vector<double> numbers(const std::string& line) {
   return v;
 }
 
-void put(double v) { std::printf(" %a", v); }
+void put(double v) {
+  std::printf(" %a", v);
+}
 
 template <typename S>
 void put_joints(const JointVector<S>& j) {
@@ -84,8 +86,8 @@ void run_sync(const std::string& rule, int n) {
     const Result r = sync.step(in, out);
     std::printf("%d", int(r));
     if (!is_error(r)) {
-      for (S x : {out.delta, out.playback_scale, out.delivered_phase_cycles,
-                  out.robot_phase_cycles, out.human_error_cycles, out.filtered_robot_error_cycles,
+      for (S x : {out.delta, out.playback_scale, out.delivered_phase_cycles, out.robot_phase_cycles,
+                  out.human_error_cycles, out.filtered_robot_error_cycles,
                   out.raw_robot_offset_cycles, out.estimator_cost, out.jump_cycles}) {
         put(double(x));
       }

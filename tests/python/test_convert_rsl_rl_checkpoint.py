@@ -127,12 +127,14 @@ class Tiny(torch.nn.Module):
         return self.mlp(y)
 
 
+@pytest.mark.filterwarnings("ignore")
 def test_torchscript_export_is_refused(tmp_path):
     path = tmp_path / "policy.pt"
     torch.jit.script(Tiny()).save(str(path))
     refused(tmp_path, path, "a TorchScript export")
 
 
+@pytest.mark.filterwarnings("ignore")  # torch's tracer warnings while exporting the GRU
 def test_onnx_export_is_refused(tmp_path):
     path = tmp_path / "policy.onnx"
     torch.onnx.export(Tiny(), torch.zeros(1, 1, 70), str(path))
