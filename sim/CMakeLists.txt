@@ -116,6 +116,13 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       --from-s 1 --json ${PHASESYNC_SIM_SMOKE}/rollout/joint_tracking.json)
     set_tests_properties(joint_tracking_cli PROPERTIES FIXTURES_REQUIRED sim_cli_rollout LABELS sim
       PASS_REGULAR_EXPRESSION "\\| left hip \\| [0-9.]+ \\| [+-][0-9]+ \\|(.|\n)*mean filtered robot-minus-delivered error: [+-][0-9.]+ cycle")
+    # The converter of the real TUM walks (tools/tum_walks.py, docs/real-data.md): its unit tests,
+    # the committed data/real/ format, and, where ../shared holds the source, a byte-identical
+    # re-conversion of walk_4 (skipped with a message otherwise; 77 = numpy/scipy missing).
+    add_test(NAME tum_walks_converter COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
+      ${PROJECT_SOURCE_DIR}/../shared/data/real/tum-aries-walks/data)
+    set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
     # A file that is not a rollout time series is refused with its name and the reason.
     add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/trials.csv)
