@@ -48,6 +48,12 @@ add_executable(phasesync-sim src/main.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
   phasesync_project_options)
 target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
+# The human phase on real recordings (issue 13, docs/real-data.md).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(phasesync_sim PRIVATE nlohmann_json::nlohmann_json)
+add_executable(phasesync-real-eval tools/real_eval.cpp)
+target_link_libraries(phasesync-real-eval PRIVATE phasesync_sim CLI11::CLI11
+  phasesync_project_options)
 # The synthetic IMU corpus for the gait reconstruction (docs/imu-corpus.md).
 add_executable(phasesync-imu-corpus tools/imu_corpus.cpp)
 target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11

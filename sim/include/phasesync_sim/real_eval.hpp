@@ -1,0 +1,101 @@
+// The human side on recordings from people (issue 13, docs/real-data.md): the human-phase
+// estimator run on a recording, scored against a truth phase the estimator never sees.
+//
+// Per recording, three estimates of the phase:
+//   Recorded  the estimator on the recorded hip angle (and the thigh gyro, if configured);
+//   Chain     the whole chain: 18 IMU channels -> joint-angle reconstructor -> hip -> estimator
+//             (only for full recordings and with a reconstructor);
+//   TimeBased the time-based baseline (time_based_phase.hpp) on the recorded hip angle.
+// Metrics, over the samples from skip_s on: phase RMSE and MAE (% of a cycle) over the valid
+// samples, the share of valid samples, and the convergence time (from which on the estimate stays
+// valid and within converged_tolerance_cycles of the truth). A hip-based phase and a heel-strike
+// phase differ by a constant that depends on the person, so every figure comes twice: with the
+// offset fitted on the recording itself (circular mean of estimate - truth, an upper bound of
+// what a device achieves) and with the offset calibrated on the OTHER recordings
+// (leave-one-out: the circular mean of their fitted offsets, what a device would ship).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "phasesync/human_phase_estimator.hpp"
+#include "phasesync_sim/gait_signal.hpp"
+
+namespace phasesync_sim {
+
+enum class RealEstimate : int { Recorded = 0, Chain = 1, TimeBased = 2 };
+inline constexpr int kRealEstimates = 3;
+const char* real_estimate_name(RealEstimate e);
+
+struct RealEvalConfig {
+  phasesync::HumanPhaseEstimatorConfig<double> estimator{};
+  // Feed the thigh's sagittal rate to the estimator's phase portrait when the file has one.
+  // Off by default on recordings: docs/decisions.md ("Real-data estimator configuration").
+  bool use_thigh_rate = false;
+  double skip_s = 15.0;                     // the issue's scoring start
+  double converged_tolerance_cycles = 0.05;  // docs/human-phase.md's convergence criterion
+  std::string reconstructor_path;            // empty: no chain
+  // The baseline's event phase and running-mean time constant (time_based_phase.hpp).
+  double baseline_event_phase_cycles = 0.0;
+  double baseline_time_constant_s = 2.0;
+};
+
+struct PhaseTrace {
+  std::vector<double> phase_cycles;  // [0, 1); the held value while invalid
+  std::vector<char> valid;
+};
+
+struct PhaseMetrics {
+  bool available = false;        // the estimate exists and the recording has truth
+  std::size_t scored = 0;        // valid samples from skip_s on
+  double valid_share = 0;        // of the samples from skip_s on
+  double fitted_offset_cycles = 0;
+  double rmse_pct = 0, mae_pct = 0;                        // fitted offset
+  bool calibrated = false;                                 // another recording to calibrate on
+  double calibrated_offset_cycles = 0;
+  double calibrated_rmse_pct = 0, calibrated_mae_pct = 0;  // leave-one-out offset
+  double convergence_s = -1;                               // -1: never converged
+};
+
+struct RealRecordingResult {
+  std::string name;  // file name without the folder and ".csv"
+  std::string path;
+  std::size_t samples = 0;
+  double duration_s = 0;
+  bool has_truth = false;
+  std::array<PhaseTrace, kRealEstimates> traces;
+  std::array<PhaseMetrics, kRealEstimates> metrics;
+  std::vector<double> chain_hip_rad;  // the reconstructed hip (Chain), empty without it
+};
+
+// Pooled over every scored sample of every recording.
+struct PooledMetrics {
+  bool available = false;
+  std::size_t scored = 0;
+  double rmse_pct = 0, mae_pct = 0;
+  bool calibrated = false;
+  double calibrated_rmse_pct = 0, calibrated_mae_pct = 0;
+  double valid_share = 0;
+};
+
+struct RealEvalResult {
+  RealEvalConfig config;
+  std::vector<RealRecordingResult> recordings;
+  std::array<PooledMetrics, kRealEstimates> pooled;
+};
+
+// Runs the three estimates on every signal and scores them. Throws std::runtime_error if the
+// reconstructor cannot be loaded or the estimator configuration is invalid.
+RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealEvalConfig& config);
+
+// table.md's text: one row per recording and estimate, then the pooled rows.
+std::string real_eval_table(const RealEvalResult& result);
+
+// summary.json, table.md, samples.csv (one row per sample and recording) and
+// <recording>.svg in out_dir; written to a sibling temporary folder and renamed, so out_dir is
+// complete or absent. Throws std::runtime_error on I/O failure.
+void write_real_eval(const RealEvalResult& result, const std::vector<GaitSignal>& signals,
+                     const std::string& out_dir);
+
+}  // namespace phasesync_sim

@@ -1,0 +1,65 @@
+// phasesync-real-eval: the human-phase estimator, the reconstruction chain and the time-based
+// baseline on recordings from people, scored against their heel-strike truth (issue 13,
+// docs/real-data.md). Writes summary.json, table.md, samples.csv and one SVG per recording.
+//
+//   phasesync-real-eval data/real/*.csv --out out/real            (the committed TUM walks)
+//   phasesync-real-eval my_walk.csv --out /tmp/mine                (a user's gait-signal CSV)
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "phasesync_sim/human_sensing.hpp"
+#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/real_eval.hpp"
+#include "phasesync_sim/time_based_phase.hpp"
+
+int main(int argc, char** argv) {
+  std::vector<std::string> files;
+  std::string out_dir = "out/real";
+  std::string reconstructor = phasesync_sim::default_reconstructor_path();
+  phasesync_sim::RealEvalConfig cfg;
+  bool no_chain = false, quiet = false;
+  CLI::App app{"phasesync-real-eval: the human phase on real recordings (docs/real-data.md)"};
+  app.add_option("files", files, "recording CSVs (docs/imu-corpus.md) or gait-signal CSVs")
+      ->required();
+  app.add_option("--out", out_dir, "output directory (complete or absent)")->capture_default_str();
+  app.add_option("--reconstructor", reconstructor, "joint-angle reconstructor for the chain")
+      ->capture_default_str();
+  app.add_flag("--no-chain", no_chain, "skip the 18-channel reconstruction chain");
+  app.add_option("--skip-s", cfg.skip_s, "unscored start of every recording, s")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--use-thigh-rate", cfg.use_thigh_rate,
+                 "feed the thigh gyro to the estimator's phase portrait (true/false)")
+      ->capture_default_str();
+  app.add_flag("--quiet", quiet, "do not print the table");
+  CLI11_PARSE(app, argc, argv);
+  if (!no_chain) cfg.reconstructor_path = reconstructor;
+  // The baseline's event phase: the paper bank's left hip crossing (as in `phasesync-sim human`).
+  const auto bank = phasesync_sim::build_paper_bank();
+  cfg.baseline_event_phase_cycles = phasesync_sim::upward_mean_crossing_phase_cycles(
+      bank->view(), 0, phasesync::index(phasesync::Joint::LeftHip));
+  cfg.baseline_time_constant_s = cfg.estimator.normalizer_time_constant_s;
+
+  std::vector<phasesync_sim::GaitSignal> signals;
+  for (const std::string& f : files) {
+    phasesync_sim::GaitSignal s;
+    std::string error;
+    if (!phasesync_sim::load_gait_signal(f, s, &error)) {
+      std::fprintf(stderr, "phasesync-real-eval: %s\n", error.c_str());
+      return 1;
+    }
+    signals.push_back(std::move(s));
+  }
+  try {
+    const phasesync_sim::RealEvalResult result = phasesync_sim::evaluate_real(signals, cfg);
+    phasesync_sim::write_real_eval(result, signals, out_dir);
+    if (!quiet) std::printf("%s\nwrote %s\n", phasesync_sim::real_eval_table(result).c_str(),
+                            out_dir.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "phasesync-real-eval: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
