@@ -100,9 +100,11 @@ inline constexpr double kFrequencyAverageTimeConstantS = 1.0;
 // 10 s: the leaky integral and its mean settle in about that long after a (re)start, and the
 // portrait is distorted until then.
 inline constexpr double kPortraitMinCalibrationS = 10.0;
-// Oscillator and usable portrait further apart than 0.1 cycle (twice the portrait's own distortion
-// on the hip) unlock the oscillator, for at most 4 s.
-inline constexpr double kDisagreementCycles = 0.1;
+// Oscillator and usable portrait further apart than 0.2 cycle unlock the oscillator, for at most
+// 4 s. On recorded hips (turns, speed changes) the portrait's own error reaches 0.1 cycle, and at
+// 0.1 it unlocked a well-locked oscillator onto a worse portrait (docs/decisions.md, "Real-data
+// estimator configuration"; was 0.1, twice the portrait's distortion on the synthetic hip).
+inline constexpr double kDisagreementCycles = 0.2;
 inline constexpr double kMaxDisagreementS = 4.0;
 // Blend weight slew: 0.5 s from portrait to oscillator or back.
 inline constexpr double kBlendTimeS = 0.5;

@@ -61,6 +61,8 @@ PhaseTrace run_estimator(const GaitSignal& s, const std::vector<double>& angle,
     const phasesync::Result r = est.step(in, out);
     tr.phase_cycles.push_back(out.phase_cycles);
     tr.valid.push_back(!phasesync::is_error(r) && out.valid ? 1 : 0);
+    tr.mode.push_back(char(out.diagnostics.mode));
+    tr.frequency_hz.push_back(out.frequency_hz);
   }
   return tr;
 }
@@ -344,7 +346,7 @@ void write_samples_csv(const RealEvalResult& r, const std::vector<GaitSignal>& s
   std::ofstream f(path);
   f << "recording,time_s,truth_phase_cycles,recorded_phase_cycles,recorded_valid,"
        "chain_phase_cycles,chain_valid,time_based_phase_cycles,time_based_valid,hip_rad,"
-       "chain_hip_rad\n";
+       "chain_hip_rad,recorded_mode,recorded_frequency_hz\n";
   for (std::size_t i = 0; i < r.recordings.size(); ++i) {
     const RealRecordingResult& rec = r.recordings[i];
     const GaitSignal& s = signals[i];
@@ -357,7 +359,8 @@ void write_samples_csv(const RealEvalResult& r, const std::vector<GaitSignal>& s
         << (chain ? std::to_string(int(rec.traces[1].valid[k])) : std::string()) << ','
         << fixed(rec.traces[2].phase_cycles[k], 5) << ',' << int(rec.traces[2].valid[k]) << ','
         << fixed(s.angle_rad[k], 5) << ','
-        << (chain ? fixed(rec.chain_hip_rad[k], 5) : std::string()) << '\n';
+        << (chain ? fixed(rec.chain_hip_rad[k], 5) : std::string()) << ','
+        << int(rec.traces[0].mode[k]) << ',' << fixed(rec.traces[0].frequency_hz[k], 4) << '\n';
     }
   }
   if (!f) throw std::runtime_error(path + ": write failed");

@@ -6,6 +6,8 @@
 //   phasesync-real-eval my_walk.csv --out /tmp/mine                (a user's gait-signal CSV)
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -13,6 +15,58 @@
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/real_eval.hpp"
 #include "phasesync_sim/time_based_phase.hpp"
+
+namespace {
+
+// "--set name=value" on the estimator's configuration (docs/human-phase.md, "Defaults and why").
+bool set_estimator_field(phasesync::HumanPhaseEstimatorConfig<double>& c, const std::string& kv,
+                         std::string& error) {
+  const std::size_t eq = kv.find('=');
+  if (eq == std::string::npos) {
+    error = "--set " + kv + ": expected name=value";
+    return false;
+  }
+  const std::string name = kv.substr(0, eq), value = kv.substr(eq + 1);
+  const std::map<std::string, double*> fields = {
+      {"normalizer_time_constant_s", &c.normalizer_time_constant_s},
+      {"integral_leak_time_constant_s", &c.integral_leak_time_constant_s},
+      {"coupling_gain", &c.coupling_gain},
+      {"frequency_gain", &c.frequency_gain},
+      {"reseed_ratio", &c.reseed_ratio},
+      {"period_pull_gain", &c.period_pull_gain},
+      {"shape_learning_rate", &c.shape_learning_rate},
+      {"calibration_time_constant_s", &c.calibration_time_constant_s},
+      {"portrait_calibration_time_constant_s", &c.portrait_calibration_time_constant_s},
+      {"crossing_hysteresis", &c.crossing_hysteresis},
+      {"frequency_stability_tolerance", &c.frequency_stability_tolerance},
+      {"frequency_average_time_constant_s", &c.frequency_average_time_constant_s},
+      {"blend_time_s", &c.blend_time_s},
+      {"portrait_min_calibration_s", &c.portrait_min_calibration_s},
+      {"disagreement_cycles", &c.disagreement_cycles},
+      {"max_disagreement_s", &c.max_disagreement_s},
+      {"min_amplitude_rad", &c.min_amplitude_rad},
+      {"standstill_timeout_s", &c.standstill_timeout_s},
+      {"max_gap_s", &c.max_gap_s}};
+  char* end = nullptr;
+  const double v = std::strtod(value.c_str(), &end);
+  if (name == "portrait_fallback" && (value == "true" || value == "false")) {
+    c.portrait_fallback = value == "true";
+  } else if (name == "min_cycles" && end != value.c_str() && *end == '\0') {
+    c.min_cycles = int(v);
+  } else if (fields.count(name) && end != value.c_str() && *end == '\0') {
+    *fields.at(name) = v;
+  } else {
+    error = "--set " + kv + ": unknown field or bad value";
+    return false;
+  }
+  if (const phasesync::Validation val = c.validate(); !val) {
+    error = "--set " + kv + ": " + val.message;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> files;
@@ -33,9 +87,18 @@ int main(int argc, char** argv) {
   app.add_option("--use-thigh-rate", cfg.use_thigh_rate,
                  "feed the thigh gyro to the estimator's phase portrait (true/false)")
       ->capture_default_str();
+  std::vector<std::string> sets;
+  app.add_option("--set", sets, "override an estimator field, name=value (repeatable)");
   app.add_flag("--quiet", quiet, "do not print the table");
   CLI11_PARSE(app, argc, argv);
   if (!no_chain) cfg.reconstructor_path = reconstructor;
+  for (const std::string& kv : sets) {
+    std::string error;
+    if (!set_estimator_field(cfg.estimator, kv, error)) {
+      std::fprintf(stderr, "phasesync-real-eval: %s\n", error.c_str());
+      return 2;
+    }
+  }
   // The baseline's event phase: the paper bank's left hip crossing (as in `phasesync-sim human`).
   const auto bank = phasesync_sim::build_paper_bank();
   cfg.baseline_event_phase_cycles = phasesync_sim::upward_mean_crossing_phase_cycles(

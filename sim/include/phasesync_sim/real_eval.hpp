@@ -30,9 +30,9 @@ const char* real_estimate_name(RealEstimate e);
 
 struct RealEvalConfig {
   phasesync::HumanPhaseEstimatorConfig<double> estimator{};
-  // Feed the thigh's sagittal rate to the estimator's phase portrait when the file has one.
-  // Off by default on recordings: docs/decisions.md ("Real-data estimator configuration").
-  bool use_thigh_rate = false;
+  // Feed the thigh's sagittal rate to the estimator's phase portrait when the file has one (as
+  // the sensed chain does, HumanSensingConfig::use_thigh_gyro).
+  bool use_thigh_rate = true;
   double skip_s = 15.0;                     // the scoring start
   double converged_tolerance_cycles = 0.05;  // docs/human-phase.md's convergence criterion
   std::string reconstructor_path;            // empty: no chain
@@ -44,6 +44,8 @@ struct RealEvalConfig {
 struct PhaseTrace {
   std::vector<double> phase_cycles;  // [0, 1); the held value while invalid
   std::vector<char> valid;
+  std::vector<char> mode;             // HumanPhaseMode (estimator runs only)
+  std::vector<double> frequency_hz;   // the estimator's cadence estimate (estimator runs only)
 };
 
 struct PhaseMetrics {
