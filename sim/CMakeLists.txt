@@ -93,6 +93,32 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_human PROPERTIES FIXTURES_SETUP sim_cli_human)
   set_tests_properties(sim_cli_human_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human
     PASS_REGULAR_EXPRESSION "\"steady_phase_rmse_pct\"")
+  # The real-data evaluation (docs/real-data.md): a short run on two committed TUM walks with the
+  # chain, and the bad-input cases of the gait-signal CSV (each must name file, line and field).
+  add_test(NAME real_eval_cli COMMAND phasesync-real-eval --quiet
+    ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv
+    --out ${PHASESYNC_SIM_SMOKE}/real)
+  set_tests_properties(real_eval_cli PROPERTIES FIXTURES_SETUP sim_cli_real)
+  add_test(NAME real_eval_cli_table COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real/table.md)
+  set_tests_properties(real_eval_cli_table PROPERTIES FIXTURES_REQUIRED sim_cli_real
+    PASS_REGULAR_EXPRESSION "\\*\\*pooled\\*\\* \\| 18 ch -> reconstructor \\| \\*\\*[0-9.]+\\*\\*")
+  set(PHASESYNC_GAIT_BAD ${PROJECT_SOURCE_DIR}/tests/data/gait_signal)
+  foreach(case_regex
+      "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
+      "text_in_number|text_in_number.csv:3: field 'hip_rad': not a number: '0.1x'"
+      "time_backward|time_backward.csv:4: field 'time_s': not strictly increasing"
+      "empty|empty.csv:0: field 'time_s': empty file")
+    string(REPLACE "|" ";" parts "${case_regex}")
+    list(GET parts 0 case)
+    list(GET parts 1 regex)
+    add_test(NAME real_eval_bad_${case} COMMAND phasesync-real-eval --quiet
+      ${PHASESYNC_GAIT_BAD}/${case}.csv --out ${PHASESYNC_SIM_SMOKE}/real_bad_${case})
+    set_tests_properties(real_eval_bad_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}"
+      LABELS sim)
+  endforeach()
+  add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --skip-s 0
+    ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
+  set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
   add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --out ${PHASESYNC_SIM_SMOKE}/imu_corpus
     --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
@@ -125,9 +151,11 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     # The converter of the real TUM walks (tools/tum_walks.py, docs/real-data.md): its unit tests,
     # the committed data/real/ format, and, where ../shared holds the source, a byte-identical
     # re-conversion of walk_4 (skipped with a message otherwise; 77 = numpy/scipy missing).
+    set(PHASESYNC_TUM_WALKS_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real/tum-aries-walks/data"
+      CACHE PATH "The TUM walks' source folder (walk_*/), for the converter's re-conversion check")
     add_test(NAME tum_walks_converter COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
-      ${PROJECT_SOURCE_DIR}/../shared/data/real/tum-aries-walks/data)
+      ${PHASESYNC_TUM_WALKS_DIR})
     set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
     # A file that is not a rollout time series is refused with its name and the reason.
     add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
