@@ -8,10 +8,14 @@
 #   - FC continuation, FC reset and HCA on the 80 + 20 phase-reacquisition conditions (Table V);
 #   - the actuator derating (HCA, all joints at 50 % torque capability for 4 s);
 #   - the consistency study again with the human phase estimated end to end from two simulated
-#     IMUs (--sensed-human: IMU -> CNN-Transformer reconstruction -> human-phase estimator -> HCA).
+#     IMUs (--sensed-human: IMU -> CNN-Transformer reconstruction -> human-phase estimator -> HCA);
+#   - the human side on the eight real TUM walk recordings in data/real/ (phasesync-real-eval:
+#     the estimator on the recorded hip, the 18-channel chain, the time-based baseline, against
+#     the foot heel-strike truth; docs/real-data.md), and the TUM adaptive oscillator beside it
+#     when its source (../shared/data/real/tum-aries-walks/src) is present.
 # It prints the tables and, when python3 is present, issue 4's acceptance check
 # (tools/check_acceptance.py). Summaries (JSON), tables, SVG figures and per-trial CSVs land in
-# out/paper/{grid,consistency,reacquisition}, out/derating and out/consistency-sensed.
+# out/paper/{grid,consistency,reacquisition}, out/derating, out/consistency-sensed and out/real.
 # Extra options go to every phasesync-sim run (e.g. --threads 2, --seed 1, --policy file.safetensors,
 # or --harness for the test rig with the feed-through policy; see
 # ./build/sim/phasesync-sim consistency --help).
@@ -28,10 +32,16 @@ sim=./build/sim/phasesync-sim
 "$sim" paper --no-csv --out out/paper "$@"
 "$sim" derating --no-csv --out out/derating "$@"
 "$sim" consistency --no-csv --sensed-human --out out/consistency-sensed "$@"
-for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed; do
+./build/sim/phasesync-real-eval data/real/walk_*.csv --quiet --out out/real
+for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed real; do
   echo
   cat "out/$dir/table.md"
 done
+if command -v python3 > /dev/null; then
+  echo
+  python3 tools/tum_oscillator_baseline.py data/real/walk_*.csv --summary out/real/summary.json \
+    --json out/real/tum_oscillator.json || true
+fi
 mkdir -p out/acceptance
 ln -sfn ../paper/grid out/acceptance/grid
 ln -sfn ../paper/consistency out/acceptance/consistency

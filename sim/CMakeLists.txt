@@ -107,7 +107,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
       "text_in_number|text_in_number.csv:3: field 'hip_rad': not a number: '0.1x'"
       "time_backward|time_backward.csv:4: field 'time_s': not strictly increasing"
-      "empty|empty.csv:0: field 'time_s': empty file")
+      "empty|empty.csv:1: field 'time_s': empty file")
     string(REPLACE "|" ";" parts "${case_regex}")
     list(GET parts 0 case)
     list(GET parts 1 regex)
@@ -157,6 +157,13 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
       ${PHASESYNC_TUM_WALKS_DIR})
     set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
+    # The TUM oscillator beside phasesync on one walk; without its source it says so and passes.
+    add_test(NAME tum_oscillator_baseline COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/tum_oscillator_baseline.py
+      ${PROJECT_SOURCE_DIR}/data/real/walk_6_left.csv --summary ${PHASESYNC_SIM_SMOKE}/real/summary.json)
+    set_tests_properties(tum_oscillator_baseline PROPERTIES LABELS sim
+      FIXTURES_REQUIRED sim_cli_real
+      PASS_REGULAR_EXPRESSION "\\| walk_6_left \\| [0-9.—]+ \\| [0-9.]+ \\||SKIPPED")
     # A file that is not a rollout time series is refused with its name and the reason.
     add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/trials.csv)

@@ -151,7 +151,8 @@ bool load_gait_signal(const std::string& path, GaitSignal& out, std::string* err
   if (!reader.is_open()) return fail(error, located_error(path, 0, "file", "cannot open file"));
   std::string header;
   if (!phasesync::detail::next_content_line(reader, header)) {
-    return fail(error, located_error(path, reader.line_number(), kGaitSignalTime,
+    // Line 1 is where the header should have been.
+    return fail(error, located_error(path, std::max(1, reader.line_number()), kGaitSignalTime,
                                      "empty file: no header row"));
   }
   if (header.rfind("time_s,thigh_acc_x", 0) == 0) {

@@ -12,6 +12,7 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/svg_plot.hpp"
 #include "phasesync_sim/time_based_phase.hpp"
 
@@ -67,8 +68,40 @@ PhaseTrace run_estimator(const GaitSignal& s, const std::vector<double>& angle,
   return tr;
 }
 
+// Running sums of one joint's reconstruction error against its target.
+struct JointSums {
+  std::size_t n = 0;
+  double abs = 0, sq = 0, target = 0, target_sq = 0;
+  void add(double estimate, double truth) {
+    const double e = (estimate - truth) * 180.0 / M_PI, t = truth * 180.0 / M_PI;
+    ++n;
+    abs += std::fabs(e);
+    sq += e * e;
+    target += t;
+    target_sq += t * t;
+  }
+  void add(const JointSums& o) {
+    n += o.n;
+    abs += o.abs;
+    sq += o.sq;
+    target += o.target;
+    target_sq += o.target_sq;
+  }
+  JointFit fit() const {
+    JointFit f;
+    f.samples = n;
+    if (n == 0) return f;
+    f.mae_deg = abs / double(n);
+    f.rmse_deg = std::sqrt(sq / double(n));
+    const double ss_tot = target_sq - target * target / double(n);
+    f.r2 = ss_tot > 0 ? 1.0 - sq / ss_tot : 0.0;
+    return f;
+  }
+};
+
 std::vector<double> reconstruct_hip(const GaitSignal& s,
-                                    phasesync::JointAngleReconstructor<double>& rec) {
+                                    phasesync::JointAngleReconstructor<double>& rec,
+                                    std::array<JointSums, 3>& sums) {
   rec.reset();
   std::vector<double> hip;
   for (std::size_t k = 0; k < s.size(); ++k) {
@@ -77,8 +110,10 @@ std::vector<double> reconstruct_hip(const GaitSignal& s,
     phasesync::ReconstructorOutput<double> out;
     // While warming up (or on a rejected sample) the output holds the training mean: the
     // estimator sees a flat hip and stays invalid, as on a device.
-    (void)rec.step(in, out);
+    const phasesync::Result r = rec.step(in, out);
     hip.push_back(out.hip_rad());
+    if (phasesync::is_error(r) || !out.valid) continue;
+    for (int j = 0; j < 3; ++j) sums[std::size_t(j)].add(out.angles_rad[j], s.imu.angles_rad[k][std::size_t(j)]);
   }
   return hip;
 }
@@ -229,6 +264,10 @@ std::string recording_name(const std::string& path) {
 
 }  // namespace
 
+std::string real_reconstructor_path() {
+  return default_data_dir() + "/models/joint_angle_reconstructor_real.safetensors";
+}
+
 RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealEvalConfig& config) {
   RealEvalResult result;
   result.config = config;
@@ -240,6 +279,7 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
       throw std::runtime_error("real-data evaluation: " + error);
     }
   }
+  std::array<JointSums, 3> pooled_sums{};
   for (const GaitSignal& s : signals) {
     RealRecordingResult r;
     r.name = recording_name(s.path);
@@ -249,7 +289,12 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
     r.has_truth = s.has_truth;
     r.traces[0] = run_estimator(s, s.angle_rad, config);
     if (chain && s.has_imu) {
-      r.chain_hip_rad = reconstruct_hip(s, reconstructor);
+      std::array<JointSums, 3> sums{};
+      r.chain_hip_rad = reconstruct_hip(s, reconstructor, sums);
+      for (int j = 0; j < 3; ++j) {
+        r.reconstruction[std::size_t(j)] = sums[std::size_t(j)].fit();
+        pooled_sums[std::size_t(j)].add(sums[std::size_t(j)]);
+      }
       r.traces[1] = run_estimator(s, r.chain_hip_rad, config);
     }
     r.traces[2] = run_time_based(s, config);
@@ -258,6 +303,7 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
     }
     result.recordings.push_back(std::move(r));
   }
+  for (int j = 0; j < 3; ++j) result.pooled_reconstruction[std::size_t(j)] = pooled_sums[std::size_t(j)].fit();
   for (int e = 0; e < kRealEstimates; ++e) {
     calibrate(signals, result, e, config);
     result.pooled[std::size_t(e)] = pool(signals, result, e, config);
@@ -302,6 +348,29 @@ nlohmann::json metrics_json(const PhaseMetrics& m) {
   return j;
 }
 
+constexpr const char* kJointNames[3] = {"hip", "knee", "ankle"};
+
+// Per joint, and "overall" pooling the three joints' errors (R² pooled about each joint's mean,
+// as Table I's overall is read; docs/results.md).
+nlohmann::json reconstruction_json(const std::array<JointFit, 3>& fits) {
+  nlohmann::json j;
+  double n = 0, abs = 0, sq = 0, ss_tot = 0;
+  for (int k = 0; k < 3; ++k) {
+    const JointFit& f = fits[std::size_t(k)];
+    j[kJointNames[k]] = {{"samples", f.samples}, {"mae_deg", f.mae_deg},
+                         {"rmse_deg", f.rmse_deg}, {"r2", f.r2}};
+    n += double(f.samples);
+    abs += f.mae_deg * double(f.samples);
+    sq += f.rmse_deg * f.rmse_deg * double(f.samples);
+    if (f.r2 < 1.0) ss_tot += f.rmse_deg * f.rmse_deg * double(f.samples) / (1.0 - f.r2);
+  }
+  if (n > 0) {
+    j["overall"] = {{"mae_deg", abs / n}, {"rmse_deg", std::sqrt(sq / n)},
+                    {"r2_pooled", ss_tot > 0 ? 1.0 - sq / ss_tot : 0.0}};
+  }
+  return j;
+}
+
 nlohmann::json summary_json(const RealEvalResult& r) {
   nlohmann::json j;
   j["evaluation"] = "real-data human phase (issue 13, docs/real-data.md)";
@@ -322,6 +391,7 @@ nlohmann::json summary_json(const RealEvalResult& r) {
         jr[estimate_key(e)] = metrics_json(rec.metrics[std::size_t(e)]);
       }
     }
+    if (!rec.chain_hip_rad.empty()) jr["reconstruction"] = reconstruction_json(rec.reconstruction);
     j["recordings"][rec.name] = jr;
   }
   for (int e = 0; e < kRealEstimates; ++e) {
@@ -337,6 +407,9 @@ nlohmann::json summary_json(const RealEvalResult& r) {
       jp["calibrated_phase_mae_pct"] = p.calibrated_mae_pct;
     }
     j["pooled"][estimate_key(e)] = jp;
+  }
+  if (r.pooled_reconstruction[0].samples > 0) {
+    j["pooled"]["reconstruction"] = reconstruction_json(r.pooled_reconstruction);
   }
   return j;
 }
@@ -457,6 +530,17 @@ std::string real_eval_table(const RealEvalResult& r) {
       << "** | " << fixed(p.mae_pct, 2) << " | "
       << (p.calibrated ? fixed(p.calibrated_rmse_pct, 2) : std::string("—")) << " | | "
       << fixed(100.0 * p.valid_share, 1) << " | |\n";
+  }
+  const auto& rec = r.pooled_reconstruction;
+  if (rec[0].samples > 0) {
+    t << "\nReconstruction of the chain against the recordings' angle targets (IMU-derived on "
+         "the TUM walks), all chain recordings pooled, "
+      << rec[0].samples << " samples:\n\n| joint | MAE ° | RMSE ° | R² |\n|---|---|---|---|\n";
+    for (int k = 0; k < 3; ++k) {
+      t << "| " << kJointNames[k] << " | " << fixed(rec[std::size_t(k)].mae_deg, 2) << " | "
+        << fixed(rec[std::size_t(k)].rmse_deg, 2) << " | " << fixed(rec[std::size_t(k)].r2, 3)
+        << " |\n";
+    }
   }
   return t.str();
 }

@@ -84,7 +84,7 @@ TEST_CASE("gait-signal CSV: bad input names file, line and field", "[real_eval]"
              Catch::Contains("text.csv:3: field 'hip_rad': not a number: '0.1x'"));
   CHECK_THAT(load_error("back.csv", "time_s,hip_rad\n0,0.1\n0.05,0.1\n0.04,0.1\n"),
              Catch::Contains("back.csv:4: field 'time_s': not strictly increasing (0.04 after 0.05)"));
-  CHECK_THAT(load_error("empty.csv", ""), Catch::Contains("empty.csv:0: field 'time_s': empty file"));
+  CHECK_THAT(load_error("empty.csv", ""), Catch::Contains("empty.csv:1: field 'time_s': empty file"));
   CHECK_THAT(load_error("header_only.csv", "time_s,hip_rad\n"),
              Catch::Contains("field 'time_s': no data rows"));
   CHECK_THAT(load_error("unknown.csv", "time_s,hip_rad,knee\n0,1,2\n"),

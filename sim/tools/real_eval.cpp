@@ -71,14 +71,15 @@ bool set_estimator_field(phasesync::HumanPhaseEstimatorConfig<double>& c, const 
 int main(int argc, char** argv) {
   std::vector<std::string> files;
   std::string out_dir = "out/real";
-  std::string reconstructor = phasesync_sim::default_reconstructor_path();
+  std::string reconstructor = phasesync_sim::real_reconstructor_path();
   phasesync_sim::RealEvalConfig cfg;
   bool no_chain = false, quiet = false;
   CLI::App app{"phasesync-real-eval: the human phase on real recordings (docs/real-data.md)"};
   app.add_option("files", files, "recording CSVs (docs/imu-corpus.md) or gait-signal CSVs")
       ->required();
   app.add_option("--out", out_dir, "output directory (complete or absent)")->capture_default_str();
-  app.add_option("--reconstructor", reconstructor, "joint-angle reconstructor for the chain")
+  app.add_option("--reconstructor", reconstructor, "joint-angle reconstructor for the chain (default: the one trained on the real walks; "
+                 "the synthetic-trained one is data/models/joint_angle_reconstructor.safetensors)")
       ->capture_default_str();
   app.add_flag("--no-chain", no_chain, "skip the 18-channel reconstruction chain");
   app.add_option("--skip-s", cfg.skip_s, "unscored start of every recording, s")

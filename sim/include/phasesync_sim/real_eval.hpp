@@ -60,6 +60,13 @@ struct PhaseMetrics {
   double convergence_s = -1;                               // -1: never converged
 };
 
+// Table I's figures for one joint of the chain's reconstruction against the recording's angle
+// targets (IMU-derived on the TUM walks), over the samples with a valid reconstruction.
+struct JointFit {
+  std::size_t samples = 0;
+  double mae_deg = 0, rmse_deg = 0, r2 = 0;
+};
+
 struct RealRecordingResult {
   std::string name;  // file name without the folder and ".csv"
   std::string path;
@@ -69,6 +76,7 @@ struct RealRecordingResult {
   std::array<PhaseTrace, kRealEstimates> traces;
   std::array<PhaseMetrics, kRealEstimates> metrics;
   std::vector<double> chain_hip_rad;  // the reconstructed hip (Chain), empty without it
+  std::array<JointFit, 3> reconstruction{};  // hip, knee, ankle (Chain only)
 };
 
 // Pooled over every scored sample of every recording.
@@ -85,7 +93,12 @@ struct RealEvalResult {
   RealEvalConfig config;
   std::vector<RealRecordingResult> recordings;
   std::array<PooledMetrics, kRealEstimates> pooled;
+  std::array<JointFit, 3> pooled_reconstruction{};  // every chain recording's valid samples
 };
+
+// The reconstructor trained on the real TUM walks (data/models/README.md), the default of the
+// real-data evaluation: on a real wearer it beats the synthetic-trained one (docs/real-data.md).
+std::string real_reconstructor_path();
 
 // Runs the three estimates on every signal and scores them. Throws std::runtime_error if the
 // reconstructor cannot be loaded or the estimator configuration is invalid.
