@@ -160,10 +160,10 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     # The TUM oscillator beside phasesync on one walk; without its source it says so and passes.
     add_test(NAME tum_oscillator_baseline COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/tum_oscillator_baseline.py
-      ${PROJECT_SOURCE_DIR}/data/real/walk_6_left.csv --summary ${PHASESYNC_SIM_SMOKE}/real/summary.json)
+      ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv --summary ${PHASESYNC_SIM_SMOKE}/real/summary.json)
     set_tests_properties(tum_oscillator_baseline PROPERTIES LABELS sim
       FIXTURES_REQUIRED sim_cli_real
-      PASS_REGULAR_EXPRESSION "\\| walk_6_left \\| [0-9.—]+ \\| [0-9.]+ \\||SKIPPED")
+      PASS_REGULAR_EXPRESSION "\\| walk_6_right \\| [0-9.—]+ \\| [0-9.]+ \\||SKIPPED")
     # A file that is not a rollout time series is refused with its name and the reason.
     add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/trials.csv)
