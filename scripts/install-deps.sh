@@ -10,7 +10,7 @@
 set -euo pipefail
 
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
-  libbullet-dev python3 python3-numpy python3-scipy)
+  libbullet-dev nlohmann-json3-dev python3 python3-numpy python3-scipy)
 for arg in "$@"; do
   case "$arg" in
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;

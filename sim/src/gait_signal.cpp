@@ -85,11 +85,11 @@ bool load_minimal(const std::string& path, phasesync::detail::CsvLineReader& rea
     phasesync::detail::split_fields(line, fields);
     if (fields.size() != names.size()) {
       const std::string field = fields.size() < names.size() ? names[fields.size()] : "row";
-      return fail(error, located_error(path, ln, field,
-                                       std::string(fields.size() < names.size() ? "too few"
-                                                                                : "too many") +
-                                           " cells: " + std::to_string(fields.size()) +
-                                           ", expected " + std::to_string(names.size())));
+      return fail(error,
+                  located_error(path, ln, field,
+                                std::string(fields.size() < names.size() ? "too few" : "too many") +
+                                    " cells: " + std::to_string(fields.size()) + ", expected " +
+                                    std::to_string(names.size())));
     }
     for (std::size_t c = 0; c < names.size(); ++c) {
       const auto s = phasesync::detail::parse_real(fields[c], values[c]);
@@ -107,9 +107,8 @@ bool load_minimal(const std::string& path, phasesync::detail::CsvLineReader& rea
       const double p = values[std::size_t(layout.truth)];
       if (!(p >= 0.0 && p < 1.0)) {
         return fail(error, located_error(path, ln, kGaitSignalTruth,
-                                         "out of range [0, 1): '" + std::string(fields[std::size_t(
-                                                                        layout.truth)]) +
-                                             "'"));
+                                         "out of range [0, 1): '" +
+                                             std::string(fields[std::size_t(layout.truth)]) + "'"));
       }
       sig.truth_phase_cycles.push_back(p);
     }
@@ -119,8 +118,7 @@ bool load_minimal(const std::string& path, phasesync::detail::CsvLineReader& rea
     if (sig.has_rate) sig.thigh_rate_radps.push_back(values[std::size_t(layout.rate)]);
   }
   if (sig.time_s.empty()) {
-    return fail(error, located_error(path, reader.line_number(), kGaitSignalTime,
-                                     "no data rows"));
+    return fail(error, located_error(path, reader.line_number(), kGaitSignalTime, "no data rows"));
   }
   out = std::move(sig);
   return true;

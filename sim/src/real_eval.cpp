@@ -20,9 +20,12 @@ namespace phasesync_sim {
 
 const char* real_estimate_name(RealEstimate e) {
   switch (e) {
-    case RealEstimate::Recorded: return "recorded hip";
-    case RealEstimate::Chain: return "18 ch -> reconstructor";
-    case RealEstimate::TimeBased: return "time-based baseline";
+    case RealEstimate::Recorded:
+      return "recorded hip";
+    case RealEstimate::Chain:
+      return "18 ch -> reconstructor";
+    case RealEstimate::TimeBased:
+      return "time-based baseline";
   }
   return "invalid";
 }
@@ -113,7 +116,8 @@ std::vector<double> reconstruct_hip(const GaitSignal& s,
     const phasesync::Result r = rec.step(in, out);
     hip.push_back(out.hip_rad());
     if (phasesync::is_error(r) || !out.valid) continue;
-    for (int j = 0; j < 3; ++j) sums[std::size_t(j)].add(out.angles_rad[j], s.imu.angles_rad[k][std::size_t(j)]);
+    for (int j = 0; j < 3; ++j)
+      sums[std::size_t(j)].add(out.angles_rad[j], s.imu.angles_rad[k][std::size_t(j)]);
   }
   return hip;
 }
@@ -148,8 +152,8 @@ std::vector<double> errors(const GaitSignal& s, const PhaseTrace& tr, double off
   std::vector<double> e;
   for (std::size_t k = 0; k < s.size(); ++k) {
     if (!scored_sample(s, k, skip_s) || !tr.valid[k]) continue;
-    e.push_back(phasesync::wrap_signed_cycles(tr.phase_cycles[k] - s.truth_phase_cycles[k] -
-                                              offset));
+    e.push_back(
+        phasesync::wrap_signed_cycles(tr.phase_cycles[k] - s.truth_phase_cycles[k] - offset));
   }
   return e;
 }
@@ -170,9 +174,9 @@ void rms_and_mae_pct(const std::vector<double>& e, double& rmse, double& mae) {
 double convergence_time(const GaitSignal& s, const PhaseTrace& tr, double offset, double tol) {
   double since = -1;
   for (std::size_t k = 0; k < s.size(); ++k) {
-    const bool ok = tr.valid[k] &&
-                    std::fabs(phasesync::wrap_signed_cycles(
-                        tr.phase_cycles[k] - s.truth_phase_cycles[k] - offset)) <= tol;
+    const bool ok =
+        tr.valid[k] && std::fabs(phasesync::wrap_signed_cycles(
+                           tr.phase_cycles[k] - s.truth_phase_cycles[k] - offset)) <= tol;
     if (!ok) {
       since = -1;
     } else if (since < 0) {
@@ -218,9 +222,9 @@ void calibrate(const std::vector<GaitSignal>& signals, RealEvalResult& result, i
     if (others.empty()) continue;
     m.calibrated = true;
     m.calibrated_offset_cycles = circular_mean_cycles(others);
-    rms_and_mae_pct(errors(signals[i], recs[i].traces[std::size_t(e)], m.calibrated_offset_cycles,
-                           cfg.skip_s),
-                    m.calibrated_rmse_pct, m.calibrated_mae_pct);
+    rms_and_mae_pct(
+        errors(signals[i], recs[i].traces[std::size_t(e)], m.calibrated_offset_cycles, cfg.skip_s),
+        m.calibrated_rmse_pct, m.calibrated_mae_pct);
   }
 }
 
@@ -235,7 +239,8 @@ PooledMetrics pool(const std::vector<GaitSignal>& signals, const RealEvalResult&
     const PhaseTrace& tr = result.recordings[i].traces[std::size_t(e)];
     if (!m.available) continue;
     std::size_t n = 0;
-    for (std::size_t k = 0; k < signals[i].size(); ++k) n += scored_sample(signals[i], k, cfg.skip_s);
+    for (std::size_t k = 0; k < signals[i].size(); ++k)
+      n += scored_sample(signals[i], k, cfg.skip_s);
     valid_weighted += m.valid_share * double(n);
     considered += double(n);
     const auto ef = errors(signals[i], tr, m.fitted_offset_cycles, cfg.skip_s);
@@ -303,7 +308,8 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
     }
     result.recordings.push_back(std::move(r));
   }
-  for (int j = 0; j < 3; ++j) result.pooled_reconstruction[std::size_t(j)] = pooled_sums[std::size_t(j)].fit();
+  for (int j = 0; j < 3; ++j)
+    result.pooled_reconstruction[std::size_t(j)] = pooled_sums[std::size_t(j)].fit();
   for (int e = 0; e < kRealEstimates; ++e) {
     calibrate(signals, result, e, config);
     result.pooled[std::size_t(e)] = pool(signals, result, e, config);
@@ -357,15 +363,16 @@ nlohmann::json reconstruction_json(const std::array<JointFit, 3>& fits) {
   double n = 0, abs = 0, sq = 0, ss_tot = 0;
   for (int k = 0; k < 3; ++k) {
     const JointFit& f = fits[std::size_t(k)];
-    j[kJointNames[k]] = {{"samples", f.samples}, {"mae_deg", f.mae_deg},
-                         {"rmse_deg", f.rmse_deg}, {"r2", f.r2}};
+    j[kJointNames[k]] = {
+        {"samples", f.samples}, {"mae_deg", f.mae_deg}, {"rmse_deg", f.rmse_deg}, {"r2", f.r2}};
     n += double(f.samples);
     abs += f.mae_deg * double(f.samples);
     sq += f.rmse_deg * f.rmse_deg * double(f.samples);
     if (f.r2 < 1.0) ss_tot += f.rmse_deg * f.rmse_deg * double(f.samples) / (1.0 - f.r2);
   }
   if (n > 0) {
-    j["overall"] = {{"mae_deg", abs / n}, {"rmse_deg", std::sqrt(sq / n)},
+    j["overall"] = {{"mae_deg", abs / n},
+                    {"rmse_deg", std::sqrt(sq / n)},
                     {"r2_pooled", ss_tot > 0 ? 1.0 - sq / ss_tot : 0.0}};
   }
   return j;
@@ -378,8 +385,9 @@ nlohmann::json summary_json(const RealEvalResult& r) {
   j["use_thigh_rate"] = r.config.use_thigh_rate;
   j["converged_tolerance_cycles"] = r.config.converged_tolerance_cycles;
   j["reconstructor"] = r.config.reconstructor_path;
-  j["offsets"] = "fitted: circular mean of estimate - truth on the recording itself; calibrated: "
-                 "leave-one-out circular mean of the other recordings' fitted offsets";
+  j["offsets"] =
+      "fitted: circular mean of estimate - truth on the recording itself; calibrated: "
+      "leave-one-out circular mean of the other recordings' fitted offsets";
   for (const RealRecordingResult& rec : r.recordings) {
     nlohmann::json jr;
     jr["path"] = rec.path;
@@ -452,11 +460,10 @@ void write_svg(const RealRecordingResult& rec, const GaitSignal& s, const RealEv
   doc.rect(bottom.px(0.0), bottom.top, bottom.px(cfg.skip_s) - bottom.px(0.0), bottom.height,
            svg::kLightGrey, 0.6);
   bottom.draw(doc, "time (s)", "error (% of a cycle)",
-              "estimate - truth - fitted offset (first " + fixed(cfg.skip_s, 0) +
-                  " s not scored)");
+              "estimate - truth - fitted offset (first " + fixed(cfg.skip_s, 0) + " s not scored)");
   const auto nan = std::nan("");
-  auto series = [&](const std::vector<double>& phase, const std::vector<char>& valid,
-                    double offset, bool window, bool error) {
+  auto series = [&](const std::vector<double>& phase, const std::vector<char>& valid, double offset,
+                    bool window, bool error) {
     std::vector<double> xs, ys;
     double prev = nan;
     for (std::size_t k = 0; k < s.size(); ++k) {

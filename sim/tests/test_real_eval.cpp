@@ -57,9 +57,10 @@ GaitSignal synthetic_walk(double f, double offset, double duration_s, unsigned s
 TEST_CASE("gait-signal CSV: minimal format with every optional column", "[real_eval]") {
   GaitSignal s;
   std::string error;
-  const std::string path = write_file(
-      "ok.csv", "# comment\ntime_s,phase_cycles,thigh_rad,thigh_gyro_radps\n0,0.5,0.1,1\n"
-                "0.05,0.55,0.12,0.9\n");
+  const std::string path =
+      write_file("ok.csv",
+                 "# comment\ntime_s,phase_cycles,thigh_rad,thigh_gyro_radps\n0,0.5,0.1,1\n"
+                 "0.05,0.55,0.12,0.9\n");
   REQUIRE(load_gait_signal(path, s, &error));
   CHECK(s.size() == 2);
   CHECK(s.angle_name == "thigh_rad");
@@ -71,8 +72,8 @@ TEST_CASE("gait-signal CSV: minimal format with every optional column", "[real_e
   CHECK(s.truth_phase_cycles[1] == 0.55);
 
   GaitSignal bare;
-  REQUIRE(load_gait_signal(write_file("bare.csv", "time_s,hip_rad\n0,0.1\n0.05,0.2\n"), bare,
-                           &error));
+  REQUIRE(
+      load_gait_signal(write_file("bare.csv", "time_s,hip_rad\n0,0.1\n0.05,0.2\n"), bare, &error));
   CHECK_FALSE(bare.has_rate);
   CHECK_FALSE(bare.has_truth);
 }
@@ -82,9 +83,11 @@ TEST_CASE("gait-signal CSV: bad input names file, line and field", "[real_eval]"
              Catch::Contains("missing.csv:1: field 'hip_rad': missing header column"));
   CHECK_THAT(load_error("text.csv", "time_s,hip_rad\n0,0.1\n0.05,0.1x\n"),
              Catch::Contains("text.csv:3: field 'hip_rad': not a number: '0.1x'"));
-  CHECK_THAT(load_error("back.csv", "time_s,hip_rad\n0,0.1\n0.05,0.1\n0.04,0.1\n"),
-             Catch::Contains("back.csv:4: field 'time_s': not strictly increasing (0.04 after 0.05)"));
-  CHECK_THAT(load_error("empty.csv", ""), Catch::Contains("empty.csv:1: field 'time_s': empty file"));
+  CHECK_THAT(
+      load_error("back.csv", "time_s,hip_rad\n0,0.1\n0.05,0.1\n0.04,0.1\n"),
+      Catch::Contains("back.csv:4: field 'time_s': not strictly increasing (0.04 after 0.05)"));
+  CHECK_THAT(load_error("empty.csv", ""),
+             Catch::Contains("empty.csv:1: field 'time_s': empty file"));
   CHECK_THAT(load_error("header_only.csv", "time_s,hip_rad\n"),
              Catch::Contains("field 'time_s': no data rows"));
   CHECK_THAT(load_error("unknown.csv", "time_s,hip_rad,knee\n0,1,2\n"),
@@ -172,6 +175,7 @@ TEST_CASE("the committed TUM walks load as recordings with truth", "[real_eval]"
     CHECK(s.has_rate);
     CHECK(s.size() > 1000);
     // 19.76 Hz: every fifth sample of the 98.8 Hz source.
-    CHECK((s.time_s.back() - s.time_s.front()) / double(s.size() - 1) == Approx(1 / 19.76).epsilon(0.02));
+    CHECK((s.time_s.back() - s.time_s.front()) / double(s.size() - 1) ==
+          Approx(1 / 19.76).epsilon(0.02));
   }
 }

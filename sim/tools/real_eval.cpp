@@ -78,8 +78,10 @@ int main(int argc, char** argv) {
   app.add_option("files", files, "recording CSVs (docs/imu-corpus.md) or gait-signal CSVs")
       ->required();
   app.add_option("--out", out_dir, "output directory (complete or absent)")->capture_default_str();
-  app.add_option("--reconstructor", reconstructor, "joint-angle reconstructor for the chain (default: the one trained on the real walks; "
-                 "the synthetic-trained one is data/models/joint_angle_reconstructor.safetensors)")
+  app.add_option(
+         "--reconstructor", reconstructor,
+         "joint-angle reconstructor for the chain (default: the one trained on the real walks; "
+         "the synthetic-trained one is data/models/joint_angle_reconstructor.safetensors)")
       ->capture_default_str();
   app.add_flag("--no-chain", no_chain, "skip the 18-channel reconstruction chain");
   app.add_option("--skip-s", cfg.skip_s, "unscored start of every recording, s")
@@ -119,8 +121,9 @@ int main(int argc, char** argv) {
   try {
     const phasesync_sim::RealEvalResult result = phasesync_sim::evaluate_real(signals, cfg);
     phasesync_sim::write_real_eval(result, signals, out_dir);
-    if (!quiet) std::printf("%s\nwrote %s\n", phasesync_sim::real_eval_table(result).c_str(),
-                            out_dir.c_str());
+    if (!quiet)
+      std::printf("%s\nwrote %s\n", phasesync_sim::real_eval_table(result).c_str(),
+                  out_dir.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "phasesync-real-eval: %s\n", e.what());
     return 1;

@@ -23,9 +23,9 @@ namespace phasesync_sim {
 struct GaitSignal {
   std::string path;
   std::vector<double> time_s;
-  std::vector<double> angle_rad;  // hip (or thigh) sagittal angle, + = flexion
-  std::string angle_name;         // "hip_rad" or "thigh_rad"
-  bool has_rate = false;          // thigh_rate_radps present
+  std::vector<double> angle_rad;         // hip (or thigh) sagittal angle, + = flexion
+  std::string angle_name;                // "hip_rad" or "thigh_rad"
+  bool has_rate = false;                 // thigh_rate_radps present
   std::vector<double> thigh_rate_radps;  // d(angle)/dt from the thigh gyro, + = flexion
   bool has_truth = false;
   std::vector<double> truth_phase_cycles;  // [0, 1)

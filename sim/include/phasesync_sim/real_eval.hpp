@@ -33,7 +33,7 @@ struct RealEvalConfig {
   // Feed the thigh's sagittal rate to the estimator's phase portrait when the file has one (as
   // the sensed chain does, HumanSensingConfig::use_thigh_gyro).
   bool use_thigh_rate = true;
-  double skip_s = 15.0;                     // the scoring start
+  double skip_s = 15.0;                      // the scoring start
   double converged_tolerance_cycles = 0.05;  // docs/human-phase.md's convergence criterion
   std::string reconstructor_path;            // empty: no chain
   // The baseline's event phase and running-mean time constant (time_based_phase.hpp).
@@ -44,17 +44,17 @@ struct RealEvalConfig {
 struct PhaseTrace {
   std::vector<double> phase_cycles;  // [0, 1); the held value while invalid
   std::vector<char> valid;
-  std::vector<char> mode;             // HumanPhaseMode (estimator runs only)
-  std::vector<double> frequency_hz;   // the estimator's cadence estimate (estimator runs only)
+  std::vector<char> mode;            // HumanPhaseMode (estimator runs only)
+  std::vector<double> frequency_hz;  // the estimator's cadence estimate (estimator runs only)
 };
 
 struct PhaseMetrics {
-  bool available = false;        // the estimate exists and the recording has truth
-  std::size_t scored = 0;        // valid samples from skip_s on
-  double valid_share = 0;        // of the samples from skip_s on
+  bool available = false;  // the estimate exists and the recording has truth
+  std::size_t scored = 0;  // valid samples from skip_s on
+  double valid_share = 0;  // of the samples from skip_s on
   double fitted_offset_cycles = 0;
-  double rmse_pct = 0, mae_pct = 0;                        // fitted offset
-  bool calibrated = false;                                 // another recording to calibrate on
+  double rmse_pct = 0, mae_pct = 0;  // fitted offset
+  bool calibrated = false;           // another recording to calibrate on
   double calibrated_offset_cycles = 0;
   double calibrated_rmse_pct = 0, calibrated_mae_pct = 0;  // leave-one-out offset
   double convergence_s = -1;                               // -1: never converged
@@ -75,7 +75,7 @@ struct RealRecordingResult {
   bool has_truth = false;
   std::array<PhaseTrace, kRealEstimates> traces;
   std::array<PhaseMetrics, kRealEstimates> metrics;
-  std::vector<double> chain_hip_rad;  // the reconstructed hip (Chain), empty without it
+  std::vector<double> chain_hip_rad;         // the reconstructed hip (Chain), empty without it
   std::array<JointFit, 3> reconstruction{};  // hip, knee, ankle (Chain only)
 };
 
