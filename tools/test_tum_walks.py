@@ -144,6 +144,32 @@ class Reading(unittest.TestCase):
             self.assertEqual(tw.main([os.path.join(d, "nope"), os.path.join(d, "out")]), 1)
 
 
+class EndToEnd(unittest.TestCase):
+    def test_converter_on_the_committed_excerpt(self):
+        """tests/data/tum_excerpt: 6 s of walk_6, both legs, through every stage."""
+        src = os.path.join(ROOT, "tests", "data", "tum_excerpt")
+        with tempfile.TemporaryDirectory() as d:
+            report = os.path.join(d, "report.json")
+            self.assertEqual(tw.main([src, d, "--report", report]), 0)
+            import json
+            with open(report) as f:
+                stats = json.load(f)
+            for leg in ("left", "right"):
+                s = stats[f"walk_6_{leg}"]
+                self.assertEqual(s["heel_strikes"], 6)
+                self.assertAlmostEqual(s["median_stride_s"], 0.99, delta=0.02)
+                self.assertEqual(s["outlier_strides"], 0)
+                self.assertGreater(s["hip_at_heel_strike_minus_mean_deg"], 5.0)
+                with open(os.path.join(d, f"walk_6_{leg}.csv")) as f:
+                    lines = [ln for ln in f if not ln.startswith("#")]
+                self.assertEqual(lines[0].strip().split(","), tw.COLUMNS)
+                rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+                # 19.76 Hz, truth in [0, 1), cadence near the walk's (0.99 s strides).
+                self.assertAlmostEqual(np.median(np.diff(rows[:, 0])), 5 / 98.8, delta=0.002)
+                self.assertTrue(np.all((rows[:, -2] >= 0) & (rows[:, -2] < 1)))
+                self.assertAlmostEqual(np.median(rows[:, -1]), 1 / 0.99 / (60 / 62), delta=0.03)
+
+
 class CommittedData(unittest.TestCase):
     def test_committed_recordings_have_the_format_header(self):
         for name in ("walk_4", "walk_5", "walk_6", "walk_mix"):
