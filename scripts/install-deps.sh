@@ -15,7 +15,7 @@ set -euo pipefail
 
 # clang and libclang-rt-14-dev: the libFuzzer harnesses of tests/fuzz/ (docs/fuzzing.md).
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
-  libbullet-dev nlohmann-json3-dev clang libclang-rt-14-dev)
+  libbullet-dev nlohmann-json3-dev clang libclang-rt-14-dev python3 python3-numpy python3-scipy)
 for arg in "$@"; do
   case "$arg" in
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;

@@ -53,6 +53,12 @@ add_executable(phasesync-sim src/main.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
   phasesync_project_options)
 target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
+# The human phase on real recordings (issue 13, docs/real-data.md).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(phasesync_sim PRIVATE nlohmann_json::nlohmann_json)
+add_executable(phasesync-real-eval tools/real_eval.cpp)
+target_link_libraries(phasesync-real-eval PRIVATE phasesync_sim CLI11::CLI11
+  phasesync_project_options)
 # The synthetic IMU corpus for the gait reconstruction (docs/imu-corpus.md).
 add_executable(phasesync-imu-corpus tools/imu_corpus.cpp)
 target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
@@ -98,6 +104,32 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_human PROPERTIES FIXTURES_SETUP sim_cli_human)
   set_tests_properties(sim_cli_human_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human
     PASS_REGULAR_EXPRESSION "\"steady_phase_rmse_pct\"")
+  # The real-data evaluation (docs/real-data.md): a short run on two committed TUM walks with the
+  # chain, and the bad-input cases of the gait-signal CSV (each must name file, line and field).
+  add_test(NAME real_eval_cli COMMAND phasesync-real-eval --quiet
+    ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv
+    --out ${PHASESYNC_SIM_SMOKE}/real)
+  set_tests_properties(real_eval_cli PROPERTIES FIXTURES_SETUP sim_cli_real)
+  add_test(NAME real_eval_cli_table COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real/table.md)
+  set_tests_properties(real_eval_cli_table PROPERTIES FIXTURES_REQUIRED sim_cli_real
+    PASS_REGULAR_EXPRESSION "\\*\\*pooled\\*\\* \\| 18 ch -> reconstructor \\| \\*\\*[0-9.]+\\*\\*")
+  set(PHASESYNC_GAIT_BAD ${PROJECT_SOURCE_DIR}/tests/data/gait_signal)
+  foreach(case_regex
+      "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
+      "text_in_number|text_in_number.csv:3: field 'hip_rad': not a number: '0.1x'"
+      "time_backward|time_backward.csv:4: field 'time_s': not strictly increasing"
+      "empty|empty.csv:1: field 'time_s': empty file")
+    string(REPLACE "|" ";" parts "${case_regex}")
+    list(GET parts 0 case)
+    list(GET parts 1 regex)
+    add_test(NAME real_eval_bad_${case} COMMAND phasesync-real-eval --quiet
+      ${PHASESYNC_GAIT_BAD}/${case}.csv --out ${PHASESYNC_SIM_SMOKE}/real_bad_${case})
+    set_tests_properties(real_eval_bad_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}"
+      LABELS sim)
+  endforeach()
+  add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --skip-s 0
+    ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
+  set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
   add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --out ${PHASESYNC_SIM_SMOKE}/imu_corpus
     --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
@@ -128,6 +160,22 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       --from-s 1 --json ${PHASESYNC_SIM_SMOKE}/rollout/joint_tracking.json)
     set_tests_properties(joint_tracking_cli PROPERTIES FIXTURES_REQUIRED sim_cli_rollout LABELS sim
       PASS_REGULAR_EXPRESSION "\\| left hip \\| [0-9.]+ \\| [+-][0-9]+ \\|(.|\n)*mean filtered robot-minus-delivered error: [+-][0-9.]+ cycle")
+    # The converter of the real TUM walks (tools/tum_walks.py, docs/real-data.md): its unit tests,
+    # the committed data/real/ format, and, where ../shared holds the source, a byte-identical
+    # re-conversion of walk_4 (skipped with a message otherwise; 77 = numpy/scipy missing).
+    set(PHASESYNC_TUM_WALKS_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real/tum-aries-walks/data"
+      CACHE PATH "The TUM walks' source folder (walk_*/), for the converter's re-conversion check")
+    add_test(NAME tum_walks_converter COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
+      ${PHASESYNC_TUM_WALKS_DIR})
+    set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
+    # The TUM oscillator beside phasesync on one walk; without its source it says so and passes.
+    add_test(NAME tum_oscillator_baseline COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/tum_oscillator_baseline.py
+      ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv --summary ${PHASESYNC_SIM_SMOKE}/real/summary.json)
+    set_tests_properties(tum_oscillator_baseline PROPERTIES LABELS sim
+      FIXTURES_REQUIRED sim_cli_real
+      PASS_REGULAR_EXPRESSION "\\| walk_6_right \\| [0-9.—]+ \\| [0-9.]+ \\||SKIPPED")
     # A file that is not a rollout time series is refused with its name and the reason.
     add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/trials.csv)
