@@ -171,13 +171,7 @@ void print_lane(const Lane& l) {
   std::printf("\n");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Options o;
-  CLI::App app{
-      "Human-phase estimator (issue 5) against the true clock on synthetic gait with cadence "
-      "steps and stop-go, beside a time-based estimate, and HCA fed with estimated vs true phase."};
+void add_options(CLI::App& app, Options& o) {
   app.add_option("--gait-csv", o.gait_csv, "Source gait CSV")->capture_default_str();
   app.add_option("--variant", o.variant, "Amplitude variant of the paper bank (0-16)")
       ->capture_default_str()
@@ -211,204 +205,224 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--json", o.json_path, "Write the summary as JSON to this file");
   app.add_option("--csv", o.csv_path, "Write the time series as CSV to this file");
-  CLI11_PARSE(app, argc, argv);
+}
 
-  // --- Set-up (allocates; not real-time) ---------------------------------------------------------
-  auto bank = std::make_unique<PaperMotionBank<S>>();  // ~1 MB: not on the stack
-  std::string error;
-  if (!load_paper_motion_bank(o.gait_csv, *bank, &error)) {
-    std::fprintf(stderr, "error: %s\n", error.c_str());
-    return 1;
-  }
-  const MotionBankView<S> view = bank->view();
+// Reference phase of the upward mean crossing of the hip (the time-based estimate's event).
+double upward_crossing_phase(const MotionBankView<S>& view, int variant, int hip) {
   const int n = view.frames_per_cycle();
-  const double f_nom = view.nominal_cycle_frequency_hz();
-  const double dt = 1.0 / paper::kControlRateHz;
-  const int hip = index(Joint::LeftHip);
-
-  HumanPhaseEstimator<S> estimator;
-  HumanPhaseEstimatorConfig<S> hcfg;
-  hcfg.nominal_frequency_hz = f_nom;
-  hcfg.reference_fundamental_phase_cycles = reference_fundamental_phase_cycles(view, o.variant);
-  if (const Result r = estimator.configure(hcfg); is_error(r)) {
-    std::fprintf(stderr, "error: estimator configuration: %s\n", hcfg.validate().message);
-    return 1;
-  }
-  // Reference phase of the upward mean crossing of the hip (the time-based estimate's event).
   double event_phase = 0.0;
-  {
-    double mean = 0.0;
-    for (int i = 0; i < n; ++i) mean += view.frame(o.variant, i).joint_position_rad[hip];
-    mean /= n;
-    for (int i = 0; i < n; ++i) {
-      const double a = view.frame(o.variant, i).joint_position_rad[hip] - mean;
-      const double b = view.frame(o.variant, (i + 1) % n).joint_position_rad[hip] - mean;
-      if (a < 0.0 && b >= 0.0) event_phase = (i + (-a / (b - a))) / n;
-    }
+  double mean = 0.0;
+  for (int i = 0; i < n; ++i) mean += view.frame(variant, i).joint_position_rad[hip];
+  mean /= n;
+  for (int i = 0; i < n; ++i) {
+    const double a = view.frame(variant, i).joint_position_rad[hip] - mean;
+    const double b = view.frame(variant, (i + 1) % n).joint_position_rad[hip] - mean;
+    if (a < 0.0 && b >= 0.0) event_phase = (i + (-a / (b - a))) / n;
   }
-  TimeBasedEstimate time_based(event_phase, hcfg.normalizer_time_constant_s);
+  return event_phase;
+}
 
-  const std::vector<Segment> segments = {
+// Everything a run needs: the bank, the estimator and its time-based neighbour, the profile, the
+// two estimate lanes and the two HCA lanes.
+struct Scenario {
+  std::unique_ptr<PaperMotionBank<S>> bank;
+  MotionBankView<S> view;
+  int n = 0;
+  double f_nom = 0.0;
+  double dt = 1.0 / paper::kControlRateHz;
+  int hip = index(Joint::LeftHip);
+  HumanPhaseEstimator<S> estimator;
+  std::unique_ptr<TimeBasedEstimate> time_based;
+  std::vector<Segment> segments;
+  Lane est{"estimator", {}, {}, 0, 0, {}};
+  Lane tb{"time-based", {}, {}, 0, 0, {}};
+  double duration = 0.0;
+  std::vector<std::unique_ptr<HcaLane>> hca;
+  long estimator_errors = 0;
+};
+
+// The profile of the header comment and the events both estimate lanes are scored on.
+void set_up_profile(const Options& o, Scenario& sc) {
+  sc.segments = {
       {1.0, o.segment_s, "start"},   {0.9, o.segment_s, "to 0.9x"}, {1.0, o.segment_s, "to 1.0x"},
       {1.1, o.segment_s, "to 1.1x"}, {1.0, o.segment_s, "to 1.0x"}, {1.3, o.segment_s, "to 1.3x"},
       {1.0, o.segment_s, "to 1.0x"}, {0.0, o.stop_s, "stop"},       {1.0, o.segment_s, "go"}};
-
-  Lane est{"estimator", {}, {}, 0, 0, {}};
-  Lane tb{"time-based", {}, {}, 0, 0, {}};
   double t_acc = 0.0;
-  for (const Segment& sg : segments) {
+  for (const Segment& sg : sc.segments) {
     EventStats e;
     e.name = sg.event;
     e.start_s = t_acc;
     t_acc += sg.duration_s;
     e.end_s = t_acc;
     e.walking = sg.cadence > 0.0;
-    est.events.push_back(e);
-    tb.events.push_back(e);
+    sc.est.events.push_back(e);
+    sc.tb.events.push_back(e);
   }
-  const double duration = t_acc;
+  sc.duration = t_acc;
+}
 
-  std::vector<std::unique_ptr<HcaLane>> hca;
+// Set-up (allocates; not real-time). Prints the reason and returns false on bad data or options.
+bool set_up(const Options& o, Scenario& sc) {
+  sc.bank = std::make_unique<PaperMotionBank<S>>();  // ~1 MB: not on the stack
+  std::string error;
+  if (!load_paper_motion_bank(o.gait_csv, *sc.bank, &error)) {
+    std::fprintf(stderr, "error: %s\n", error.c_str());
+    return false;
+  }
+  sc.view = sc.bank->view();
+  sc.n = sc.view.frames_per_cycle();
+  sc.f_nom = sc.view.nominal_cycle_frequency_hz();
+  HumanPhaseEstimatorConfig<S> hcfg;
+  hcfg.nominal_frequency_hz = sc.f_nom;
+  hcfg.reference_fundamental_phase_cycles = reference_fundamental_phase_cycles(sc.view, o.variant);
+  if (const Result r = sc.estimator.configure(hcfg); is_error(r)) {
+    std::fprintf(stderr, "error: estimator configuration: %s\n", hcfg.validate().message);
+    return false;
+  }
+  sc.time_based = std::make_unique<TimeBasedEstimate>(
+      upward_crossing_phase(sc.view, o.variant, sc.hip), hcfg.normalizer_time_constant_s);
+  set_up_profile(o, sc);
   for (const char* name : {"true phi_h", "estimated"}) {
     auto l = std::make_unique<HcaLane>();
     l->name = name;
     SynchronizerConfig<S> cfg;
     cfg.rate.rule = RateRule::HumanClockAnchored;
     cfg.rate.bound = paper::kBoundWfcDynamics;
-    if (const Result r = l->sync.init(view, cfg); is_error(r)) {
+    if (const Result r = l->sync.init(sc.view, cfg); is_error(r)) {
       std::fprintf(stderr, "error: synchronizer: %s\n", to_string(r));
-      return 1;
+      return false;
     }
-    hca.push_back(std::move(l));
+    sc.hca.push_back(std::move(l));
   }
+  return true;
+}
 
-  std::FILE* csv = nullptr;
-  if (!o.csv_path.empty()) {
-    csv = std::fopen(o.csv_path.c_str(), "w");
-    if (csv == nullptr) {
-      std::fprintf(stderr, "error: cannot write %s\n", o.csv_path.c_str());
-      return 1;
+// Both estimates against the true phase at one walking step: validity, RMSE, convergence.
+void score_estimates(const Options& o, Scenario& sc, std::size_t seg, double t, bool steady,
+                     double phase_true, const HumanPhaseEstimatorOutput<S>& out) {
+  struct {
+    Lane& lane;
+    bool valid;
+    double phase;
+  } lanes[2] = {{sc.est, out.valid, out.phase_cycles},
+                {sc.tb, sc.time_based->valid(), sc.time_based->phase()}};
+  for (auto& l : lanes) {
+    ++l.lane.walking_steps;
+    const double err = circular_difference_cycles(l.phase, wrap_unit_cycles(phase_true));
+    if (l.valid) {
+      ++l.lane.valid_steps;
+      l.lane.all.add_error(err);
+      if (steady) l.lane.steady.add_error(err);
     }
-    std::fprintf(csv,
-                 "t_s,cadence_true,phase_true,hip_rad,phase_est,valid,mode,oscillator_phase,"
-                 "portrait_phase,blend_weight,cadence_est,time_based_phase,time_based_valid\n");
+    if (!l.valid || std::fabs(err) > o.band_pct / 100.0) l.lane.events[seg].last_bad_s = t;
   }
+}
 
-  // --- The run ---------------------------------------------------------------------------------
+// The HCA lanes at one step: one fed the true phi_h and cadence, one the estimate.
+void step_hca(const Options& o, Scenario& sc, double s, bool walking, bool steady,
+              double phase_true, const HumanPhaseEstimatorOutput<S>& out) {
+  for (std::size_t i = 0; i < sc.hca.size(); ++i) {
+    HcaLane& l = *sc.hca[i];
+    SynchronizerInput<S> si;
+    if (i == 0) {
+      si.human_phase_cycles = wrap_unit_cycles(phase_true);
+      si.human_phase_valid = walking;
+      si.cadence_scale = walking ? s : 1.0;
+    } else {
+      si.human_phase_cycles = out.phase_cycles;
+      si.human_phase_valid = out.valid;
+      si.cadence_scale = out.cadence_scale;
+    }
+    si.variant = o.variant;
+    si.dt_s = sc.dt;
+    interpolate_joints(sc.view, o.variant, wrap_unit_cycles(l.robot.phase) * S(sc.n),
+                       l.robot.rate_scale, si.joint_position_rad, si.joint_velocity_radps);
+    const Result r = l.sync.step(si, l.out);
+    if (is_error(r)) {
+      ++l.errors;
+      continue;
+    }
+    if (r == Result::HumanPhaseUnavailable) ++l.unavailable;
+    const double delivered = l.out.current.cursor.unwrapped_frames(sc.n) / sc.n;
+    if (walking) {
+      const double e = circular_difference_cycles(phase_true, delivered);
+      l.all.add_error(e);
+      if (steady) l.steady.add_error(e);
+    }
+    l.robot.advance(delivered, l.out.playback_scale, sc.f_nom, sc.dt, o.tau_s);
+  }
+}
+
+void write_csv_row(std::FILE* csv, double t, double s, double phase_true, double hip_angle,
+                   const HumanPhaseEstimatorOutput<S>& out, const TimeBasedEstimate& time_based) {
+  std::fprintf(csv, "%.4f,%.3f,%.6f,%.6f,%.6f,%d,%d,%.6f,%.6f,%.3f,%.5f,%.6f,%d\n", t, s,
+               wrap_unit_cycles(phase_true), hip_angle, out.phase_cycles, out.valid ? 1 : 0,
+               static_cast<int>(out.diagnostics.mode), out.diagnostics.oscillator_phase_cycles,
+               out.diagnostics.portrait_phase_cycles, out.diagnostics.blend_weight,
+               out.cadence_scale, time_based.phase(), time_based.valid() ? 1 : 0);
+}
+
+// The run: the synthetic human, its noisy hip (and gyro), both estimates and both HCA lanes.
+void run(const Options& o, Scenario& sc, std::FILE* csv) {
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> hip_noise(0.0, deg_to_rad(o.noise_deg));
   std::normal_distribution<double> gyro_noise(0.0, deg_to_rad(o.gyro_noise_degps));
   double phase_true = 0.0;  // unwrapped
-  long estimator_errors = 0;
-  const long steps = std::lround(duration / dt);
+  const double dt = sc.dt;
+  const long steps = std::lround(sc.duration / dt);
   double held_hip = 0.0;
   std::size_t seg = 0;
-  double seg_end = segments[0].duration_s;
+  double seg_end = sc.segments[0].duration_s;
   for (long k = 0; k < steps; ++k) {
     const double t = double(k) * dt;
-    while (seg + 1 < segments.size() && t >= seg_end - 1e-9) {
+    while (seg + 1 < sc.segments.size() && t >= seg_end - 1e-9) {
       ++seg;
-      seg_end += segments[seg].duration_s;
+      seg_end += sc.segments[seg].duration_s;
     }
-    const double s = segments[seg].cadence;
+    const double s = sc.segments[seg].cadence;
     const bool walking = s > 0.0;
     JointVector<S> q, qd;
-    interpolate_joints(view, o.variant, wrap_unit_cycles(phase_true) * S(n), s, q, qd);
-    if (walking) held_hip = q[hip];
-    const double hip_angle = (walking ? q[hip] : held_hip) + hip_noise(rng);
-    const double gyro = (walking ? qd[hip] : 0.0) + gyro_noise(rng);
-
+    interpolate_joints(sc.view, o.variant, wrap_unit_cycles(phase_true) * S(sc.n), s, q, qd);
+    if (walking) held_hip = q[sc.hip];
+    const double hip_angle = (walking ? q[sc.hip] : held_hip) + hip_noise(rng);
+    const double gyro = (walking ? qd[sc.hip] : 0.0) + gyro_noise(rng);
     HumanPhaseEstimatorInput<S> in;
     in.hip_angle_rad = hip_angle;
     in.thigh_angular_velocity_radps = gyro;
     in.has_thigh_angular_velocity = o.use_gyro;
     in.dt_s = dt;
     HumanPhaseEstimatorOutput<S> out;
-    if (is_error(estimator.step(in, out))) ++estimator_errors;
-    time_based.step(hip_angle, t, dt);
-    if (csv) {
-      std::fprintf(csv, "%.4f,%.3f,%.6f,%.6f,%.6f,%d,%d,%.6f,%.6f,%.3f,%.5f,%.6f,%d\n", t, s,
-                   wrap_unit_cycles(phase_true), hip_angle, out.phase_cycles, out.valid ? 1 : 0,
-                   static_cast<int>(out.diagnostics.mode), out.diagnostics.oscillator_phase_cycles,
-                   out.diagnostics.portrait_phase_cycles, out.diagnostics.blend_weight,
-                   out.cadence_scale, time_based.phase(), time_based.valid() ? 1 : 0);
-    }
-
-    const double since_event = t - est.events[seg].start_s;
+    if (is_error(sc.estimator.step(in, out))) ++sc.estimator_errors;
+    sc.time_based->step(hip_angle, t, dt);
+    if (csv) write_csv_row(csv, t, s, phase_true, hip_angle, out, *sc.time_based);
+    const double since_event = t - sc.est.events[seg].start_s;
     const bool steady = walking && since_event >= o.settle_window_s;
-    struct {
-      Lane& lane;
-      bool valid;
-      double phase;
-    } lanes[2] = {{est, out.valid, out.phase_cycles}, {tb, time_based.valid(), time_based.phase()}};
-    for (auto& l : lanes) {
-      if (!walking) continue;
-      ++l.lane.walking_steps;
-      const double err = circular_difference_cycles(l.phase, wrap_unit_cycles(phase_true));
-      if (l.valid) {
-        ++l.lane.valid_steps;
-        l.lane.all.add_error(err);
-        if (steady) l.lane.steady.add_error(err);
-      }
-      if (!l.valid || std::fabs(err) > o.band_pct / 100.0) l.lane.events[seg].last_bad_s = t;
-    }
-
-    // HCA lanes.
-    for (std::size_t i = 0; i < hca.size(); ++i) {
-      HcaLane& l = *hca[i];
-      SynchronizerInput<S> si;
-      if (i == 0) {
-        si.human_phase_cycles = wrap_unit_cycles(phase_true);
-        si.human_phase_valid = walking;
-        si.cadence_scale = walking ? s : 1.0;
-      } else {
-        si.human_phase_cycles = out.phase_cycles;
-        si.human_phase_valid = out.valid;
-        si.cadence_scale = out.cadence_scale;
-      }
-      si.variant = o.variant;
-      si.dt_s = dt;
-      interpolate_joints(view, o.variant, wrap_unit_cycles(l.robot.phase) * S(n),
-                         l.robot.rate_scale, si.joint_position_rad, si.joint_velocity_radps);
-      const Result r = l.sync.step(si, l.out);
-      if (is_error(r)) {
-        ++l.errors;
-        continue;
-      }
-      if (r == Result::HumanPhaseUnavailable) ++l.unavailable;
-      const double delivered = l.out.current.cursor.unwrapped_frames(n) / n;
-      if (walking) {
-        const double e = circular_difference_cycles(phase_true, delivered);
-        l.all.add_error(e);
-        if (steady) l.steady.add_error(e);
-      }
-      l.robot.advance(delivered, l.out.playback_scale, f_nom, dt, o.tau_s);
-    }
-    phase_true += s * f_nom * dt;
+    if (walking) score_estimates(o, sc, seg, t, steady, phase_true, out);
+    step_hca(o, sc, s, walking, steady, phase_true, out);
+    phase_true += s * sc.f_nom * dt;
   }
+}
 
-  if (csv) std::fclose(csv);
-
-  // --- Report ----------------------------------------------------------------------------------
+void print_report(const Options& o, const Scenario& sc) {
   std::printf(
       "Human-phase estimator vs the true clock: bank variant %d left hip, %.0f Hz, %.0f s, hip "
       "noise %.2f deg SD, gyro %s\n\n",
-      o.variant, 1.0 / dt, duration, o.noise_deg, o.use_gyro ? "used" : "not used");
+      o.variant, 1.0 / sc.dt, sc.duration, o.noise_deg, o.use_gyro ? "used" : "not used");
   std::printf("| %-11s | %9s | %10s | %7s |", "estimate", "RMSE", "steady", "valid");
-  for (const EventStats& e : est.events) {
+  for (const EventStats& e : sc.est.events) {
     if (e.walking) std::printf(" %9s |", e.name);
   }
   std::printf("\n| %-11s | %9s | %10s | %7s |", "", "% cycle", "RMSE %", "% walk");
-  for (const EventStats& e : est.events) {
+  for (const EventStats& e : sc.est.events) {
     if (e.walking) std::printf(" %9s |", "conv. s");
   }
   std::printf("\n|-------------|-----------|------------|---------|");
-  for (const EventStats& e : est.events) {
+  for (const EventStats& e : sc.est.events) {
     if (e.walking) std::printf("-----------|");
   }
   std::printf("\n");
-  print_lane(est);
-  print_lane(tb);
+  print_lane(sc.est);
+  print_lane(sc.tb);
   std::printf(
       "\nRMSE over valid walking samples; steady leaves out the first %.0f s after every event; "
       "conv.: time after the event\nfrom which the estimate stays valid and within %.1f %% of "
@@ -420,68 +434,102 @@ int main(int argc, char** argv) {
               "unavailable");
   std::printf("| %-10s | %14s | %15s | %12s |\n", "", "deg", "deg", "steps");
   std::printf("|------------|----------------|-----------------|--------------|\n");
-  for (const auto& l : hca) {
+  for (const auto& l : sc.hca) {
     std::printf("| %-10s | %14.2f | %15.2f | %12ld |\n", l->name, l->all.mae_deg(),
                 l->steady.mae_deg(), l->unavailable);
   }
+}
 
+std::vector<std::string> failed_checks(const Options& o, const Scenario& sc) {
   std::vector<std::string> failures;
-  if (estimator_errors) failures.push_back("estimator step() returned an error");
-  for (const auto& l : hca) {
+  if (sc.estimator_errors) failures.push_back("estimator step() returned an error");
+  for (const auto& l : sc.hca) {
     if (l->errors) failures.push_back(std::string("HCA ") + l->name + ": step() error");
     if (l->out.diagnostics.jumps) failures.push_back(std::string("HCA ") + l->name + ": jumped");
   }
-  for (const EventStats& e : est.events) {
+  for (const EventStats& e : sc.est.events) {
     if (e.walking && e.convergence_s() < 0) {
       failures.push_back(std::string("estimator never converged after ") + e.name);
     }
   }
-  if (!(100.0 * est.steady.rmse_cycles() <= o.max_rmse_pct)) {
+  if (!(100.0 * sc.est.steady.rmse_cycles() <= o.max_rmse_pct)) {
     failures.push_back("estimator steady phase RMSE above --max-rmse-pct");
   }
+  return failures;
+}
 
-  if (!o.json_path.empty()) {
-    std::FILE* f = std::fopen(o.json_path.c_str(), "w");
-    if (f == nullptr) {
-      std::fprintf(stderr, "error: cannot write %s\n", o.json_path.c_str());
+// The summary as JSON (the example's own small writer: the library examples depend on the
+// library alone).
+bool write_json(const Options& o, const Scenario& sc, bool checks_passed) {
+  std::FILE* f = std::fopen(o.json_path.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "error: cannot write %s\n", o.json_path.c_str());
+    return false;
+  }
+  std::fprintf(f, "{\n  \"config\": {\"variant\": %d, \"rate_hz\": %.17g, \"duration_s\": %.17g, ",
+               o.variant, 1.0 / sc.dt, sc.duration);
+  std::fprintf(f, "\"noise_deg\": %.17g, \"gyro_noise_degps\": %.17g, \"use_gyro\": %s, ",
+               o.noise_deg, o.gyro_noise_degps, o.use_gyro ? "true" : "false");
+  std::fprintf(f, "\"seed\": %u, \"band_pct\": %.17g, \"settle_window_s\": %.17g, ", o.seed,
+               o.band_pct, o.settle_window_s);
+  std::fprintf(f, "\"robot_tau_s\": %.17g},\n  \"estimates\": [\n", o.tau_s);
+  const Lane* ls[2] = {&sc.est, &sc.tb};
+  for (int i = 0; i < 2; ++i) {
+    const Lane& l = *ls[i];
+    std::fprintf(f, "    {\"name\": \"%s\", \"phase_rmse_pct\": %.17g, ", l.name,
+                 100.0 * l.all.rmse_cycles());
+    std::fprintf(f, "\"steady_phase_rmse_pct\": %.17g, \"valid_pct\": %.17g, \"events\": [",
+                 100.0 * l.steady.rmse_cycles(), l.valid_pct());
+    bool first = true;
+    for (const EventStats& e : l.events) {
+      if (!e.walking) continue;
+      std::fprintf(f, "%s{\"event\": \"%s\", \"at_s\": %.17g, \"convergence_s\": %.17g}",
+                   first ? "" : ", ", e.name, e.start_s, e.convergence_s());
+      first = false;
+    }
+    std::fprintf(f, "]}%s\n", i == 0 ? "," : "");
+  }
+  std::fprintf(f, "  ],\n  \"hca\": [\n");
+  for (std::size_t i = 0; i < sc.hca.size(); ++i) {
+    const HcaLane& l = *sc.hca[i];
+    std::fprintf(f,
+                 "    {\"phi_h\": \"%s\", \"human_clock_mae_deg\": %.17g, \"steady_mae_deg\": "
+                 "%.17g, \"unavailable_steps\": %ld}%s\n",
+                 l.name, l.all.mae_deg(), l.steady.mae_deg(), l.unavailable,
+                 i + 1 < sc.hca.size() ? "," : "");
+  }
+  std::fprintf(f, "  ],\n  \"checks_passed\": %s\n}\n", checks_passed ? "true" : "false");
+  std::fclose(f);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{
+      "Human-phase estimator (issue 5) against the true clock on synthetic gait with cadence "
+      "steps and stop-go, beside a time-based estimate, and HCA fed with estimated vs true phase."};
+  add_options(app, o);
+  CLI11_PARSE(app, argc, argv);
+  Scenario sc;
+  if (!set_up(o, sc)) return 1;
+  std::FILE* csv = nullptr;
+  if (!o.csv_path.empty()) {
+    csv = std::fopen(o.csv_path.c_str(), "w");
+    if (csv == nullptr) {
+      std::fprintf(stderr, "error: cannot write %s\n", o.csv_path.c_str());
       return 1;
     }
-    std::fprintf(f,
-                 "{\n  \"config\": {\"variant\": %d, \"rate_hz\": %.17g, \"duration_s\": %.17g, ",
-                 o.variant, 1.0 / dt, duration);
-    std::fprintf(f, "\"noise_deg\": %.17g, \"gyro_noise_degps\": %.17g, \"use_gyro\": %s, ",
-                 o.noise_deg, o.gyro_noise_degps, o.use_gyro ? "true" : "false");
-    std::fprintf(f, "\"seed\": %u, \"band_pct\": %.17g, \"settle_window_s\": %.17g, ", o.seed,
-                 o.band_pct, o.settle_window_s);
-    std::fprintf(f, "\"robot_tau_s\": %.17g},\n  \"estimates\": [\n", o.tau_s);
-    const Lane* ls[2] = {&est, &tb};
-    for (int i = 0; i < 2; ++i) {
-      const Lane& l = *ls[i];
-      std::fprintf(f, "    {\"name\": \"%s\", \"phase_rmse_pct\": %.17g, ", l.name,
-                   100.0 * l.all.rmse_cycles());
-      std::fprintf(f, "\"steady_phase_rmse_pct\": %.17g, \"valid_pct\": %.17g, \"events\": [",
-                   100.0 * l.steady.rmse_cycles(), l.valid_pct());
-      bool first = true;
-      for (const EventStats& e : l.events) {
-        if (!e.walking) continue;
-        std::fprintf(f, "%s{\"event\": \"%s\", \"at_s\": %.17g, \"convergence_s\": %.17g}",
-                     first ? "" : ", ", e.name, e.start_s, e.convergence_s());
-        first = false;
-      }
-      std::fprintf(f, "]}%s\n", i == 0 ? "," : "");
-    }
-    std::fprintf(f, "  ],\n  \"hca\": [\n");
-    for (std::size_t i = 0; i < hca.size(); ++i) {
-      const HcaLane& l = *hca[i];
-      std::fprintf(f,
-                   "    {\"phi_h\": \"%s\", \"human_clock_mae_deg\": %.17g, \"steady_mae_deg\": "
-                   "%.17g, \"unavailable_steps\": %ld}%s\n",
-                   l.name, l.all.mae_deg(), l.steady.mae_deg(), l.unavailable,
-                   i + 1 < hca.size() ? "," : "");
-    }
-    std::fprintf(f, "  ],\n  \"checks_passed\": %s\n}\n", failures.empty() ? "true" : "false");
-    std::fclose(f);
+    std::fprintf(csv,
+                 "t_s,cadence_true,phase_true,hip_rad,phase_est,valid,mode,oscillator_phase,"
+                 "portrait_phase,blend_weight,cadence_est,time_based_phase,time_based_valid\n");
   }
+  run(o, sc, csv);
+  if (csv) std::fclose(csv);
+  print_report(o, sc);
+  const std::vector<std::string> failures = failed_checks(o, sc);
+  if (!o.json_path.empty() && !write_json(o, sc, failures.empty())) return 1;
   for (const std::string& m : failures) std::fprintf(stderr, "CHECK FAILED: %s\n", m.c_str());
   return failures.empty() ? 0 : 2;
 }

@@ -361,6 +361,7 @@ class Trainer {
   ActorCritic& net() { return net_; }
   torch::optim::Adam& adam() { return adam_; }
   TrainState& state() { return state_; }
+  const TrainState& state() const { return state_; }
   WalkEnv& env() { return env_; }
 
   void start() {
@@ -374,68 +375,99 @@ class Trainer {
     return std::min(1.0, double(state_.iteration) / std::max(1, opt_.curriculum_iterations));
   }
 
-  // One PPO iteration (or a behaviour-cloning iteration when bc is true).
+  // One PPO iteration (or a behaviour-cloning iteration when bc is true): collect T steps of every
+  // environment, compute the advantages, learn, and log.
   IterationLog iterate(bool bc) {
     IterationLog log;
-    const int T = opt_.steps, N = env_.num_envs(), A = WalkEnv::kActionDim;
     const auto t0 = std::chrono::steady_clock::now();
     env_.set_curriculum_progress(progress());
     net_->train();
+    Rollout r = collect(bc, log);
+    advantages(r);
+    const auto t1 = std::chrono::steady_clock::now();
+    learn(r, bc, log);
+    const auto t2 = std::chrono::steady_clock::now();
+    log.collect_s = std::chrono::duration<double>(t1 - t0).count();
+    log.learn_s = std::chrono::duration<double>(t2 - t1).count();
+    finish_log(r, log);
+    return log;
+  }
 
-    const std::size_t steps = std::size_t(T);
-    std::vector<torch::Tensor> obs_a(steps), obs_c(steps), act(steps), logp(steps), val(steps),
-        rew(steps), done(steps), mu_old(steps), target(steps);
-    const torch::Tensor h_a0 = h_actor_.clone(), h_c0 = h_critic_.clone();
-    torch::Tensor sigma_old;
+ private:
+  // One rollout: per step t the normalized observations, actions, their log-probabilities and
+  // the means that drew them, values, rewards, dones and the behaviour-cloning targets; then the
+  // stacked tensors learning uses.
+  struct Rollout {
+    std::vector<torch::Tensor> obs_a, obs_c, act, logp, val, rew, done, mu_old, target;
+    torch::Tensor h_a0, h_c0, sigma_old;
     double reward_sum = 0;
-    Eigen::VectorXd term_sum = Eigen::VectorXd::Zero(phasesync_sim::kNumRewardTerms);
-    {
-      torch::NoGradGuard ng;
-      sigma_old = net_->std().detach().clone();
-      for (int t = 0; t < T; ++t) {
-        const torch::Tensor xa_raw = to_tensor(env_.actor_obs());
-        const torch::Tensor xc_raw = to_tensor(env_.critic_obs());
-        net_->actor_norm->update(xa_raw);
-        net_->critic_norm->update(xc_raw);
-        const torch::Tensor xa = net_->actor_norm->normalize(xa_raw);
-        const torch::Tensor xc = net_->critic_norm->normalize(xc_raw);
-        auto [ya, ha] = ActorCriticImpl::gru_step(net_->actor_rnn, xa, h_actor_);
-        auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
-        h_actor_ = ha;
-        h_critic_ = hc;
-        const torch::Tensor mu = net_->actor->forward(ya);
-        const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
-        torch::Tensor a = mu + sigma_old * torch::randn_like(mu);
-        // Behaviour cloning target: the reference feed-through action (q_ref - q0) / 0.5, i.e.
-        // the first six raw observation entries divided by the action scale, within the bound.
-        const double bound = env_.config().action_clip;
-        const torch::Tensor ft =
-            (xa_raw.slice(1, 0, A) / env_.config().action_scale_rad).clamp(-bound, bound);
-        if (bc) a = ft + sigma_old * torch::randn_like(mu);
-        obs_a[std::size_t(t)] = xa;
-        obs_c[std::size_t(t)] = xc;
-        act[std::size_t(t)] = a;
-        mu_old[std::size_t(t)] = mu;
-        target[std::size_t(t)] = ft;
-        logp[std::size_t(t)] = gaussian_log_prob(a, mu, sigma_old);
-        val[std::size_t(t)] = v;
-        const auto te0 = std::chrono::steady_clock::now();
-        env_.step(to_eigen(a));
-        log.env_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - te0).count();
-        torch::Tensor r = to_tensor(env_.rewards());
-        const torch::Tensor d = to_tensor(env_.dones());
-        const torch::Tensor tr = to_tensor(env_.truncated());
-        reward_sum += r.sum().item<double>();
-        term_sum += env_.reward_terms().colwise().sum().transpose();
-        r = r + opt_.gamma * v * tr;  // time-out bootstrap (rsl_rl)
-        rew[std::size_t(t)] = r;
-        done[std::size_t(t)] = d;
-        const torch::Tensor keep = (1.0 - d).view({1, N, 1});
-        h_actor_ = h_actor_ * keep;
-        h_critic_ = h_critic_ * keep;
-      }
+    Eigen::VectorXd term_sum;
+    torch::Tensor values, returns, adv, masks, OA, OC, ACT, LOGP, MU, TGT;
+  };
+
+  Rollout collect(bool bc, IterationLog& log) {
+    const int T = opt_.steps, N = env_.num_envs(), A = WalkEnv::kActionDim;
+    const std::size_t steps = std::size_t(T);
+    Rollout r;
+    for (auto* v :
+         {&r.obs_a, &r.obs_c, &r.act, &r.logp, &r.val, &r.rew, &r.done, &r.mu_old, &r.target}) {
+      v->resize(steps);
     }
-    // Bootstrap value and GAE.
+    r.h_a0 = h_actor_.clone();
+    r.h_c0 = h_critic_.clone();
+    r.term_sum = Eigen::VectorXd::Zero(phasesync_sim::kNumRewardTerms);
+    torch::NoGradGuard ng;
+    r.sigma_old = net_->std().detach().clone();
+    const torch::Tensor& sigma_old = r.sigma_old;
+    for (int t = 0; t < T; ++t) {
+      const std::size_t i = std::size_t(t);
+      const torch::Tensor xa_raw = to_tensor(env_.actor_obs());
+      const torch::Tensor xc_raw = to_tensor(env_.critic_obs());
+      net_->actor_norm->update(xa_raw);
+      net_->critic_norm->update(xc_raw);
+      const torch::Tensor xa = net_->actor_norm->normalize(xa_raw);
+      const torch::Tensor xc = net_->critic_norm->normalize(xc_raw);
+      auto [ya, ha] = ActorCriticImpl::gru_step(net_->actor_rnn, xa, h_actor_);
+      auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
+      h_actor_ = ha;
+      h_critic_ = hc;
+      const torch::Tensor mu = net_->actor->forward(ya);
+      const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+      torch::Tensor a = mu + sigma_old * torch::randn_like(mu);
+      // Behaviour cloning target: the reference feed-through action (q_ref - q0) / 0.5, i.e.
+      // the first six raw observation entries divided by the action scale, within the bound.
+      const double bound = env_.config().action_clip;
+      const torch::Tensor ft =
+          (xa_raw.slice(1, 0, A) / env_.config().action_scale_rad).clamp(-bound, bound);
+      if (bc) a = ft + sigma_old * torch::randn_like(mu);
+      r.obs_a[i] = xa;
+      r.obs_c[i] = xc;
+      r.act[i] = a;
+      r.mu_old[i] = mu;
+      r.target[i] = ft;
+      r.logp[i] = gaussian_log_prob(a, mu, sigma_old);
+      r.val[i] = v;
+      const auto te0 = std::chrono::steady_clock::now();
+      env_.step(to_eigen(a));
+      log.env_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - te0).count();
+      torch::Tensor rw = to_tensor(env_.rewards());
+      const torch::Tensor d = to_tensor(env_.dones());
+      const torch::Tensor tr = to_tensor(env_.truncated());
+      r.reward_sum += rw.sum().item<double>();
+      r.term_sum += env_.reward_terms().colwise().sum().transpose();
+      rw = rw + opt_.gamma * v * tr;  // time-out bootstrap (rsl_rl)
+      r.rew[i] = rw;
+      r.done[i] = d;
+      const torch::Tensor keep = (1.0 - d).view({1, N, 1});
+      h_actor_ = h_actor_ * keep;
+      h_critic_ = h_critic_ * keep;
+    }
+    return r;
+  }
+
+  // Bootstrap value, GAE, normalized advantages and the stacked rollout.
+  void advantages(Rollout& r) {
+    const int T = opt_.steps, N = env_.num_envs();
     torch::Tensor last_value;
     {
       torch::NoGradGuard ng;
@@ -443,31 +475,36 @@ class Trainer {
       auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
       last_value = net_->critic->forward(yc).squeeze(-1);
     }
-    const torch::Tensor values = torch::stack(val);  // [T, N]
-    const torch::Tensor rewards = torch::stack(rew);
-    const torch::Tensor dones = torch::stack(done);
+    r.values = torch::stack(r.val);  // [T, N]
+    const torch::Tensor rewards = torch::stack(r.rew);
+    const torch::Tensor dones = torch::stack(r.done);
     torch::Tensor adv = torch::zeros({T, N});
     {
       torch::Tensor gae = torch::zeros({N});
       for (int t = T - 1; t >= 0; --t) {
-        const torch::Tensor next_v = t == T - 1 ? last_value : values[t + 1];
+        const torch::Tensor next_v = t == T - 1 ? last_value : r.values[t + 1];
         const torch::Tensor nonterminal = 1.0 - dones[t];
-        const torch::Tensor delta = rewards[t] + opt_.gamma * next_v * nonterminal - values[t];
+        const torch::Tensor delta = rewards[t] + opt_.gamma * next_v * nonterminal - r.values[t];
         gae = delta + opt_.gamma * opt_.lambda * nonterminal * gae;
         adv[t] = gae;
       }
     }
-    const torch::Tensor returns = adv + values;
-    adv = (adv - adv.mean()) / (adv.std() + 1e-8);
-    const torch::Tensor OA = torch::stack(obs_a), OC = torch::stack(obs_c), ACT = torch::stack(act),
-                        LOGP = torch::stack(logp), MU = torch::stack(mu_old),
-                        TGT = torch::stack(target);
+    r.returns = adv + r.values;
+    r.adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+    r.OA = torch::stack(r.obs_a);
+    r.OC = torch::stack(r.obs_c);
+    r.ACT = torch::stack(r.act);
+    r.LOGP = torch::stack(r.logp);
+    r.MU = torch::stack(r.mu_old);
+    r.TGT = torch::stack(r.target);
     // masks[t] multiplies the hidden state entering step t: 0 after an episode ended at t - 1.
-    const torch::Tensor masks =
-        torch::cat({torch::ones({1, N}), 1.0 - dones.slice(0, 0, T - 1)}, 0).unsqueeze(-1);
-    const auto t1 = std::chrono::steady_clock::now();
+    r.masks = torch::cat({torch::ones({1, N}), 1.0 - dones.slice(0, 0, T - 1)}, 0).unsqueeze(-1);
+  }
 
-    // Learning: epochs x minibatches split by environments.
+  // Learning: epochs x minibatches split by environments; truncated BPTT from the GRU states at
+  // the rollout's start.
+  void learn(const Rollout& r, bool bc, IterationLog& log) {
+    const int T = opt_.steps, N = env_.num_envs();
     const int M = std::max(1, std::min(opt_.minibatches, N));
     long updates = 0;
     for (int epoch = 0; epoch < opt_.epochs; ++epoch) {
@@ -475,68 +512,8 @@ class Trainer {
       for (int m = 0; m < M; ++m) {
         const long lo = long(m) * N / M, hi = long(m + 1) * N / M;
         const torch::Tensor idx = perm.slice(0, lo, hi);
-        const torch::Tensor oa = OA.index_select(1, idx), oc = OC.index_select(1, idx);
-        const torch::Tensor mk = masks.index_select(1, idx);
-        torch::Tensor ha = h_a0.index_select(1, idx), hc = h_c0.index_select(1, idx);
-        std::vector<torch::Tensor> ya(steps), yc(steps);
-        for (int t = 0; t < T; ++t) {
-          ha = ha * mk[t].unsqueeze(0);
-          hc = hc * mk[t].unsqueeze(0);
-          auto [y1, h1] = ActorCriticImpl::gru_step(net_->actor_rnn, oa[t], ha);
-          ha = h1;
-          ya[std::size_t(t)] = y1;
-          if (!bc) {
-            auto [y2, h2] = ActorCriticImpl::gru_step(net_->critic_rnn, oc[t], hc);
-            hc = h2;
-            yc[std::size_t(t)] = y2;
-          }
-        }
-        const torch::Tensor mu = net_->actor->forward(torch::stack(ya));  // [T, B, A]
-        torch::Tensor loss;
-        if (bc) {
-          const torch::Tensor l = (mu - TGT.index_select(1, idx)).pow(2).mean();
-          loss = l;
-          log.bc_loss += l.item<double>();
-        } else {
-          const torch::Tensor sigma = net_->std();
-          const torch::Tensor v = net_->critic->forward(torch::stack(yc)).squeeze(-1);
-          const torch::Tensor a_mb = ACT.index_select(1, idx);
-          const torch::Tensor lp = gaussian_log_prob(a_mb, mu, sigma);
-          const torch::Tensor ratio = torch::exp(lp - LOGP.index_select(1, idx));
-          const torch::Tensor adv_mb = adv.index_select(1, idx);
-          const torch::Tensor surr = -torch::min(
-              ratio * adv_mb, torch::clamp(ratio, 1.0 - opt_.clip, 1.0 + opt_.clip) * adv_mb);
-          const torch::Tensor policy_loss = surr.mean();
-          const torch::Tensor ret_mb = returns.index_select(1, idx);
-          const torch::Tensor v_old = values.index_select(1, idx);
-          const torch::Tensor v_clip = v_old + (v - v_old).clamp(-opt_.clip, opt_.clip);
-          const torch::Tensor value_loss =
-              torch::max((v - ret_mb).pow(2), (v_clip - ret_mb).pow(2)).mean();
-          const torch::Tensor entropy =
-              (0.5 + 0.5 * std::log(2.0 * M_PI) + torch::log(sigma)).sum();
-          loss = policy_loss + opt_.value_coef * value_loss - opt_.entropy * entropy;
-          log.policy_loss += policy_loss.item<double>();
-          log.value_loss += value_loss.item<double>();
-          log.entropy += entropy.item<double>();
-          {
-            torch::NoGradGuard ng;
-            const torch::Tensor mu_o = MU.index_select(1, idx);
-            const torch::Tensor kl =
-                (torch::log(sigma / sigma_old) +
-                 (sigma_old.pow(2) + (mu_o - mu).pow(2)) / (2.0 * sigma.pow(2)) - 0.5)
-                    .sum(-1)
-                    .mean();
-            const double k = kl.item<double>();
-            log.kl += k;
-            if (opt_.schedule == "adaptive") {
-              if (k > 2.0 * opt_.desired_kl)
-                state_.lr = std::max(1e-5, state_.lr / 1.5);
-              else if (k < 0.5 * opt_.desired_kl && k > 0)
-                state_.lr = std::min(1e-2, state_.lr * 1.5);
-              set_lr(adam_, state_.lr);
-            }
-          }
-        }
+        const auto [mu, yc] = replay(r, idx, bc, T);
+        const torch::Tensor loss = bc ? bc_loss(r, idx, mu, log) : ppo_loss(r, idx, mu, yc, log);
         adam_.zero_grad();
         loss.backward();
         torch::nn::utils::clip_grad_norm_(net_->parameters(), opt_.max_grad_norm);
@@ -550,12 +527,87 @@ class Trainer {
     log.entropy /= u;
     log.kl /= u;
     log.bc_loss /= u;
-    const auto t2 = std::chrono::steady_clock::now();
-    log.collect_s = std::chrono::duration<double>(t1 - t0).count();
-    log.learn_s = std::chrono::duration<double>(t2 - t1).count();
-    log.mean_reward = reward_sum / double(T * N);
+  }
+
+  // The actor's means [T, B, A] and (unless bc) the critic GRU outputs of a minibatch.
+  std::pair<torch::Tensor, torch::Tensor> replay(const Rollout& r, const torch::Tensor& idx,
+                                                 bool bc, int T) {
+    const std::size_t steps = std::size_t(T);
+    const torch::Tensor oa = r.OA.index_select(1, idx), oc = r.OC.index_select(1, idx);
+    const torch::Tensor mk = r.masks.index_select(1, idx);
+    torch::Tensor ha = r.h_a0.index_select(1, idx), hc = r.h_c0.index_select(1, idx);
+    std::vector<torch::Tensor> ya(steps), yc(steps);
+    for (int t = 0; t < T; ++t) {
+      ha = ha * mk[t].unsqueeze(0);
+      hc = hc * mk[t].unsqueeze(0);
+      auto [y1, h1] = ActorCriticImpl::gru_step(net_->actor_rnn, oa[t], ha);
+      ha = h1;
+      ya[std::size_t(t)] = y1;
+      if (!bc) {
+        auto [y2, h2] = ActorCriticImpl::gru_step(net_->critic_rnn, oc[t], hc);
+        hc = h2;
+        yc[std::size_t(t)] = y2;
+      }
+    }
+    const torch::Tensor mu = net_->actor->forward(torch::stack(ya));
+    return {mu, bc ? torch::Tensor() : torch::stack(yc)};
+  }
+
+  torch::Tensor bc_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
+                        IterationLog& log) {
+    const torch::Tensor l = (mu - r.TGT.index_select(1, idx)).pow(2).mean();
+    log.bc_loss += l.item<double>();
+    return l;
+  }
+
+  // Clipped surrogate, clipped value loss and entropy bonus; the KL to the rollout's policy
+  // adapts the learning rate with --schedule adaptive (rsl_rl's rule).
+  torch::Tensor ppo_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
+                         const torch::Tensor& yc, IterationLog& log) {
+    const torch::Tensor sigma = net_->std();
+    const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+    const torch::Tensor a_mb = r.ACT.index_select(1, idx);
+    const torch::Tensor lp = gaussian_log_prob(a_mb, mu, sigma);
+    const torch::Tensor ratio = torch::exp(lp - r.LOGP.index_select(1, idx));
+    const torch::Tensor adv_mb = r.adv.index_select(1, idx);
+    const torch::Tensor surr =
+        -torch::min(ratio * adv_mb, torch::clamp(ratio, 1.0 - opt_.clip, 1.0 + opt_.clip) * adv_mb);
+    const torch::Tensor policy_loss = surr.mean();
+    const torch::Tensor ret_mb = r.returns.index_select(1, idx);
+    const torch::Tensor v_old = r.values.index_select(1, idx);
+    const torch::Tensor v_clip = v_old + (v - v_old).clamp(-opt_.clip, opt_.clip);
+    const torch::Tensor value_loss =
+        torch::max((v - ret_mb).pow(2), (v_clip - ret_mb).pow(2)).mean();
+    const torch::Tensor entropy = (0.5 + 0.5 * std::log(2.0 * M_PI) + torch::log(sigma)).sum();
+    const torch::Tensor loss = policy_loss + opt_.value_coef * value_loss - opt_.entropy * entropy;
+    log.policy_loss += policy_loss.item<double>();
+    log.value_loss += value_loss.item<double>();
+    log.entropy += entropy.item<double>();
+    torch::NoGradGuard ng;
+    const torch::Tensor mu_o = r.MU.index_select(1, idx);
+    const torch::Tensor& sigma_old = r.sigma_old;
+    const torch::Tensor kl = (torch::log(sigma / sigma_old) +
+                              (sigma_old.pow(2) + (mu_o - mu).pow(2)) / (2.0 * sigma.pow(2)) - 0.5)
+                                 .sum(-1)
+                                 .mean();
+    const double k = kl.item<double>();
+    log.kl += k;
+    if (opt_.schedule == "adaptive") {
+      if (k > 2.0 * opt_.desired_kl)
+        state_.lr = std::max(1e-5, state_.lr / 1.5);
+      else if (k < 0.5 * opt_.desired_kl && k > 0)
+        state_.lr = std::min(1e-2, state_.lr * 1.5);
+      set_lr(adam_, state_.lr);
+    }
+    return loss;
+  }
+
+  // Rewards per step, reward terms, episode statistics; the iteration and sample counters.
+  void finish_log(const Rollout& r, IterationLog& log) {
+    const int T = opt_.steps, N = env_.num_envs();
+    log.mean_reward = r.reward_sum / double(T * N);
     for (int k = 0; k < phasesync_sim::kNumRewardTerms; ++k)
-      log.terms[std::size_t(k)] = term_sum[k] / double(T * N);
+      log.terms[std::size_t(k)] = r.term_sum[k] / double(T * N);
     const phasesync_sim::EpisodeStats es = env_.take_episode_stats();
     log.episodes = es.episodes;
     log.episode_length = es.mean_length_steps();
@@ -568,10 +620,8 @@ class Trainer {
     ++state_.iteration;
     state_.samples += long(T) * N;
     state_.wall_s += log.collect_s + log.learn_s;
-    return log;
   }
 
- private:
   Options opt_;
   WalkEnv env_;
   ActorCritic net_;
@@ -706,23 +756,21 @@ void plot(const fs::path& out) {
   if (std::system(cmd.c_str()) != 0) std::cerr << "note: plotting failed (" << cmd << ")\n";
 }
 
-}  // namespace
+// OpenMP's default active wait makes libtorch's two threads spin against the simulator threads
+// (and anything else on the machine): measured 5-10x slower learning on 2 cores. The policy is
+// read when libgomp loads, so set it (unless the caller chose) and re-execute once.
+void reexec_with_passive_openmp(char** argv) {
+  if (std::getenv("PHASESYNC_TRAIN_REEXEC") != nullptr) return;
+  setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
+  setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
+  setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
+  setenv("MALLOC_TOP_PAD_", "268435456", 0);
+  setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
+  execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
+}
 
-int main(int argc, char** argv) {
-  // OpenMP's default active wait makes libtorch's two threads spin against the simulator threads
-  // (and anything else on the machine): measured 5-10x slower learning on 2 cores. The policy is
-  // read when libgomp loads, so set it (unless the caller chose) and re-execute once.
-  if (std::getenv("PHASESYNC_TRAIN_REEXEC") == nullptr) {
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
-    setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
-    setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
-    setenv("MALLOC_TOP_PAD_", "268435456", 0);
-    setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
-    execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
-  }
-  tune_malloc();
-  Options o;
-  CLI::App app{"phasesync-train: PPO for the PhaseSync-Exo recurrent walking policy"};
+// The command line, bound to Options (CLI11 declarations only, hence the length).
+void add_options(CLI::App& app, Options& o) {
   app.option_defaults()->always_capture_default();
   app.add_option("--out", o.out, "Run directory (checkpoints, log.csv, policy.safetensors)");
   app.add_option("--curriculum", o.curriculum, "wfc or acc")->check(CLI::IsMember({"wfc", "acc"}));
@@ -802,8 +850,10 @@ int main(int argc, char** argv) {
   app.add_flag("--selfcheck", o.selfcheck,
                "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
   app.add_flag("--quiet", o.quiet);
-  CLI11_PARSE(app, argc, argv);
+}
 
+// --smoke's sizes and the curriculum's defaults for what the command line left unset.
+void apply_defaults(Options& o) {
   if (o.smoke) {
     o.envs = 8;
     o.hidden = 32;
@@ -817,10 +867,10 @@ int main(int argc, char** argv) {
   if (o.lr <= 0) o.lr = acc ? 2e-4 : 1.5e-4;
   if (o.entropy < 0) o.entropy = acc ? 0.003 : 0.004;
   if (o.curriculum_iterations <= 0) o.curriculum_iterations = acc ? 5000 : 10000;
-  torch::set_num_threads(std::max(1, o.torch_threads));
-  torch::manual_seed(o.seed);
+}
 
-  phasesync_sim::WalkEnvConfig ec;
+// The environment's configuration; "" or the reason it is invalid.
+std::string env_config(const Options& o, phasesync_sim::WalkEnvConfig& ec) {
   ec.num_envs = o.envs;
   ec.num_threads = o.threads;
   ec.seed = o.seed;
@@ -830,34 +880,21 @@ int main(int argc, char** argv) {
   ec.perturbation = o.perturbation;
   ec.action_clip = o.action_clip;
   ec.curriculum = o.curriculum_cfg;
-  ec.curriculum.kind = acc ? phasesync_sim::Curriculum::Acc : phasesync_sim::Curriculum::Wfc;
-  // Before --fresh deletes anything.
+  ec.curriculum.kind =
+      o.curriculum == "acc" ? phasesync_sim::Curriculum::Acc : phasesync_sim::Curriculum::Wfc;
   for (const std::string& e : {phasesync_sim::perturbation_config_error(ec.perturbation),
                                phasesync_sim::curriculum_config_error(ec.curriculum)}) {
-    if (!e.empty()) {
-      std::cerr << "phasesync-train: " << e << "\n";
-      return 2;
-    }
+    if (!e.empty()) return e;
   }
+  return "";
+}
 
-  const fs::path out(o.out);
-  const fs::path ckpt = out / "checkpoint";
-  if (o.fresh && o.resume) {
-    std::cerr << "--fresh and --resume exclude each other\n";
-    return 2;
-  }
-  if (o.fresh) {
-    fs::remove_all(ckpt);
-    fs::remove(out / "log.csv");
-  }
-  fs::create_directories(out);
-
-  // A resumed run re-seeds the environments with the iteration so it does not replay episodes.
-  TrainState resumed;
+// Loads the run directory's checkpoint into a probe network (the sizes must match) when there is
+// one; returns 2 on an error (message printed), else 0.
+int probe_checkpoint(const Options& o, const fs::path& ckpt, bool& have_ckpt, TrainState& resumed) {
   ActorCritic probe(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
                     o.mlp, o.init_std);
   torch::optim::Adam probe_opt(probe->parameters(), torch::optim::AdamOptions(o.lr));
-  bool have_ckpt = false;
   try {
     have_ckpt = load_checkpoint(ckpt, probe, probe_opt, resumed);
   } catch (const std::exception& e) {
@@ -868,45 +905,55 @@ int main(int argc, char** argv) {
     std::cerr << "--resume: no checkpoint in " << ckpt << "\n";
     return 2;
   }
-  if (have_ckpt) ec.seed = o.seed + std::uint64_t(resumed.iteration) * 1000003ull;
+  return 0;
+}
 
-  Trainer trainer(o, ec);
-  if (have_ckpt) {
-    load_checkpoint(ckpt, trainer.net(), trainer.adam(), trainer.state());
-    if (o.schedule == "fixed") trainer.state().lr = o.lr;
-    set_lr(trainer.adam(), trainer.state().lr);
-    if (!o.quiet) {
-      std::cout << "resumed " << ckpt << " at iteration " << trainer.state().iteration << " ("
-                << trainer.state().samples << " samples)\n";
-    }
+using Metadata = std::vector<std::pair<std::string, std::string>>;
+
+Metadata export_metadata(const Options& o) {
+  return {{"format", "rsl_rl ActorCriticRecurrent actor (phasesync-train)"},
+          {"curriculum", o.curriculum},
+          {"observation_layout", "phasesync actor obs v1 (docs/observations.md)"},
+          {"action_clip", format_number(o.action_clip)}};
+}
+
+// Exports the actor with the trainer's iteration and samples and checks RecurrentActor against
+// libtorch on it.
+bool export_and_check(Trainer& trainer, const Options& o, const fs::path& path) {
+  std::string err;
+  Metadata m = export_metadata(o);
+  m.push_back({"iteration", std::to_string(trainer.state().iteration)});
+  m.push_back({"samples", std::to_string(trainer.state().samples)});
+  if (!export_actor(trainer.net(), path.string(), m, &err)) {
+    std::cerr << "export failed: " << err << "\n";
+    return false;
   }
+  const double diff = selfcheck_export(trainer.net(), path.string(), o.action_clip, 64, 7, &err);
+  if (!(diff < 1e-4)) {
+    std::cerr << "selfcheck FAILED: max |libtorch - RecurrentActor| = " << diff << " " << err
+              << "\n";
+    return false;
+  }
+  if (!o.quiet) std::cout << "exported " << path << " (selfcheck max diff " << diff << ")\n";
+  return true;
+}
 
-  const std::vector<std::pair<std::string, std::string>> meta = {
-      {"format", "rsl_rl ActorCriticRecurrent actor (phasesync-train)"},
-      {"curriculum", o.curriculum},
-      {"observation_layout", "phasesync actor obs v1 (docs/observations.md)"},
-      {"action_clip", format_number(o.action_clip)}};
-  auto export_and_check = [&](const fs::path& path) -> bool {
-    std::string err;
-    auto m = meta;
-    m.push_back({"iteration", std::to_string(trainer.state().iteration)});
-    m.push_back({"samples", std::to_string(trainer.state().samples)});
-    if (!export_actor(trainer.net(), path.string(), m, &err)) {
-      std::cerr << "export failed: " << err << "\n";
-      return false;
-    }
-    const double diff = selfcheck_export(trainer.net(), path.string(), o.action_clip, 64, 7, &err);
-    if (!(diff < 1e-4)) {
-      std::cerr << "selfcheck FAILED: max |libtorch - RecurrentActor| = " << diff << " " << err
-                << "\n";
-      return false;
-    }
-    if (!o.quiet) std::cout << "exported " << path << " (selfcheck max diff " << diff << ")\n";
-    return true;
-  };
+void print_iteration(const Trainer& trainer, const Options& o, const IterationLog& l, bool bc,
+                     double std_mean) {
+  std::cout << std::fixed << std::setprecision(4) << "it " << trainer.state().iteration
+            << (bc ? " [bc]" : "") << " rew " << l.mean_reward << " eplen " << std::setprecision(1)
+            << l.episode_length << " fall " << std::setprecision(2) << l.fall_rate << " pl "
+            << std::setprecision(4) << l.policy_loss << " vl " << l.value_loss << " bc "
+            << l.bc_loss << " std " << std_mean << " prog " << trainer.progress() << " "
+            << std::setprecision(0) << double(o.steps) * o.envs / (l.collect_s + l.learn_s)
+            << " steps/s (" << std::setprecision(2) << l.collect_s << " s (env " << l.env_s
+            << " s) + " << l.learn_s << " s)\n"
+            << std::defaultfloat << std::flush;
+}
 
-  if (o.selfcheck) return export_and_check(out / "policy.safetensors") ? 0 : 1;
-
+// The PPO (or behaviour-cloning) iterations up to --iterations or --max-minutes, with log.csv,
+// checkpoints and exports; false on a non-finite loss or a failed export.
+bool train(Trainer& trainer, const Options& o, const fs::path& out, const fs::path& ckpt) {
   upgrade_log(out / "log.csv", csv_header());
   truncate_log(out / "log.csv", trainer.state().iteration);
   const bool new_log = !fs::exists(out / "log.csv");
@@ -925,21 +972,11 @@ int main(int argc, char** argv) {
     const bool finite = std::isfinite(l.policy_loss) && std::isfinite(l.value_loss) &&
                         std::isfinite(l.entropy) && std::isfinite(l.bc_loss);
     if (!o.quiet && (trainer.state().iteration % o.log_every == 0 || o.smoke)) {
-      std::cout << std::fixed << std::setprecision(4) << "it " << trainer.state().iteration
-                << (bc ? " [bc]" : "") << " rew " << l.mean_reward << " eplen "
-                << std::setprecision(1) << l.episode_length << " fall " << std::setprecision(2)
-                << l.fall_rate << " pl " << std::setprecision(4) << l.policy_loss << " vl "
-                << l.value_loss << " bc " << l.bc_loss << " std " << std_mean << " prog "
-                << trainer.progress() << " " << std::setprecision(0)
-                << double(o.steps) * o.envs / (l.collect_s + l.learn_s) << " steps/s ("
-                << std::setprecision(2) << l.collect_s << " s (env " << l.env_s << " s) + "
-                << l.learn_s << " s)\n"
-                << std::defaultfloat << std::flush;
+      print_iteration(trainer, o, l, bc, std_mean);
     }
     if (!finite) {
       std::cerr << "non-finite loss at iteration " << trainer.state().iteration << "\n";
-      ok = false;
-      break;
+      return false;
     }
     const double minutes =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() / 60.0;
@@ -951,72 +988,141 @@ int main(int argc, char** argv) {
         save_checkpoint(out / ("checkpoint_" + std::to_string(trainer.state().iteration)),
                         trainer.net(), trainer.adam(), trainer.state());
       }
-      ok = export_and_check(out / "policy.safetensors") && ok;
+      ok = export_and_check(trainer, o, out / "policy.safetensors") && ok;
       plot(out);
     }
     if (stop) break;
   }
+  return ok;
+}
 
+// --smoke: the checkpoint must reload into a fresh network with identical parameters and buffers.
+bool smoke_checkpoint_reloads(Trainer& trainer, const Options& o, const fs::path& ckpt) {
+  ActorCritic again(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
+                    o.mlp, o.init_std);
+  torch::optim::Adam again_opt(again->parameters(), torch::optim::AdamOptions(o.lr));
+  TrainState st;
+  if (!load_checkpoint(ckpt, again, again_opt, st) || st.iteration != trainer.state().iteration) {
+    std::cerr << "smoke: checkpoint did not reload\n";
+    return false;
+  }
+  auto a = trainer.net()->named_parameters();
+  auto b = again->named_parameters();
+  for (const auto& p : a) {
+    if (!torch::equal(p.value(), b[p.key()])) {
+      std::cerr << "smoke: parameter " << p.key() << " differs after reload\n";
+      return false;
+    }
+  }
+  if (!torch::equal(trainer.net()->actor_norm->mean, again->actor_norm->mean)) {
+    std::cerr << "smoke: normalizer differs after reload\n";
+    return false;
+  }
+  return true;
+}
+
+// --smoke: the export on a network with O(1) outputs and a non-trivial normalizer.
+bool smoke_o1_selfcheck(const Options& o, const fs::path& out) {
+  bool ok = true;
+  // The trained actor's outputs are still small after 3 iterations; check the export on a
+  // network with O(1) outputs and a non-trivial normalizer too.
+  {
+    ActorCritic big(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
+                    o.mlp, o.init_std);
+    torch::NoGradGuard ng;
+    big->actor->ptr(big->actor->size() - 1)->as<torch::nn::Linear>()->weight.mul_(300.0);
+    big->actor_norm->mean.copy_(torch::randn({WalkEnv::kActorObsDim}));
+    big->actor_norm->var.copy_(torch::rand({WalkEnv::kActorObsDim}) * 4.0 + 0.01);
+    std::string err;
+    const std::string path = (out / "selfcheck_o1.safetensors").string();
+    double max_action = 0;
+    const bool exported = export_actor(big, path, export_metadata(o), &err);
+    const double diff =
+        exported ? selfcheck_export(big, path, o.action_clip, 64, 11, &err, &max_action) : 1e9;
+    std::cout << "smoke: O(1) selfcheck max diff " << diff << ", max |action| " << max_action
+              << "\n";
+    if (!(diff < 1e-4) || !(max_action > 0.2)) {
+      std::cerr << "smoke: O(1) selfcheck FAILED " << err << "\n";
+      ok = false;
+    }
+  }
+  return ok;
+}
+
+// --smoke: the exported policy pins the constant amplitude-scale inputs (see pinned_std).
+bool smoke_constant_inputs_pinned(const fs::path& out) {
+  bool ok = true;
+  // WFC holds the amplitude scales constant: the export must pin them (see pinned_std).
+  {
+    phasesync::RecurrentActor<double> exported;
+    std::string err;
+    if (!exported.load((out / "policy.safetensors").string(), &err)) {
+      std::cerr << "smoke: exported policy does not load: " << err << "\n";
+      ok = false;
+    } else {
+      const double sd = exported.weights().normalizer_std[phasesync::actor_obs::kAmplitudeScales];
+      std::cout << "smoke: exported std of the constant hip amplitude input " << sd << "\n";
+      if (!(sd >= kPinnedStd)) {
+        std::cerr << "smoke: constant input not pinned\n";
+        ok = false;
+      }
+    }
+  }
+  return ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  reexec_with_passive_openmp(argv);
+  tune_malloc();
+  Options o;
+  CLI::App app{"phasesync-train: PPO for the PhaseSync-Exo recurrent walking policy"};
+  add_options(app, o);
+  CLI11_PARSE(app, argc, argv);
+  apply_defaults(o);
+  torch::set_num_threads(std::max(1, o.torch_threads));
+  torch::manual_seed(o.seed);
+  phasesync_sim::WalkEnvConfig ec;
+  // Before --fresh deletes anything.
+  if (const std::string e = env_config(o, ec); !e.empty()) {
+    std::cerr << "phasesync-train: " << e << "\n";
+    return 2;
+  }
+  const fs::path out(o.out);
+  const fs::path ckpt = out / "checkpoint";
+  if (o.fresh && o.resume) {
+    std::cerr << "--fresh and --resume exclude each other\n";
+    return 2;
+  }
+  if (o.fresh) {
+    fs::remove_all(ckpt);
+    fs::remove(out / "log.csv");
+  }
+  fs::create_directories(out);
+
+  // A resumed run re-seeds the environments with the iteration so it does not replay episodes.
+  TrainState resumed;
+  bool have_ckpt = false;
+  if (const int rc = probe_checkpoint(o, ckpt, have_ckpt, resumed); rc != 0) return rc;
+  if (have_ckpt) ec.seed = o.seed + std::uint64_t(resumed.iteration) * 1000003ull;
+  Trainer trainer(o, ec);
+  if (have_ckpt) {
+    load_checkpoint(ckpt, trainer.net(), trainer.adam(), trainer.state());
+    if (o.schedule == "fixed") trainer.state().lr = o.lr;
+    set_lr(trainer.adam(), trainer.state().lr);
+    if (!o.quiet) {
+      std::cout << "resumed " << ckpt << " at iteration " << trainer.state().iteration << " ("
+                << trainer.state().samples << " samples)\n";
+    }
+  }
+  if (o.selfcheck) return export_and_check(trainer, o, out / "policy.safetensors") ? 0 : 1;
+  bool ok = train(trainer, o, out, ckpt);
+  if (!ok && !o.smoke) return 1;
   if (o.smoke) {
-    // The checkpoint must reload into a fresh network with identical parameters and buffers.
-    ActorCritic again(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
-                      o.mlp, o.init_std);
-    torch::optim::Adam again_opt(again->parameters(), torch::optim::AdamOptions(o.lr));
-    TrainState st;
-    if (!load_checkpoint(ckpt, again, again_opt, st) || st.iteration != trainer.state().iteration) {
-      std::cerr << "smoke: checkpoint did not reload\n";
-      return 1;
-    }
-    auto a = trainer.net()->named_parameters();
-    auto b = again->named_parameters();
-    for (const auto& p : a) {
-      if (!torch::equal(p.value(), b[p.key()])) {
-        std::cerr << "smoke: parameter " << p.key() << " differs after reload\n";
-        return 1;
-      }
-    }
-    if (!torch::equal(trainer.net()->actor_norm->mean, again->actor_norm->mean)) {
-      std::cerr << "smoke: normalizer differs after reload\n";
-      return 1;
-    }
-    // The trained actor's outputs are still small after 3 iterations; check the export on a
-    // network with O(1) outputs and a non-trivial normalizer too.
-    {
-      ActorCritic big(WalkEnv::kActorObsDim, WalkEnv::kCriticObsDim, WalkEnv::kActionDim, o.hidden,
-                      o.mlp, o.init_std);
-      torch::NoGradGuard ng;
-      big->actor->ptr(big->actor->size() - 1)->as<torch::nn::Linear>()->weight.mul_(300.0);
-      big->actor_norm->mean.copy_(torch::randn({WalkEnv::kActorObsDim}));
-      big->actor_norm->var.copy_(torch::rand({WalkEnv::kActorObsDim}) * 4.0 + 0.01);
-      std::string err;
-      const std::string path = (out / "selfcheck_o1.safetensors").string();
-      double max_action = 0;
-      const bool exported = export_actor(big, path, meta, &err);
-      const double diff =
-          exported ? selfcheck_export(big, path, o.action_clip, 64, 11, &err, &max_action) : 1e9;
-      std::cout << "smoke: O(1) selfcheck max diff " << diff << ", max |action| " << max_action
-                << "\n";
-      if (!(diff < 1e-4) || !(max_action > 0.2)) {
-        std::cerr << "smoke: O(1) selfcheck FAILED " << err << "\n";
-        ok = false;
-      }
-    }
-    // WFC holds the amplitude scales constant: the export must pin them (see pinned_std).
-    {
-      phasesync::RecurrentActor<double> exported;
-      std::string err;
-      if (!exported.load((out / "policy.safetensors").string(), &err)) {
-        std::cerr << "smoke: exported policy does not load: " << err << "\n";
-        ok = false;
-      } else {
-        const double sd = exported.weights().normalizer_std[phasesync::actor_obs::kAmplitudeScales];
-        std::cout << "smoke: exported std of the constant hip amplitude input " << sd << "\n";
-        if (!(sd >= kPinnedStd)) {
-          std::cerr << "smoke: constant input not pinned\n";
-          ok = false;
-        }
-      }
-    }
+    if (!smoke_checkpoint_reloads(trainer, o, ckpt)) return 1;
+    ok = smoke_o1_selfcheck(o, out) && ok;
+    ok = smoke_constant_inputs_pinned(out) && ok;
     std::cout << "smoke: " << (ok ? "OK" : "FAILED") << " (losses finite, checkpoint reloads, "
               << "export matches RecurrentActor)\n";
   }

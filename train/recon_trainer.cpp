@@ -26,6 +26,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <limits>
@@ -37,6 +38,7 @@
 #include "phasesync/imu_recording.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync/safetensors.hpp"
+#include "phasesync_sim/json_output.hpp"
 #include "phasesync_sim/svg_plot.hpp"
 
 namespace fs = std::filesystem;
@@ -385,17 +387,25 @@ std::string fixed(double v, int digits) {
   return s.str();
 }
 
-void json_metrics(std::ostream& o, const Metrics& m, const std::string& indent) {
-  o << indent << "\"windows\": " << m.windows << ",\n";
-  for (int j = 0; j < kJ; ++j) {
-    const JointMetrics& q = m.joint[j];
-    o << indent << "\"" << kJointNames[j] << "\": {\"mae_deg\": " << fixed(q.mae, 4)
-      << ", \"rmse_deg\": " << fixed(q.rmse, 4) << ", \"r2\": " << fixed(q.r2, 4)
-      << ", \"pearson_r\": " << fixed(q.r, 4) << "},\n";
+// A figure with `digits` decimals, as metrics.json has always carried it.
+phasesync_sim::Json rounded(double v, int digits) {
+  return std::stod(fixed(v, digits));
+}
+
+phasesync_sim::Json metrics_json(const Metrics& m) {
+  phasesync_sim::Json j = {{"windows", m.windows}};
+  for (int k = 0; k < kJ; ++k) {
+    const JointMetrics& q = m.joint[k];
+    j[kJointNames[k]] = {{"mae_deg", rounded(q.mae, 4)},
+                         {"rmse_deg", rounded(q.rmse, 4)},
+                         {"r2", rounded(q.r2, 4)},
+                         {"pearson_r", rounded(q.r, 4)}};
   }
-  o << indent << "\"overall\": {\"mae_deg\": " << fixed(m.mae, 4)
-    << ", \"rmse_deg\": " << fixed(m.rmse, 4) << ", \"r2_pooled\": " << fixed(m.r2, 4)
-    << ", \"r2_mean_of_joints\": " << fixed(m.r2_mean, 4) << "}\n";
+  j["overall"] = {{"mae_deg", rounded(m.mae, 4)},
+                  {"rmse_deg", rounded(m.rmse, 4)},
+                  {"r2_pooled", rounded(m.r2, 4)},
+                  {"r2_mean_of_joints", rounded(m.r2_mean, 4)}};
+  return j;
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -575,21 +585,7 @@ bool write_smoke_corpus(const fs::path& dir, std::string& error) {
   return true;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // As phasesync-train: OpenMP's active wait makes torch's threads spin against everything else
-  // on the machine; the policy is read when libgomp loads, so set it and re-execute once.
-  if (std::getenv("PHASESYNC_TRAIN_REEXEC") == nullptr) {
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
-    setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
-    execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
-  }
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
-
-  Options o;
-  CLI::App app{"phasesync-train-recon: the causal CNN-Transformer joint-angle reconstructor"};
+void add_options(CLI::App& app, Options& o) {
   app.add_option("--data", o.data,
                  "Recording CSVs, or directories of recording_*.csv (name order; the last files "
                  "are held out)");
@@ -612,39 +608,25 @@ int main(int argc, char** argv) {
   app.add_option("--plot-seconds", o.plot_seconds, "Span of the test recording in the SVG");
   app.add_flag("--smoke", o.smoke,
                "CI smoke run: three tiny generated recordings, 2 epochs, export, reload, checks");
-  CLI11_PARSE(app, argc, argv);
+}
 
-  const auto start = std::chrono::steady_clock::now();
-  auto minutes = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 60.0;
-  };
-  const fs::path out(o.out);
-  fs::create_directories(out);
-  std::string error;
+// The recordings (--smoke: three tiny generated ones) split into train, validation and test.
+bool prepare_split(Options& o, const fs::path& out, Split& split, std::string& error) {
   if (o.smoke) {
     o.data = {(out / "smoke_data").string()};
     o.epochs = 2;
     o.batch = 32;
     o.test = 1;
     o.val = 1;
-    if (!write_smoke_corpus(out / "smoke_data", error)) {
-      std::cerr << "error: " << error << "\n";
-      return 1;
-    }
+    if (!write_smoke_corpus(out / "smoke_data", error)) return false;
   }
   torch::set_num_threads(std::max(1, o.torch_threads));
   torch::manual_seed(o.seed);
+  return load_split(o, split, error);
+}
 
-  Split split;
-  if (!load_split(o, split, error)) {
-    std::cerr << "error: " << error << "\n";
-    return 1;
-  }
-  const Scaling scaling = training_scaling(split.train);
-  const Windows train = make_windows(split.train, scaling);
-  const Windows test = make_windows(split.test, scaling);
-  const Windows val = split.val.empty() ? Windows{} : make_windows(split.val, scaling);
-  const torch::Tensor spread = recording_spread(split.train, scaling);
+void print_split(const Split& split, const Windows& train, const Windows& val, const Windows& test,
+                 const torch::Tensor& spread) {
   std::cout << "across-recording spread of the channel means [train std units]:";
   for (int c = 0; c < kC; ++c) std::cout << " " << fixed(spread[c].item<double>(), 3);
   std::cout << "\n";
@@ -654,63 +636,82 @@ int main(int argc, char** argv) {
             << test.x.size(0) << ")\n";
   for (const auto& r : split.test) std::cout << "test: " << r.path << "\n";
   for (const auto& r : split.val) std::cout << "validation: " << r.path << "\n";
+}
 
+// The network with the training set's scaling built in.
+ReconNet make_net(const Options& o, const Scaling& scaling) {
   ReconNet net(o.dropout);
-  {
-    torch::NoGradGuard ng;
-    net->input_mean.copy_(scaling.in_mean.to(torch::kFloat32));
-    net->input_std.copy_(scaling.in_std.to(torch::kFloat32));
-    net->target_mean.copy_(scaling.out_mean.to(torch::kFloat32));
-    net->target_std.copy_(scaling.out_std.to(torch::kFloat32));
+  torch::NoGradGuard ng;
+  net->input_mean.copy_(scaling.in_mean.to(torch::kFloat32));
+  net->input_std.copy_(scaling.in_std.to(torch::kFloat32));
+  net->target_mean.copy_(scaling.out_mean.to(torch::kFloat32));
+  net->target_std.copy_(scaling.out_std.to(torch::kFloat32));
+  return net;
+}
+
+struct TrainingResult {
+  int epochs_run = 0, best_epoch = 0;
+  bool finite = true;
+};
+
+// One epoch of AdamW at the cosine-decayed learning rate; returns the mean training loss.
+double train_epoch(const Options& o, int epoch, ReconNet& net, torch::optim::AdamW& opt,
+                   const Windows& train, const torch::Tensor& spread, double& lr) {
+  const std::int64_t n = train.x.size(0);
+  const double progress = o.epochs > 1 ? double(epoch - 1) / double(o.epochs - 1) : 1.0;
+  lr = o.lr *
+       (o.lr_final_fraction + (1 - o.lr_final_fraction) * 0.5 * (1 + std::cos(M_PI * progress)));
+  for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+  net->train();
+  const torch::Tensor perm = torch::randperm(n, torch::kLong);
+  double loss_sum = 0;
+  std::int64_t seen = 0;
+  for (std::int64_t b = 0; b < n; b += o.batch) {
+    const torch::Tensor idx = perm.slice(0, b, std::min(b + o.batch, n));
+    torch::Tensor x = train.x.index_select(0, idx);
+    const torch::Tensor y = train.y.index_select(0, idx);
+    if (o.offset_augment > 0) {
+      x = x + torch::randn({idx.size(0), 1, kC}) * (spread * float(o.offset_augment));
+    }
+    if (o.noise_augment > 0) x = x + float(o.noise_augment) * torch::randn_like(x);
+    const torch::Tensor loss = torch::mse_loss(net->forward(x), y);
+    opt.zero_grad();
+    loss.backward();
+    torch::nn::utils::clip_grad_norm_(net->parameters(), o.max_grad_norm);
+    opt.step();
+    loss_sum += loss.item<double>() * double(idx.size(0));
+    seen += idx.size(0);
   }
+  return loss_sum / double(seen);
+}
+
+// The epochs, logged to log.csv; the model with the best validation RMSE (or the last) is left in
+// `net`.
+TrainingResult train_model(const Options& o, const fs::path& out, ReconNet& net, const Split& split,
+                           const Scaling& scaling, const Windows& train, const Windows& val,
+                           const torch::Tensor& spread, const std::function<double()>& minutes) {
   torch::optim::AdamW opt(net->parameters(),
                           torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   std::int64_t params = 0;
   for (const auto& p : net->parameters()) params += p.numel();
   std::cout << "parameters: " << params << "\n";
-
   std::ofstream log(out / "log.csv");
   log << "epoch,lr,train_loss,train_rmse_deg,val_rmse_deg,minutes\n";
-  const std::int64_t n = train.x.size(0);
   double best_val = std::numeric_limits<double>::infinity();
-  int best_epoch = 0, epochs_run = 0;
-  bool finite = true;
+  TrainingResult r;
   std::stringstream best_state;
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
-    const double progress = o.epochs > 1 ? double(epoch - 1) / double(o.epochs - 1) : 1.0;
-    const double lr = o.lr * (o.lr_final_fraction +
-                              (1 - o.lr_final_fraction) * 0.5 * (1 + std::cos(M_PI * progress)));
-    for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
-    net->train();
-    const torch::Tensor perm = torch::randperm(n, torch::kLong);
-    double loss_sum = 0;
-    std::int64_t seen = 0;
-    for (std::int64_t b = 0; b < n; b += o.batch) {
-      const torch::Tensor idx = perm.slice(0, b, std::min(b + o.batch, n));
-      torch::Tensor x = train.x.index_select(0, idx);
-      const torch::Tensor y = train.y.index_select(0, idx);
-      if (o.offset_augment > 0) {
-        x = x + torch::randn({idx.size(0), 1, kC}) * (spread * float(o.offset_augment));
-      }
-      if (o.noise_augment > 0) x = x + float(o.noise_augment) * torch::randn_like(x);
-      const torch::Tensor loss = torch::mse_loss(net->forward(x), y);
-      opt.zero_grad();
-      loss.backward();
-      torch::nn::utils::clip_grad_norm_(net->parameters(), o.max_grad_norm);
-      opt.step();
-      loss_sum += loss.item<double>() * double(idx.size(0));
-      seen += idx.size(0);
-    }
-    const double train_loss = loss_sum / double(seen);
-    finite = finite && std::isfinite(train_loss);
+    double lr = 0;
+    const double train_loss = train_epoch(o, epoch, net, opt, train, spread, lr);
+    r.finite = r.finite && std::isfinite(train_loss);
     const double train_rmse =
         std::sqrt(train_loss * (scaling.out_std.pow(2).mean().item<double>())) * kDeg;
     const double val_rmse = split.val.empty() ? std::numeric_limits<double>::quiet_NaN()
                                               : torch_rmse_deg(net, val, scaling);
-    epochs_run = epoch;
+    r.epochs_run = epoch;
     if (!split.val.empty() && val_rmse < best_val) {
       best_val = val_rmse;
-      best_epoch = epoch;
+      r.best_epoch = epoch;
       best_state.str("");
       torch::save(net, best_state);
     }
@@ -720,80 +721,66 @@ int main(int argc, char** argv) {
     std::cout << "epoch " << epoch << "  lr " << std::setprecision(3) << lr << "  train loss "
               << train_loss << "  (~" << fixed(train_rmse, 2) << " deg)  val RMSE "
               << fixed(val_rmse, 2) << " deg  " << fixed(minutes(), 2) << " min" << std::endl;
-    if (!finite) break;
+    if (!r.finite) break;
     if (o.max_minutes > 0 && minutes() > o.max_minutes) {
       std::cout << "stopping: --max-minutes " << o.max_minutes << " reached\n";
       break;
     }
   }
-  if (best_epoch > 0) {
+  if (r.best_epoch > 0) {
     torch::load(net, best_state);
-    std::cout << "model: epoch " << best_epoch << " (best validation RMSE " << fixed(best_val, 3)
+    std::cout << "model: epoch " << r.best_epoch << " (best validation RMSE " << fixed(best_val, 3)
               << " deg)\n";
   } else {
-    best_epoch = epochs_run;
+    r.best_epoch = r.epochs_run;
   }
   net->eval();
+  return r;
+}
 
-  const fs::path model_path = out / "model.safetensors";
+// The export's provenance line: the options and the recordings of each split.
+std::string provenance(const Options& o, const Split& split, const TrainingResult& t) {
   std::ostringstream prov;
-  prov << "phasesync-train-recon seed " << o.seed << " epochs " << epochs_run << " selected "
-       << best_epoch << " lr " << o.lr << " batch " << o.batch << " weight_decay " << o.weight_decay
-       << " dropout " << o.dropout << " offset_augment " << o.offset_augment << " noise_augment "
-       << o.noise_augment << " max_grad_norm " << o.max_grad_norm << " lr_final_fraction "
-       << o.lr_final_fraction << " train";
+  prov << "phasesync-train-recon seed " << o.seed << " epochs " << t.epochs_run << " selected "
+       << t.best_epoch << " lr " << o.lr << " batch " << o.batch << " weight_decay "
+       << o.weight_decay << " dropout " << o.dropout << " offset_augment " << o.offset_augment
+       << " noise_augment " << o.noise_augment << " max_grad_norm " << o.max_grad_norm
+       << " lr_final_fraction " << o.lr_final_fraction << " train";
   for (const auto& r : split.train) prov << " " << fs::path(r.path).filename().string();
   prov << " val";
   for (const auto& r : split.val) prov << " " << fs::path(r.path).filename().string();
   prov << " test";
   for (const auto& r : split.test) prov << " " << fs::path(r.path).filename().string();
-  if (!export_model(net, model_path, prov.str(), error)) {
-    std::cerr << "error: " << error << "\n";
-    return 1;
-  }
+  return prov.str();
+}
 
-  // Table I on the test recording(s), with the header.
-  HeaderEval h;
-  for (const auto& r : split.test) {
-    if (!header_eval(model_path, r, h, error)) {
-      std::cerr << "error: " << error << "\n";
-      return 1;
-    }
-  }
-  const double diff = torch_vs_header(net, test, scaling, h);
-  const Metrics m = metrics_of(h.truth_deg, h.pred_deg);
-  const Metrics base = metrics_of(h.truth_deg, h.baseline_deg);
-  const double wall = minutes();
+void write_metrics_json(const fs::path& path, const Options& o, const Split& split,
+                        const Windows& train, const TrainingResult& t, double wall_minutes,
+                        double diff, const Metrics& m, const Metrics& base) {
+  phasesync_sim::Json tests = phasesync_sim::Json::array();
+  for (const auto& r : split.test) tests.push_back(r.path);
+  char diff_text[32];
+  std::snprintf(diff_text, sizeof diff_text, "%.3e", diff);
+  const phasesync_sim::Json j = {{"test_recordings", tests},
+                                 {"train_recordings", split.train.size()},
+                                 {"validation_recordings", split.val.size()},
+                                 {"train_windows", train.x.size(0)},
+                                 {"epochs_run", t.epochs_run},
+                                 {"selected_epoch", t.best_epoch},
+                                 {"seed", o.seed},
+                                 {"wall_minutes", rounded(wall_minutes, 2)},
+                                 {"max_abs_torch_vs_header_rad", std::strtod(diff_text, nullptr)},
+                                 {"model", metrics_json(m)},
+                                 {"training_mean_baseline", metrics_json(base)},
+                                 {"reduction_vs_baseline",
+                                  {{"mae", rounded(1.0 - m.mae / base.mae, 4)},
+                                   {"rmse", rounded(1.0 - m.rmse / base.rmse, 4)}}}};
+  phasesync_sim::write_json_file(path.string(), j);
+}
 
-  std::ofstream js(out / "metrics.json");
-  js << "{\n  \"test_recordings\": [";
-  for (std::size_t i = 0; i < split.test.size(); ++i) {
-    js << (i ? ", " : "") << "\"" << split.test[i].path << "\"";
-  }
-  js << "],\n  \"train_recordings\": " << split.train.size()
-     << ",\n  \"validation_recordings\": " << split.val.size()
-     << ",\n  \"train_windows\": " << train.x.size(0) << ",\n  \"epochs_run\": " << epochs_run
-     << ",\n  \"selected_epoch\": " << best_epoch << ",\n  \"seed\": " << o.seed
-     << ",\n  \"wall_minutes\": " << fixed(wall, 2)
-     << ",\n  \"max_abs_torch_vs_header_rad\": " << std::scientific << std::setprecision(3) << diff
-     << std::defaultfloat << ",\n  \"model\": {\n";
-  json_metrics(js, m, "    ");
-  js << "  },\n  \"training_mean_baseline\": {\n";
-  json_metrics(js, base, "    ");
-  js << "  },\n  \"reduction_vs_baseline\": {\"mae\": " << fixed(1.0 - m.mae / base.mae, 4)
-     << ", \"rmse\": " << fixed(1.0 - m.rmse / base.rmse, 4) << "}\n}\n";
-  js.close();
-  std::ofstream md(out / "metrics.md");
-  md << metrics_markdown(m, base, split.test.front().path);
-  md.close();
-  write_predictions(out / "predictions.csv", h);
-  write_plot(out / "predictions.svg", h, m, o.plot_seconds);
-
-  std::cout << metrics_markdown(m, base, split.test.front().path);
-  std::cout << "torch vs header (exported file): max |diff| " << std::scientific << diff << " rad\n"
-            << std::defaultfloat << "wall time " << fixed(wall, 2) << " min; wrote "
-            << model_path.string() << ", metrics.json, metrics.md, predictions.csv/svg, log.csv\n";
-
+// The run's verdict: finite training, the exported file agreeing with libtorch, finite test
+// predictions.
+bool final_checks(bool finite, double diff, const HeaderEval& h, const Metrics& m) {
   bool ok = finite;
   if (!finite) std::cerr << "error: non-finite training loss\n";
   if (!(diff < 1e-4)) {
@@ -805,5 +792,69 @@ int main(int argc, char** argv) {
     std::cerr << "error: no finite test predictions\n";
     ok = false;
   }
-  return ok ? 0 : 1;
+  return ok;
+}
+
+int fail(const std::string& error) {
+  std::cerr << "error: " << error << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // As phasesync-train: OpenMP's active wait makes torch's threads spin against everything else
+  // on the machine; the policy is read when libgomp loads, so set it and re-execute once.
+  if (std::getenv("PHASESYNC_TRAIN_REEXEC") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
+    setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
+  }
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  Options o;
+  CLI::App app{"phasesync-train-recon: the causal CNN-Transformer joint-angle reconstructor"};
+  add_options(app, o);
+  CLI11_PARSE(app, argc, argv);
+
+  const auto start = std::chrono::steady_clock::now();
+  const std::function<double()> minutes = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 60.0;
+  };
+  const fs::path out(o.out);
+  fs::create_directories(out);
+  std::string error;
+  Split split;
+  if (!prepare_split(o, out, split, error)) return fail(error);
+  const Scaling scaling = training_scaling(split.train);
+  const Windows train = make_windows(split.train, scaling);
+  const Windows test = make_windows(split.test, scaling);
+  const Windows val = split.val.empty() ? Windows{} : make_windows(split.val, scaling);
+  const torch::Tensor spread = recording_spread(split.train, scaling);
+  print_split(split, train, val, test, spread);
+  ReconNet net = make_net(o, scaling);
+  const TrainingResult t = train_model(o, out, net, split, scaling, train, val, spread, minutes);
+  const fs::path model_path = out / "model.safetensors";
+  if (!export_model(net, model_path, provenance(o, split, t), error)) return fail(error);
+
+  // Table I on the test recording(s), with the header.
+  HeaderEval h;
+  for (const auto& r : split.test) {
+    if (!header_eval(model_path, r, h, error)) return fail(error);
+  }
+  const double diff = torch_vs_header(net, test, scaling, h);
+  const Metrics m = metrics_of(h.truth_deg, h.pred_deg);
+  const Metrics base = metrics_of(h.truth_deg, h.baseline_deg);
+  const double wall = minutes();
+  write_metrics_json(out / "metrics.json", o, split, train, t, wall, diff, m, base);
+  std::ofstream md(out / "metrics.md");
+  md << metrics_markdown(m, base, split.test.front().path);
+  md.close();
+  write_predictions(out / "predictions.csv", h);
+  write_plot(out / "predictions.svg", h, m, o.plot_seconds);
+  std::cout << metrics_markdown(m, base, split.test.front().path);
+  std::cout << "torch vs header (exported file): max |diff| " << std::scientific << diff << " rad\n"
+            << std::defaultfloat << "wall time " << fixed(wall, 2) << " min; wrote "
+            << model_path.string() << ", metrics.json, metrics.md, predictions.csv/svg, log.csv\n";
+  return final_checks(t.finite, diff, h, m) ? 0 : 1;
 }
