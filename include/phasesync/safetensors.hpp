@@ -731,6 +731,10 @@ class SafetensorsFile {
       }
       t.numel *= extent;
     }
+    const std::uint64_t elem = dtype_size(t.dtype);
+    if (t.numel > std::numeric_limits<std::uint64_t>::max() / elem) {
+      return fail("field 'shape': byte size overflows 64 bits");
+    }
     // After the overflow checks (which name the more specific cause), the caps. A zero extent
     // would make any other extent "free", and loops over the rows or columns of an empty matrix
     // still run once per column: [0, 2^63-1] hung a loader before this check.
@@ -745,10 +749,6 @@ class SafetensorsFile {
       return fail("field 'shape': " + shape_to_string(t.shape) + " has " +
                   std::to_string(t.numel) + " elements, more than the limit of " +
                   std::to_string(limits.max_elements));
-    }
-    const std::uint64_t elem = dtype_size(t.dtype);
-    if (t.numel > std::numeric_limits<std::uint64_t>::max() / elem) {
-      return fail("field 'shape': byte size overflows 64 bits");
     }
     if (offsets->kind != JsonValue::Kind::Array || offsets->items.size() != 2 ||
         !offsets->items[0].as_uint64(t.begin) || !offsets->items[1].as_uint64(t.end)) {
@@ -780,7 +780,7 @@ class SafetensorsFile {
              (header[p] == ' ' || header[p] == '\t' || header[p] == '\n' || header[p] == '\r')) {
         ++p;
       }
-      if (p < header.size() && header[p] != '{') {
+      if (p >= header.size() || header[p] != '{') {
         JsonValue root;
         if (!detail::JsonParser(header, static_cast<std::size_t>(limits.max_container_items))
                  .parse(root, why)) {

@@ -8,6 +8,8 @@
 #  - --out with an earlier run is refused without --overwrite and replaced with it.
 #   interrupt_test.sh <phasesync-sim> <work dir>
 set -euo pipefail
+# Job control: without it a background job of a non-interactive shell ignores SIGINT.
+set -m
 sim="$1" work="$2"
 rm -rf "$work"
 mkdir -p "$work"
