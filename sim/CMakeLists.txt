@@ -89,7 +89,10 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
-  set_tests_properties(sim_cli_interrupt PROPERTIES LABELS sim)
+  add_test(NAME sim_cli_merge_refusals
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/merge_refusals_test.sh
+    $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/merge_refusals)
+  set_tests_properties(sim_cli_interrupt sim_cli_merge_refusals PROPERTIES LABELS sim)
   # The human-side chain alone on the shipped reconstructor (docs/human-phase.md).
   add_test(NAME sim_cli_human COMMAND phasesync-sim human --repeats 1 --quiet --overwrite
     --out ${PHASESYNC_SIM_SMOKE}/human)
