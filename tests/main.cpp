@@ -2,8 +2,8 @@
 // counter around real-time calls (see support/allocation_guard.hpp), after dm_robotics'
 // "DoesNotAllocateMemoryAfterConstruction" tests.
 #define CATCH_CONFIG_MAIN
-#include <catch2/catch.hpp>
 #include <malloc.h>
+#include <catch2/catch.hpp>
 
 #include <cstdlib>
 #include <new>
@@ -15,7 +15,7 @@ namespace phasesync_test {
 std::atomic<long> g_allocation_count{0};
 std::atomic<long> g_live_bytes{0};
 std::atomic<long> g_peak_live_bytes{0};
-}
+}  // namespace phasesync_test
 
 namespace {
 // Live bytes through operator new (malloc_usable_size, so frees need no size), and their peak, for

@@ -393,8 +393,8 @@ class RecurrentActor {
                                             "rows and is not supported)");
     }
     if (h > kMaxExtent) {
-      return fail(rnn + "weight_hh_l0", "hidden size " + std::to_string(h) + " exceeds " +
-                                            std::to_string(kMaxExtent));
+      return fail(rnn + "weight_hh_l0",
+                  "hidden size " + std::to_string(h) + " exceeds " + std::to_string(kMaxExtent));
     }
     if (w.weight_ih.rows() != g || w.weight_ih.cols() <= 0 || w.weight_ih.cols() > kMaxExtent) {
       return fail(rnn + "weight_ih_l0",

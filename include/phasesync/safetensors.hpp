@@ -746,9 +746,8 @@ class SafetensorsFile {
       }
     }
     if (t.numel > limits.max_elements) {
-      return fail("field 'shape': " + shape_to_string(t.shape) + " has " +
-                  std::to_string(t.numel) + " elements, more than the limit of " +
-                  std::to_string(limits.max_elements));
+      return fail("field 'shape': " + shape_to_string(t.shape) + " has " + std::to_string(t.numel) +
+                  " elements, more than the limit of " + std::to_string(limits.max_elements));
     }
     if (offsets->kind != JsonValue::Kind::Array || offsets->items.size() != 2 ||
         !offsets->items[0].as_uint64(t.begin) || !offsets->items[1].as_uint64(t.end)) {

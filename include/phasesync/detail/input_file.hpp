@@ -37,13 +37,14 @@ inline std::string one_line(std::string message) {
 // Otherwise `reason` is one short clause for "<file>: <reason>" ("is a directory, expected a
 // file", "cannot open file: No such file or directory", "file is N bytes, more than the limit
 // of M").
-inline bool check_input_file(const std::string& path, std::uint64_t max_bytes,
-                             std::uint64_t& size, std::string& reason) {
+inline bool check_input_file(const std::string& path, std::uint64_t max_bytes, std::uint64_t& size,
+                             std::string& reason) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(fs::path(path), ec);
   if (ec || !fs::exists(st)) {
-    const std::error_code why = ec ? ec : std::make_error_code(std::errc::no_such_file_or_directory);
+    const std::error_code why =
+        ec ? ec : std::make_error_code(std::errc::no_such_file_or_directory);
     reason = "cannot open file: " + why.message();
     return false;
   }
