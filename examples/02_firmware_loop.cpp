@@ -205,6 +205,7 @@ int main(int argc, char** argv) {
       case Result::ErrorIndexOutOfRange:
       case Result::ErrorInvalidConfig:
       case Result::ErrorNotInitialized:
+      case Result::ErrorMagnitudeOutOfRange:
         ++faults;  // programming or configuration errors: a real controller stops here
         std::printf("t = %5.2f s  %s: stop\n", t, to_string(r));
         break;

@@ -25,7 +25,7 @@
 #include <memory>
 #include <string>
 
-#include "phasesync/actor_observation.hpp"
+#include "phasesync/gait_controller.hpp"
 #include "phasesync/human_phase_estimator.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync/phase_synchronizer.hpp"
@@ -102,8 +102,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "synchronizer: %s\n", v.message);
     return 1;
   }
-  phasesync::PhaseSynchronizer<double> sync;
-  sync.init(bank, sync_cfg);
 
   phasesync_sim::SimConfig sim_cfg;
   sim_cfg.harness.enabled = harness;
@@ -122,7 +120,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;
   }
-  policy->reset();
+  // The library's whole control step: synchronizer -> observation -> policy -> Eq. 7.
+  phasesync_sim::PolicyActor actor(*policy);
+  phasesync::GaitController<double, phasesync_sim::PolicyActor> control;
+  phasesync::GaitControllerConfig<double> control_cfg;
+  control_cfg.synchronizer = sync_cfg;
+  control_cfg.joint_targets = phasesync::JointTargetMap<double>::from_model(exo.model());
+  if (const phasesync::Result r = control.init(bank, control_cfg, &actor); phasesync::is_error(r)) {
+    std::fprintf(stderr, "control step: %s\n", phasesync::to_string(r));
+    return 1;
+  }
 
   // Pre-roll: the wearer was walking before the exoskeleton started.
   const double preroll_s = human.preroll_s();
@@ -155,9 +162,9 @@ int main(int argc, char** argv) {
   // --- Control loop (60 Hz) ----------------------------------------------------------------------
   const double dt = phasesync_sim::kControlDt;
   const long steps = std::lround(duration_s / dt);
-  phasesync::SynchronizerInput<double> in;
-  phasesync::SynchronizerOutput<double> out;
-  phasesync_sim::JointVector previous_action = phasesync_sim::JointVector::Zero();
+  phasesync::GaitControllerInput<double> in;
+  phasesync::GaitControllerOutput<double> step_out;
+  const phasesync::SynchronizerOutput<double>& out = step_out.reference;
   double held_cadence = cadence, sum_final_err = 0, sum_est_err = 0;
   long n_final = 0, jumps = 0, valid_steps = 0;
   std::printf("%s, policy %s\n", harness ? "harness rig" : "free mode", policy_spec.c_str());
@@ -170,53 +177,36 @@ int main(int argc, char** argv) {
     if (valid && est.cadence_scale > 0) held_cadence = est.cadence_scale;
     const double ahead_s = have_sample ? std::max(0.0, t + preroll_s - last_sample_t) : 0.0;
     const phasesync_sim::SensorReading& sensors = exo.sensors();
-    in.human_phase_cycles =
+    in.human.phase_cycles =
         phasesync::wrap_unit_cycles(est.phase_cycles + held_cadence * f_nom * ahead_s);
-    in.human_phase_valid = valid;
-    in.cadence_scale = held_cadence;
+    in.human.valid = valid;
+    in.human.cadence_scale = held_cadence;
     in.variant = 0;
-    in.joint_position_rad = sensors.joint_position_rad;
-    in.joint_velocity_radps = sensors.joint_velocity_radps;
+    in.sensors.torso_orientation = sensors.imu_orientation;
+    in.sensors.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
+    in.sensors.joint_position_rad = sensors.joint_position_rad;
+    in.sensors.joint_velocity_radps = sensors.joint_velocity_radps;
     in.dt_s = dt;
-    if (phasesync::is_error(sync.step(in, out))) {
-      std::fprintf(stderr, "synchronizer step failed at t = %.2f s\n", t);
+    if (const phasesync::Result r = control.step(in, step_out); phasesync::is_error(r)) {
+      std::fprintf(stderr, "control step failed at t = %.2f s: %s\n", t, phasesync::to_string(r));
       return 1;
     }
     jumps += out.jumped ? 1 : 0;
     valid_steps += valid ? 1 : 0;
-
-    phasesync::ActorObservationInput<double> oi;
-    oi.reference = &out;
-    oi.torso_orientation = sensors.imu_orientation;
-    oi.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
-    oi.joint_position_rad = sensors.joint_position_rad;
-    oi.joint_velocity_radps = sensors.joint_velocity_radps;
-    oi.previous_action = previous_action;
-    oi.neutral_pose_rad = exo.model().neutral_pose_rad;
-    oi.stride_length_m = bank.variant(0).stride_length_m;
-    oi.nominal_cycle_frequency_hz = f_nom;
-    phasesync_sim::JointVector action = phasesync_sim::JointVector::Zero();
-    phasesync_sim::ActorObservation a_obs;
-    if (!phasesync::is_error(phasesync::build_actor_observation(oi, a_obs))) {
-      policy->act(a_obs, action);
-    }
-    action = phasesync_sim::clip_action(action, policy->action_clip());
-    exo.step(phasesync_sim::action_to_joint_targets(
-        exo.model(), action, phasesync::paper::kActionScaleRad, policy->action_clip()));
-    previous_action = action;
+    exo.step(step_out.joint_target_rad);
 
     const double phi_true = phasesync::wrap_unit_cycles(human.walk_phase_cycles(t + preroll_s));
     const double err = phasesync::circular_difference_cycles(out.delivered_phase_cycles, phi_true);
     if (valid)
       sum_est_err +=
-          std::fabs(phasesync::circular_difference_cycles(in.human_phase_cycles, phi_true));
+          std::fabs(phasesync::circular_difference_cycles(in.human.phase_cycles, phi_true));
     if (t >= duration_s * 2.0 / 3.0) {
       sum_final_err += std::fabs(err);
       ++n_final;
     }
     if (k % 120 == 0) {
       std::printf("%6.2f %8.3f %8.3f %5d %8.3f %8.2f %9.2f %9.2f\n", t, phi_true,
-                  in.human_phase_cycles, int(valid), out.delivered_phase_cycles, err * 360.0,
+                  in.human.phase_cycles, int(valid), out.delivered_phase_cycles, err * 360.0,
                   hip_hat * kRadToDeg, hip_true * kRadToDeg);
     }
     if (exo.fallen()) {

@@ -148,6 +148,10 @@ struct HumanPhaseEstimatorConfig {
   // Off: only the oscillator's phase is output once locked (no portrait fallback while unlocked;
   // the estimate is then reported invalid instead).
   bool portrait_fallback = true;
+  // Input limits (not paper figures; docs/decisions.md): a larger hip angle or thigh rate is
+  // refused with ErrorMagnitudeOutOfRange (its square would overflow the normalizer in float).
+  S max_hip_angle_rad = S(1e4);
+  S max_thigh_angular_velocity_radps = S(1e5);
 
   Validation validate() const noexcept {
     const auto pos = [](S v) { return is_finite(v) && v > S(0); };
@@ -192,6 +196,11 @@ struct HumanPhaseEstimatorConfig {
     }
     if (!pos(min_amplitude_rad) || !pos(standstill_timeout_s) || !pos(max_gap_s)) {
       return {Result::ErrorInvalidConfig, "human phase: standstill and gap limits must be > 0"};
+    }
+    if (!pos(max_hip_angle_rad) || !(max_hip_angle_rad <= S(1e6)) ||
+        !pos(max_thigh_angular_velocity_radps) || !(max_thigh_angular_velocity_radps <= S(1e7))) {
+      return {Result::ErrorInvalidConfig,
+              "human phase: input limits must be in (0, 1e6] rad and (0, 1e7] rad/s"};
     }
     return {};
   }
@@ -307,6 +316,11 @@ class HumanPhaseEstimator {
       return Result::ErrorNonFinite;
     }
     if (!(in.dt_s > S(0))) return Result::ErrorNonPositiveTimeStep;
+    if (std::fabs(in.hip_angle_rad) > config_.max_hip_angle_rad ||
+        (in.has_thigh_angular_velocity &&
+         std::fabs(in.thigh_angular_velocity_radps) > config_.max_thigh_angular_velocity_radps)) {
+      return Result::ErrorMagnitudeOutOfRange;
+    }
     return Result::Ok;
   }
 

@@ -4,12 +4,19 @@
 // its resolution within hours (at 2^24 frames a float cannot represent a fraction of a frame), so
 // the cursor is kept as an integer cycle count plus a position inside the cycle, in [0, N) frames.
 // The unwrapped value u = cycle * N + frame is available in double for logging.
+//
+// advance() refuses (ErrorNonFinite, ErrorMagnitudeOutOfRange) a step that is NaN or Inf or whose
+// whole-cycle count would not fit the int64 cycle counter (|frame + delta| / N >= 2^62, or the sum
+// overflowing): the cast of such a value is undefined behaviour. The cursor is then untouched. In
+// float, a delta beyond ~2^24 frames is accepted but keeps no sub-frame resolution; the
+// synchronizer's own limits (max_dt_s, max_cadence_scale) keep its advances under 10^3 frames.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 
 #include "phasesync/circular_phase.hpp"
+#include "phasesync/result.hpp"
 
 namespace phasesync {
 
@@ -34,13 +41,27 @@ struct PhaseCursor {
     return static_cast<double>(cycle) * frames_per_cycle + static_cast<double>(frame);
   }
 
-  // u += delta_frames (any sign, any size); keeps frame in [0, N).
-  void advance(S delta_frames, int frames_per_cycle) noexcept {
+  // Largest whole-cycle count one advance may carry (2^62): far inside int64.
+  static constexpr double kMaxTurns = 4611686018427387904.0;
+
+  // u += delta_frames (any sign); keeps frame in [0, N). On error nothing changes.
+  Result advance(S delta_frames, int frames_per_cycle) noexcept {
+    if (!std::isfinite(delta_frames) || !std::isfinite(frame)) return Result::ErrorNonFinite;
+    if (frames_per_cycle <= 0) return Result::ErrorInvalidConfig;
     const S n = static_cast<S>(frames_per_cycle);
     S f = frame + delta_frames;
+    if (!std::isfinite(f)) return Result::ErrorMagnitudeOutOfRange;
     const S turns = std::floor(f / n);
+    if (!(std::fabs(static_cast<double>(turns)) < kMaxTurns)) {
+      return Result::ErrorMagnitudeOutOfRange;
+    }
+    const auto whole = static_cast<std::int64_t>(turns);
+    if ((whole > 0 && cycle > INT64_MAX - whole - 1) ||
+        (whole < 0 && cycle < INT64_MIN - whole + 1)) {
+      return Result::ErrorMagnitudeOutOfRange;  // the cycle counter itself would overflow
+    }
     f -= turns * n;
-    std::int64_t c = cycle + static_cast<std::int64_t>(turns);
+    std::int64_t c = cycle + whole;
     if (f >= n) {  // rounding: f was a hair below a multiple of n
       f -= n;
       ++c;
@@ -52,8 +73,10 @@ struct PhaseCursor {
     if (f >= n) f = S(0);  // f + n rounded up to n for a tiny negative f
     frame = f;
     cycle = c;
+    return Result::Ok;
   }
 
+  // The advanced cursor, or *this unchanged when advance() refuses (check with advance()).
   PhaseCursor advanced(S delta_frames, int frames_per_cycle) const noexcept {
     PhaseCursor c = *this;
     c.advance(delta_frames, frames_per_cycle);

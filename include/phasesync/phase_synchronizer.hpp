@@ -14,7 +14,16 @@
 // Human phase unavailable (flag false, or older than max_human_phase_age_s): the step still runs,
 // returns Result::HumanPhaseUnavailable, and follows `human_phase_loss` (robot-relative or fixed
 // clock) with the cadence held at its last available value. Nothing jumps: HCA's attraction
-// resumes smoothly when the human phase returns (FC reset, by its nature, re-assigns then).
+// resumes smoothly when the human phase returns (FC reset, by its nature, re-assigns then). The
+// fallback applies to the rules that use the human phase for their rate (HCA); FC and FC reset
+// have delta = 0 by definition (Section VI-C) and keep it while the human phase is lost.
+//
+// Input limits (docs/decisions.md, "Input limits of the real-time calls"): besides NaN/Inf, a
+// finite input beyond a documented magnitude is refused with ErrorMagnitudeOutOfRange and changes
+// nothing: dt > max_dt_s, s_omega > max_cadence_scale, |q| > estimator.max_joint_position_rad,
+// |q_dot| > estimator.max_joint_velocity_radps. Together they bound the advance of Eq. 2 (under 10^3
+// frames a step) and keep the estimator's cost finite in float. The human phase may be any finite
+// value (a firmware counting cycles for hours): it is wrapped to [0, 1) before any difference.
 #pragma once
 
 #include <array>
@@ -50,6 +59,11 @@ struct SynchronizerConfig {
   S max_encoder_age_s = S(0.05);     // older encoder sample is an error (stale sensor)
   S initial_phase_cycles = S(0);
   S initial_cadence_scale = S(1);  // cadence held if the human phase is lost before first use
+  // Input limits (not paper figures; docs/decisions.md): far outside any gait, well inside what
+  // float arithmetic carries through the estimator's squared errors.
+  S max_dt_s = S(1);                      // 60 control periods
+  S max_cadence_scale = S(10);            // 10x the nominal cadence
+  // The encoder limits are the estimator's (estimator.max_joint_position_rad, ..._velocity_radps).
 };
 
 template <typename S>
@@ -121,6 +135,12 @@ class PhaseSynchronizer {
     if (!(c.initial_cadence_scale > S(0)) || !is_finite(c.initial_cadence_scale)) {
       return {Result::ErrorInvalidConfig, "synchronizer: initial cadence must be positive"};
     }
+    if (!(c.max_dt_s > S(0)) || !(c.max_dt_s <= S(60)) || !(c.max_cadence_scale > S(0)) ||
+        !(c.max_cadence_scale <= S(100)) || !(c.initial_cadence_scale <= c.max_cadence_scale)) {
+      return {Result::ErrorInvalidConfig,
+              "synchronizer: max_dt_s must be in (0, 60] s and max_cadence_scale in (0, 100], "
+              "at least the initial cadence"};
+    }
     return {};
   }
 
@@ -157,6 +177,10 @@ class PhaseSynchronizer {
       return Result::ErrorNonFinite;
     }
     if (!(in.dt_s > S(0))) return Result::ErrorNonPositiveTimeStep;
+    if (in.dt_s > config_.max_dt_s) return Result::ErrorMagnitudeOutOfRange;
+    if (!estimator_.encoders_in_range(in.joint_position_rad, in.joint_velocity_radps)) {
+      return Result::ErrorMagnitudeOutOfRange;
+    }
     if (!bank_.has_variant(in.variant)) return Result::ErrorIndexOutOfRange;
     if (in.encoder_age_s > config_.max_encoder_age_s || in.encoder_age_s < S(0)) {
       return Result::ErrorStaleSensor;
@@ -167,6 +191,7 @@ class PhaseSynchronizer {
     if (human_available(in) || !config_.hold_cadence_on_loss) {
       if (!is_finite(in.cadence_scale)) return Result::ErrorNonFinite;
       if (!(in.cadence_scale > S(0))) return Result::ErrorNonPositiveCadence;
+      if (in.cadence_scale > config_.max_cadence_scale) return Result::ErrorMagnitudeOutOfRange;
     }
     return Result::Ok;
   }
@@ -190,21 +215,19 @@ class PhaseSynchronizer {
     estimator_.match(bank_, est_in, raw_offset, cost, best);
     S e_r = estimator_.filtered(raw_offset);
 
-    const RateRule rule =
-        human ? config_.rate.rule
-              : (config_.human_phase_loss == HumanPhaseLossPolicy::ContinueFixedClock
-                     ? RateRule::FixedClock
-                     : RateRule::RobotRelative);
+    const RateRule rule = human ? config_.rate.rule : rule_without_human_phase();
     PhaseCursor<S> cursor = cursor_;
     S e_h = S(0);
     S jump = S(0);
     if (human) {
-      e_h = circular_difference_cycles(in.human_phase_cycles, cursor.phase_cycles(n));
+      // Wrapped before the difference (Eq. 3), so an unwrapped phi_h keeps full precision.
+      const S phi_h = wrap_unit_cycles(in.human_phase_cycles);
+      e_h = circular_difference_cycles(phi_h, cursor.phase_cycles(n));
       if (rule == RateRule::FixedClockReset) {
         jump = reset_jump_cycles(config_.rate, e_h);
         if (jump != S(0)) {
-          cursor.advance(jump * static_cast<S>(n), n);
-          e_h = circular_difference_cycles(in.human_phase_cycles, cursor.phase_cycles(n));
+          if (const Result r = cursor.advance(jump * static_cast<S>(n), n); is_error(r)) return r;
+          e_h = circular_difference_cycles(phi_h, cursor.phase_cycles(n));
           // Keep the robot-error filter relative to the new cursor.
           const S h = config_.estimator.search_half_width_cycles;
           e_r = clip(e_r - jump, -h, h);
@@ -215,18 +238,33 @@ class PhaseSynchronizer {
     const S playback = cadence * (S(1) + delta);
     const S advance = cursor_advance_frames(bank_.frame_rate_hz(), in.dt_s, cadence, delta);
 
-    // Frame queries cannot fail here: variant, cursor and scale were validated above.
-    query_frame(bank_, in.variant, cursor, playback, out.current, config_.quaternion_interpolation);
+    // With the input limits above nothing below can fail; the checks keep a failure from ever
+    // committing a NaN cursor or returning Ok with stale frames (the state is written last).
+    PhaseCursor<S> next = cursor;
+    if (const Result r = next.advance(advance, n); is_error(r)) return r;
+    if (const Result r = query_frame(bank_, in.variant, cursor, playback, out.current,
+                                     config_.quaternion_interpolation);
+        is_error(r)) {
+      return r;
+    }
     for (int k = 0; k < kNumPreviews; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      query_frame(bank_, in.variant,
-                  cursor.advanced(advance * static_cast<S>(config_.preview_steps[i]), n), playback,
-                  out.previews[i], config_.quaternion_interpolation);
+      PhaseCursor<S> preview = cursor;
+      if (const Result r = preview.advance(advance * static_cast<S>(config_.preview_steps[i]), n);
+          is_error(r)) {
+        return r;
+      }
+      if (const Result r = query_frame(bank_, in.variant, preview, playback, out.previews[i],
+                                       config_.quaternion_interpolation);
+          is_error(r)) {
+        return r;
+      }
     }
+    if (!is_finite(e_r) || !is_finite(delta) || !is_finite(cost)) return Result::ErrorNonFinite;
 
     // Commit the state.
     estimator_.reset(e_r, true);
-    cursor_ = cursor.advanced(advance, n);
+    cursor_ = next;
     last_delta_ = delta;
     if (human) held_cadence_ = cadence;
     const bool saturated =
@@ -270,6 +308,17 @@ class PhaseSynchronizer {
   S held_cadence_scale() const noexcept { return held_cadence_; }
 
  private:
+  // Section VI-C: FC and FC reset run at delta = 0 whatever the human phase does; the configured
+  // fallback replaces the rules whose rate uses it.
+  RateRule rule_without_human_phase() const noexcept {
+    if (config_.rate.rule == RateRule::FixedClock || config_.rate.rule == RateRule::FixedClockReset) {
+      return RateRule::FixedClock;
+    }
+    return config_.human_phase_loss == HumanPhaseLossPolicy::ContinueFixedClock
+               ? RateRule::FixedClock
+               : RateRule::RobotRelative;
+  }
+
   bool human_available(const SynchronizerInput<S>& in) const noexcept {
     return in.human_phase_valid && in.human_phase_age_s <= config_.max_human_phase_age_s &&
            in.human_phase_age_s >= S(0);

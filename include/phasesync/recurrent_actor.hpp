@@ -44,6 +44,7 @@
 #include <vector>
 
 #include "phasesync/paper_defaults.hpp"
+#include "phasesync/recurrent_actor_view.hpp"
 #include "phasesync/result.hpp"
 #include "phasesync/safetensors.hpp"
 
@@ -180,40 +181,39 @@ class RecurrentActor {
     if (!loaded_) return Result::ErrorNotInitialized;
     if (obs.size() != obs_ || action.size() != actions_) return Result::ErrorIndexOutOfRange;
     if (!obs.allFinite()) return Result::ErrorNonFinite;
+    RecurrentActorScratch<S> scratch;
+    scratch.x = x_.data();
+    scratch.gi = gi_.data();
+    scratch.gh = gh_.data();
+    scratch.h_next = h_next_.data();
+    for (std::size_t l = 0; l < layer_out_.size(); ++l) scratch.layer_out[l] = layer_out_[l].data();
+    // Ref<VectorX> has unit inner stride, so data() is the contiguous vector the kernel reads.
+    return recurrent_actor_forward(view(), scratch, obs.data(), h_.data(), action.data());
+  }
+
+  // The weights as the view the forward pass reads (recurrent_actor_view.hpp): pointers into this
+  // object, valid until it is loaded again or destroyed. phasesync-flash-header writes these arrays.
+  RecurrentActorView<S> view() const noexcept {
+    RecurrentActorView<S> v;
+    if (!loaded_) return v;
+    v.observation_size = obs_;
+    v.hidden_size = hidden_;
+    v.num_layers = int(w_.layer_weights.size());
+    v.weight_ih = w_.weight_ih.data();
+    v.weight_hh = w_.weight_hh.data();
+    v.bias_ih = w_.bias_ih.data();
+    v.bias_hh = w_.bias_hh.data();
+    for (std::size_t l = 0; l < w_.layer_weights.size(); ++l) {
+      v.layer_weight[l] = w_.layer_weights[l].data();
+      v.layer_bias[l] = w_.layer_biases[l].data();
+      v.layer_rows[l] = int(w_.layer_weights[l].rows());
+    }
     if (normalize_) {
-      x_.array() = (obs.array() - w_.normalizer_mean.array()) / denominator_.array();
-    } else {
-      x_ = obs;
+      v.normalizer_mean = w_.normalizer_mean.data();
+      v.normalizer_denominator = denominator_.data();
     }
-    gi_.noalias() = w_.weight_ih * x_;
-    gi_ += w_.bias_ih;
-    gh_.noalias() = w_.weight_hh * h_;
-    gh_ += w_.bias_hh;
-    const int n = hidden_;
-    for (int i = 0; i < n; ++i) {
-      const S r = sigmoid(gi_[i] + gh_[i]);
-      const S z = sigmoid(gi_[n + i] + gh_[n + i]);
-      const S c = std::tanh(gi_[2 * n + i] + r * gh_[2 * n + i]);
-      h_next_[i] = (S(1) - z) * c + z * h_[i];
-    }
-    const std::size_t layers = w_.layer_weights.size();
-    for (std::size_t l = 0; l < layers; ++l) {
-      VectorX<S>& y = layer_out_[l];
-      if (l == 0) {
-        y.noalias() = w_.layer_weights[l] * h_next_;
-      } else {
-        y.noalias() = w_.layer_weights[l] * layer_out_[l - 1];
-      }
-      y += w_.layer_biases[l];
-      if (l + 1 < layers) {
-        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : std::expm1(y[i]);
-      }
-    }
-    const VectorX<S>& mean = layer_out_[layers - 1];
-    if (!mean.allFinite() || !h_next_.allFinite()) return Result::ErrorNonFinite;
-    h_ = h_next_;
-    action = mean.cwiseMax(-action_clip_).cwiseMin(action_clip_);
-    return Result::Ok;
+    v.action_clip = action_clip_;
+    return v;
   }
 
   // The unclipped mean of the last act() that reached the MLP (for logging and tests); empty
@@ -392,6 +392,11 @@ class RecurrentActor {
     if (w.layer_weights.empty() || w.layer_weights.size() != w.layer_biases.size()) {
       return fail("actor.0.weight",
                   "the MLP needs one bias per Linear layer and at least one layer");
+    }
+    if (w.layer_weights.size() > std::size_t(kMaxActorLayers)) {
+      return fail("actor." + std::to_string(2 * kMaxActorLayers) + ".weight",
+                  "more than kMaxActorLayers = " + std::to_string(kMaxActorLayers) +
+                      " Linear layers");
     }
     long in = h;
     for (std::size_t l = 0; l < w.layer_weights.size(); ++l) {

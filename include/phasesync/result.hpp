@@ -20,6 +20,9 @@ enum class Result : int {
   ErrorStaleSensor = -5,          // encoder sample older than the configured limit.
   ErrorInvalidConfig = -6,        // configuration rejected by validate(); see its message.
   ErrorNotInitialized = -7,       // object used before a successful init()/reset().
+  // A finite input beyond its documented limit (a magnitude that would overflow a later step or
+  // cost the cursor its meaning); the limits are the configs' max_* fields.
+  ErrorMagnitudeOutOfRange = -8,
 };
 
 constexpr bool is_error(Result r) noexcept {
@@ -46,6 +49,8 @@ constexpr const char* to_string(Result r) noexcept {
       return "ErrorInvalidConfig";
     case Result::ErrorNotInitialized:
       return "ErrorNotInitialized";
+    case Result::ErrorMagnitudeOutOfRange:
+      return "ErrorMagnitudeOutOfRange";
   }
   return "Unknown";
 }

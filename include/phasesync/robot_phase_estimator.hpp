@@ -10,7 +10,16 @@
 // Decision (docs/decisions.md): candidate reference velocities are scaled by the playback scale
 // s_omega (1 + delta) at which the reference was being played, because that is the velocity the
 // robot was asked to track (Eq. 6); matching unscaled library velocities would bias the estimate
-// at any cadence other than 1. Set scale_reference_velocity = false for the unscaled variant.
+// at any cadence other than 1. The synchronizer passes s_omega,t (1 + delta_{t-1}): this step's
+// cadence input with the previous step's correction. Set scale_reference_velocity = false for the
+// unscaled variant.
+//
+// Centre of the search (docs/decisions.md): the synchronizer centres it on u_t, the frame it
+// delivers at this step. Every frame is the reference for the instant it is delivered at (the
+// frame at u_t is q*(t)), and the encoders are sampled at t, so a robot that follows the reference
+// with zero lag matches u_t and reads e_r = 0. A robot that reaches each command one control
+// period later (a position servo one step behind, as in example 02) reads about -1 advance
+// (-0.016 cycle at s_omega = 1): that is its real lag, and RRC (Eq. 1) is meant to act on it.
 #pragma once
 
 #include <array>
@@ -38,6 +47,12 @@ struct RobotPhaseEstimatorConfig {
   // Off (paper): the winner is a candidate offset. On: a parabola through the winner and its two
   // neighbours refines it below the candidate spacing.
   bool refine_parabolic = false;
+  // Input limits (not paper figures; docs/decisions.md): larger encoder readings are refused with
+  // ErrorMagnitudeOutOfRange. They keep every squared error finite in float (the cost of a 1e20
+  // rad reading would be +Inf; at the limits it is below 1e10) and are far outside any joint.
+  S max_joint_position_rad = S(1e4);
+  S max_joint_velocity_radps = S(1e5);
+  S max_playback_scale = S(100);  // update() only; the synchronizer bounds s_omega (1 + delta)
 
   S joint_weight(int joint) const noexcept {
     switch (joint_group(joint)) {
@@ -103,6 +118,12 @@ class ProprioceptiveRobotPhaseEstimator {
     if (!(c.ema_coefficient > S(0)) || !(c.ema_coefficient <= S(1))) {
       return {Result::ErrorInvalidConfig, "estimator: ema_coefficient must be in (0, 1]"};
     }
+    if (!(c.max_joint_position_rad > S(0)) || !(c.max_joint_position_rad <= S(1e6)) ||
+        !(c.max_joint_velocity_radps > S(0)) || !(c.max_joint_velocity_radps <= S(1e7)) ||
+        !(c.max_playback_scale > S(0)) || !(c.max_playback_scale <= S(1e3))) {
+      return {Result::ErrorInvalidConfig,
+              "estimator: input limits must be in (0, 1e6] rad, (0, 1e7] rad/s, (0, 1e3]"};
+    }
     return {};
   }
 
@@ -123,6 +144,12 @@ class ProprioceptiveRobotPhaseEstimator {
     }
     reset();
     return Result::Ok;
+  }
+
+  // Encoder readings within the configured magnitudes (finite ones; NaN fails too).
+  bool encoders_in_range(const JointVector<S>& q_rad, const JointVector<S>& qd_radps) const noexcept {
+    return (q_rad.array().abs() <= config_.max_joint_position_rad).all() &&
+           (qd_radps.array().abs() <= config_.max_joint_velocity_radps).all();
   }
 
   // Forget the filter state; the next update initializes the EMA with its raw winner.
@@ -194,6 +221,14 @@ class ProprioceptiveRobotPhaseEstimator {
     if (!in.delivered_cursor.is_finite() || !is_finite(in.playback_scale) ||
         !in.joint_position_rad.allFinite() || !in.joint_velocity_radps.allFinite()) {
       return Result::ErrorNonFinite;
+    }
+    if (in.delivered_cursor.frame < S(0) ||
+        in.delivered_cursor.frame >= static_cast<S>(bank.frames_per_cycle())) {
+      return Result::ErrorIndexOutOfRange;  // not a normalized cursor
+    }
+    if (!encoders_in_range(in.joint_position_rad, in.joint_velocity_radps) ||
+        !(std::fabs(in.playback_scale) <= config_.max_playback_scale)) {
+      return Result::ErrorMagnitudeOutOfRange;
     }
     S offset, cost;
     int best;

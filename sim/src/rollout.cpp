@@ -10,6 +10,7 @@
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/frame_query.hpp"
+#include "phasesync/gait_controller.hpp"
 #include "phasesync_sim/hip_phase_observer.hpp"
 
 namespace phasesync_sim {
@@ -95,33 +96,39 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
                            cfg.cadence.at(0.0), f0);
     sim.reset(initial_state_from_reference(model, f0, true));
   }
-  policy.reset();
+  // The library's whole control step (gait_controller.hpp) drives the policy: synchronizer,
+  // observation, actor, Eq. 7. init() also resets the policy's recurrent state.
+  PolicyActor actor(policy);
+  phasesync::GaitController<double, PolicyActor> control;
+  const Sync& sync = control.synchronizer();
 
   // Warm-up: FC continuation with aligned clocks; the rule under test from the onset on.
-  Sync sync;
   auto start_rule = [&](double delivered_phase, double cadence) {
     phasesync::SynchronizerConfig<double> c = cfg.synchronizer;
     c.initial_phase_cycles = delivered_phase;
     c.initial_cadence_scale = cadence;
-    sync.init(bank, c);
+    control.synchronizer().init(bank, c);  // the policy and a_{t-1} carry on
   };
   double human_unwrapped = cfg.start_phase_cycles;
-  if (onset_step > 0) {
-    phasesync::SynchronizerConfig<double> warm = cfg.synchronizer;
-    warm.rate.rule = phasesync::RateRule::FixedClock;
-    warm.initial_phase_cycles = cfg.start_phase_cycles;
-    warm.initial_cadence_scale = cfg.cadence.at(0.0);
-    sync.init(bank, warm);
+  {
+    phasesync::GaitControllerConfig<double> warm;
+    warm.synchronizer = cfg.synchronizer;
+    warm.synchronizer.rate.rule = phasesync::RateRule::FixedClock;
+    warm.synchronizer.initial_phase_cycles = cfg.start_phase_cycles;
+    warm.synchronizer.initial_cadence_scale = cfg.cadence.at(0.0);
+    warm.joint_targets = phasesync::JointTargetMap<double>::from_model(model);
+    if (const phasesync::Result r = control.init(bank, warm, &actor); phasesync::is_error(r)) {
+      throw std::invalid_argument(std::string("rollout: control step init failed: ") +
+                                  phasesync::to_string(r));
+    }
   }
   phasesync::PhaseUnwrapper<double> delivered_unwrap;
   delivered_unwrap.update(cfg.start_phase_cycles);
   HipPhaseObserver observer(bank, cfg.variant);
-  const double stride = bank.variant(cfg.variant).stride_length_m;
 
-  JointVector previous_action = JointVector::Zero();
-  phasesync::SynchronizerInput<double> in;
-  phasesync::SynchronizerOutput<double> out;
-  ActorObservation obs;
+  phasesync::GaitControllerInput<double> in;
+  phasesync::GaitControllerOutput<double> step_out;
+  const phasesync::SynchronizerOutput<double>& out = step_out.reference;
   phasesync::CircularErrorStats<double> phase_all, phase_steady, estimate_error;
   long estimate_valid_steps = 0;
   PairStats reconstructed_hip;
@@ -154,56 +161,55 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
     const bool after_onset = k >= onset_step;
 
     const SensorReading& sensors = sim.sensors();
-    in.human_phase_cycles = phasesync::wrap_unit_cycles(human_unwrapped);
-    in.human_phase_valid = true;
-    in.cadence_scale = cadence;
+    phasesync::HumanPhaseSample<double>& human = in.human;
+    human.phase_cycles = phasesync::wrap_unit_cycles(human_unwrapped);
+    human.valid = true;
+    human.cadence_scale = cadence;
     HumanPhaseEstimate estimate;
     if (sensed) {
       estimate = sensed->update(t);
       if (after_onset) {
         human_unwrapped = estimate.true_phase_unwrapped;  // the truth, for the metrics
-        in.human_phase_cycles = estimate.phase_cycles;
-        in.human_phase_valid = estimate.valid;
+        human.phase_cycles = estimate.phase_cycles;
+        human.valid = estimate.valid;
         // While invalid the synchronizer holds its last cadence anyway; keep the input legal.
         if (estimate.valid && estimate.cadence_scale > 0) sensed_cadence = estimate.cadence_scale;
-        in.cadence_scale = sensed_cadence;
+        human.cadence_scale = sensed_cadence;
       }
     }
     in.variant = cfg.variant;
-    in.joint_position_rad = sensors.joint_position_rad;
-    in.joint_velocity_radps = sensors.joint_velocity_radps;
+    in.sensors.torso_orientation = sensors.imu_orientation;
+    in.sensors.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
+    in.sensors.joint_position_rad = sensors.joint_position_rad;
+    in.sensors.joint_velocity_radps = sensors.joint_velocity_radps;
     in.dt_s = dt;
-    const phasesync::Result r = sync.step(in, out);
-    if (phasesync::is_error(r)) {
-      throw std::runtime_error(std::string("rollout: synchronizer step failed: ") +
-                               phasesync::to_string(r));
+    JointVector action = JointVector::Zero();
+    JointVector joint_target_rad;
+    if (!phasesync::is_error(control.step(in, step_out))) {
+      action = step_out.action;
+      joint_target_rad = step_out.joint_target_rad;
+    } else {
+      // A synchronizer error ends the rollout. An observation or policy failure changed nothing
+      // in the controller: the rollout's fallback is the neutral pose (a = 0) with the reference
+      // clock running on.
+      const phasesync::Result r =
+          control.synchronizer().step(phasesync::synchronizer_input(in), step_out.reference);
+      if (phasesync::is_error(r)) {
+        throw std::runtime_error(std::string("rollout: synchronizer step failed: ") +
+                                 phasesync::to_string(r));
+      }
+      ++m.policy_failures;
+      control.set_previous_action(action);
+      joint_target_rad = control.joint_targets(action);
     }
     const double delivered_unwrapped = delivered_unwrap.update(out.delivered_phase_cycles);
-
-    phasesync::ActorObservationInput<double> oi;
-    oi.reference = &out;
-    oi.torso_orientation = sensors.imu_orientation;
-    oi.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
-    oi.joint_position_rad = sensors.joint_position_rad;
-    oi.joint_velocity_radps = sensors.joint_velocity_radps;
-    oi.previous_action = previous_action;
-    oi.neutral_pose_rad = model.neutral_pose_rad;
-    oi.stride_length_m = stride;
-    oi.nominal_cycle_frequency_hz = f_nominal;
-    JointVector action = JointVector::Zero();
-    if (phasesync::is_error(phasesync::build_actor_observation(oi, obs)) ||
-        !policy.act(obs, action) || !action.allFinite()) {
-      ++m.policy_failures;
-      action.setZero();
-    }
-    action = clip_action(action, policy.action_clip());
 
     // Sample the true state at time t, the instant the reference frame refers to.
     RolloutSample s;
     s.time_s = t;
     s.human_phase = phasesync::wrap_unit_cycles(human_unwrapped);
-    s.estimated_human_phase = in.human_phase_cycles;
-    s.human_phase_valid = in.human_phase_valid;
+    s.estimated_human_phase = human.phase_cycles;
+    s.human_phase_valid = human.valid;
     s.delivered_phase = out.delivered_phase_cycles;
     s.robot_phase_adapter = out.robot_phase_cycles;
     s.delta = out.delta;
@@ -270,9 +276,7 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
       sim.set_torque_capability(derated ? cfg.derating.scale : JointVector::Constant(1.0));
       s.torque_capability = derated ? cfg.derating.scale.minCoeff() : 1.0;
     }
-    sim.step(action_to_joint_targets(model, action, phasesync::paper::kActionScaleRad,
-                                     policy.action_clip()));
-    previous_action = action;
+    sim.step(joint_target_rad);
     human_unwrapped += cadence * f_nominal * dt;
     samples.push_back(s);
     ++m.steps;

@@ -13,6 +13,7 @@
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/frame_query.hpp"
+#include "phasesync/gait_controller.hpp"
 #include "phasesync_sim/actuator.hpp"
 #include "phasesync_sim/critic_observation.hpp"
 #include "phasesync_sim/paper_bank.hpp"
@@ -328,27 +329,31 @@ struct WalkEnv::Impl {
     return v;
   }
 
+  // The library's observation stage (gait_controller.hpp): the action comes from the trainer, so
+  // the env runs the control step's stages itself.
   void build_obs(Env& e) {
-    const Model& model = e.sim.model();
-    phasesync::ActorObservationInput<double> oi;
-    oi.reference = &e.out;
-    oi.previous_action = e.previous_action;
-    oi.neutral_pose_rad = model.neutral_pose_rad;
-    oi.stride_length_m = bank.variant(e.variant).stride_length_m;
-    oi.nominal_cycle_frequency_hz = bank.nominal_cycle_frequency_hz();
+    const JointVector& q0 = e.sim.model().neutral_pose_rad;
     const SensorReading& s = e.sim.sensors();
-    oi.torso_orientation = s.imu_orientation;
-    oi.torso_angular_velocity_radps = s.imu_angular_velocity_radps;
-    oi.joint_position_rad = s.joint_position_rad;
-    oi.joint_velocity_radps = s.joint_velocity_radps;
-    if (phasesync::is_error(phasesync::build_actor_observation(oi, e.actor))) e.actor.setZero();
+    phasesync::ControlSensors<double> sensed;
+    sensed.torso_orientation = s.imu_orientation;
+    sensed.torso_angular_velocity_radps = s.imu_angular_velocity_radps;
+    sensed.joint_position_rad = s.joint_position_rad;
+    sensed.joint_velocity_radps = s.joint_velocity_radps;
+    if (phasesync::is_error(
+            phasesync::observe(bank, e.variant, e.out, sensed, e.previous_action, q0, e.actor))) {
+      e.actor.setZero();
+    }
     // Clean copy for the critic.
-    oi.torso_orientation = e.sim.imu_orientation();
-    oi.torso_angular_velocity_radps = e.sim.imu_angular_velocity();
-    oi.joint_position_rad = e.sim.joint_positions();
-    oi.joint_velocity_radps = e.sim.joint_velocities();
+    phasesync::ControlSensors<double> truth;
+    truth.torso_orientation = e.sim.imu_orientation();
+    truth.torso_angular_velocity_radps = e.sim.imu_angular_velocity();
+    truth.joint_position_rad = e.sim.joint_positions();
+    truth.joint_velocity_radps = e.sim.joint_velocities();
     ActorObservation clean;
-    if (phasesync::is_error(phasesync::build_actor_observation(oi, clean))) clean.setZero();
+    if (phasesync::is_error(
+            phasesync::observe(bank, e.variant, e.out, truth, e.previous_action, q0, clean))) {
+      clean.setZero();
+    }
     build_critic_observation(clean, e.sim, e.out, e.critic);
     if (!e.actor.allFinite()) e.actor.setZero();
     if (!e.critic.allFinite()) e.critic.setZero();

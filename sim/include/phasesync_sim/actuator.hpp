@@ -1,5 +1,5 @@
 // Actuation model of the simulator as pure functions (Section VI-F, Eq. 7; docs/actuation.md):
-// the action-to-target mapping, the joint PD law and the torque-speed envelope of the motor
+// the action-to-target mapping (the library's, phasesync/joint_targets.hpp), the joint PD law and the torque-speed envelope of the motor
 // modules.
 //
 // Envelope (per joint, output side, |omega| = |joint velocity|):
@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "phasesync/exoskeleton_model.hpp"
+#include "phasesync/joint_targets.hpp"
 #include "phasesync/paper_defaults.hpp"
 
 namespace phasesync_sim {
@@ -32,13 +33,11 @@ constexpr double rpm_to_radps(double rpm) noexcept {
 inline constexpr double kActionClip = phasesync::paper::kActionClip;
 inline constexpr double kLegacyActionClip = phasesync::paper::kLegacyActionClip;
 
-// clip(a, -bound, bound) per joint; a non-finite component maps to 0 (the neutral pose).
+// Eq. 7 and its action bound live in the library (phasesync/joint_targets.hpp); these overloads
+// take the simulator's double model and forward to it, so the simulator and a firmware build run
+// the same mapping.
 inline JointVector clip_action(const JointVector& action, double bound) noexcept {
-  JointVector a;
-  for (int j = 0; j < phasesync::kNumJoints; ++j) {
-    a[j] = std::isfinite(action[j]) ? std::clamp(action[j], -bound, bound) : 0.0;
-  }
-  return a;
+  return phasesync::clip_action(action, bound);
 }
 
 // Eq. 7: q_des = clip(q0 + scale * clip(a, -bound, bound), q_min, q_max). Non-finite actions map
@@ -46,14 +45,9 @@ inline JointVector clip_action(const JointVector& action, double bound) noexcept
 inline JointVector action_to_joint_targets(const phasesync::ExoskeletonModel<double>& model,
                                            const JointVector& action,
                                            double action_scale = phasesync::paper::kActionScaleRad,
-                                           double action_clip = kActionClip) {
-  const JointVector a = clip_action(action, action_clip);
-  JointVector q_des;
-  for (int j = 0; j < phasesync::kNumJoints; ++j) {
-    q_des[j] = std::clamp(model.neutral_pose_rad[j] + action_scale * a[j], model.joint_lower_rad[j],
-                          model.joint_upper_rad[j]);
-  }
-  return q_des;
+                                           double action_clip = kActionClip) noexcept {
+  return phasesync::action_to_joint_targets(
+      phasesync::JointTargetMap<double>::from_model(model, action_clip, action_scale), action);
 }
 
 // Inverse of Eq. 7 without the joint-limit clip: the action that asks for q_des (used by a
@@ -61,9 +55,9 @@ inline JointVector action_to_joint_targets(const phasesync::ExoskeletonModel<dou
 inline JointVector joint_targets_to_action(const phasesync::ExoskeletonModel<double>& model,
                                            const JointVector& q_des,
                                            double action_scale = phasesync::paper::kActionScaleRad,
-                                           double action_clip = kActionClip) {
-  JointVector a = (q_des - model.neutral_pose_rad) / action_scale;
-  return a.cwiseMax(-action_clip).cwiseMin(action_clip);
+                                           double action_clip = kActionClip) noexcept {
+  return phasesync::joint_targets_to_action(
+      phasesync::JointTargetMap<double>::from_model(model, action_clip, action_scale), q_des);
 }
 
 // Largest torque magnitude the module can produce while motoring at speed |omega|.

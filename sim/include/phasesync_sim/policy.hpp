@@ -16,6 +16,7 @@
 #include <string>
 
 #include "phasesync/actor_observation.hpp"
+#include "phasesync/gait_controller.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync_sim/actuator.hpp"
 
@@ -66,6 +67,29 @@ class ActorPolicy final : public Policy {
   phasesync::RecurrentActor<double> actor_;
   phasesync::VectorX<double> obs_;
   phasesync::VectorX<double> action_;
+};
+
+// A Policy seen as the actor of phasesync::GaitController (gait_controller.hpp), so the rollout
+// and example 04 run the library's control step with any of the policies above. A policy that
+// cannot act, or gives a non-finite action, is an ErrorNonFinite of the step.
+class PolicyActor {
+ public:
+  explicit PolicyActor(Policy& policy) noexcept : policy_(&policy) {}
+  int observation_size() const noexcept { return phasesync::paper::kActorObservationDim; }
+  int action_size() const noexcept { return phasesync::kNumJoints; }
+  double action_clip() const { return policy_->action_clip(); }
+  void reset() { policy_->reset(); }
+  phasesync::Result act(const Eigen::Ref<const phasesync::VectorX<double>>& obs,
+                        Eigen::Ref<phasesync::VectorX<double>> action) {
+    const ActorObservation o = obs;
+    JointVector a = JointVector::Zero();
+    if (!policy_->act(o, a) || !a.allFinite()) return phasesync::Result::ErrorNonFinite;
+    action = a;
+    return phasesync::Result::Ok;
+  }
+
+ private:
+  Policy* policy_;
 };
 
 // Makes a fresh policy per rollout worker (policies hold recurrent state, so workers never share).
