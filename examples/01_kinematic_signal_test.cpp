@@ -49,7 +49,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/motion_family.hpp"
+#include "phasesync/motion_family_io.hpp"
 #include "phasesync/nominal_gait.hpp"
 #include "phasesync/phasesync.hpp"
 

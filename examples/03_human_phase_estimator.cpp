@@ -33,7 +33,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/motion_family.hpp"
+#include "phasesync/motion_family_io.hpp"
 #include "phasesync/nominal_gait.hpp"
 #include "phasesync/phasesync.hpp"
 

@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages phasesync builds with, if any is missing. Used by run.sh and
 # test.sh; safe to run again (it does nothing when everything is present, so local runs stay fast).
-#   ./scripts/install-deps.sh            library, simulator, tests, examples, benchmarks
+#   ./scripts/install-deps.sh            library, simulator, tests, examples, benchmarks, and the
+#                                        Cortex-M7 firmware build with its QEMU test (Debian's
+#                                        gcc-arm-none-eabi, newlib, the C++ headers and
+#                                        qemu-system-arm: about 98 MB to download, 0.94 GB
+#                                        installed; docs/building.md)
 #   ./scripts/install-deps.sh --trainer  also the optional libtorch trainers (docs/training.md):
 #                                        libtorch-dev (about 490 MB installed) and OpenBLAS, the
 #                                        OpenMP build (the pthread one oversubscribes the cores;
@@ -10,7 +14,8 @@
 set -euo pipefail
 
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
-  libbullet-dev)
+  libbullet-dev gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev
+  qemu-system-arm)
 for arg in "$@"; do
   case "$arg" in
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;

@@ -12,9 +12,10 @@
 //   S action_clip() const;  void reset();
 // (RecurrentActor, FixedRecurrentActor; the simulator adapts its Policy interface).
 //
-// Error rule (result.hpp): a negative Result from any stage leaves every part as it was: the
-// synchronizer is stepped on a copy that is committed only when the observation and the actor
-// succeed, the actor leaves its hidden state untouched on error, and the previous action is kept.
+// Error rule (result.hpp): a negative Result from any stage leaves every part and `out` as they
+// were: the synchronizer is stepped on a staged copy that is committed only when the observation
+// and the actor succeed, the actor leaves its hidden state untouched on error, and the previous
+// action is kept.
 // HumanPhaseUnavailable is not an error: the step runs with the synchronizer's fallback and
 // returns it. Real-time: noexcept, no heap, no I/O; float and double.
 //
@@ -157,20 +158,23 @@ class GaitController {
 
   Result step(const GaitControllerInput<S>& in, GaitControllerOutput<S>& out) noexcept {
     if (const Result r = check_input(in); is_error(r)) return r;
-    Synchronizer sync = sync_;  // committed only if every later stage succeeds
-    const Result sync_result = sync.step(synchronizer_input(in), out.reference);
+    // Every stage writes to staging members; state and `out` change only when all succeeded.
+    staged_sync_ = sync_;
+    const Result sync_result = staged_sync_.step(synchronizer_input(in), staged_reference_);
     if (is_error(sync_result)) return sync_result;
-    if (const Result r = observe(sync.bank(), in.variant, out.reference, in.sensors,
-                                 previous_action_, map_.neutral_pose_rad, out.observation);
+    if (const Result r = observe(staged_sync_.bank(), in.variant, staged_reference_, in.sensors,
+                                 previous_action_, map_.neutral_pose_rad, staged_observation_);
         is_error(r)) {
       return r;
     }
     JointVector<S> action;
-    if (const Result r = actor_->act(out.observation, action); is_error(r)) return r;
+    if (const Result r = actor_->act(staged_observation_, action); is_error(r)) return r;
     action = clip_action(action, map_.action_clip);
+    out.reference = staged_reference_;
+    out.observation = staged_observation_;
     out.action = action;
     out.joint_target_rad = action_to_joint_targets(map_, action);
-    sync_ = sync;
+    sync_ = staged_sync_;
     previous_action_ = action;
     return sync_result;
   }
@@ -194,6 +198,9 @@ class GaitController {
 
  private:
   Synchronizer sync_{};
+  Synchronizer staged_sync_{};  // the step runs here; committed to sync_ on success
+  SynchronizerOutput<S> staged_reference_{};
+  ActorObservation<S> staged_observation_ = ActorObservation<S>::Zero();
   JointTargetMap<S> map_{};
   JointVector<S> previous_action_ = JointVector<S>::Zero();
   Actor* actor_ = nullptr;

@@ -232,6 +232,9 @@ class JointAngleReconstructor {
     if (this == &o) return *this;
     w_ = o.w_ ? std::make_unique<Weights>(*o.w_) : nullptr;
     s_ = o.s_ ? std::make_unique<Scratch>(*o.s_) : nullptr;
+    // A bound copy (bind()) shares the caller's weights and scratch, as the original does.
+    wp_ = o.w_ ? w_.get() : o.wp_;
+    sp_ = o.s_ ? s_.get() : o.sp_;
     return *this;
   }
   JointAngleReconstructor(JointAngleReconstructor&&) noexcept = default;
@@ -324,35 +327,59 @@ class JointAngleReconstructor {
     return install(std::make_unique<Weights>(w), error, label);
   }
 
-  bool is_loaded() const noexcept { return w_ != nullptr; }
-  const Weights& weights() const noexcept { return *w_; }
+  // The scratch and streaming state of one reconstructor (about 80 kB in float): put it in static
+  // storage for bind().
+  struct Scratch;
+
+  // Binds weights the caller owns (in flash: flash_weights() over a phasesync-flash-header image)
+  // and a scratch block it owns: no heap, no file, nothing copied. Checks the standard deviations
+  // and epsilon (every value was checked for NaN/Inf when the generator loaded the file). Both must
+  // outlive the reconstructor. ErrorInvalidConfig leaves it unloaded.
+  Result bind(const Weights& weights, Scratch& scratch) noexcept {
+    unload();
+    for (int c = 0; c < C; ++c) {
+      if (!(weights.input_std[c] > S(0))) return Result::ErrorInvalidConfig;
+    }
+    for (int j = 0; j < J; ++j) {
+      if (!(weights.target_std[j] > S(0))) return Result::ErrorInvalidConfig;
+    }
+    if (!(weights.layer_norm_eps > S(0))) return Result::ErrorInvalidConfig;
+    wp_ = &weights;
+    sp_ = &scratch;
+    sp_->x0.setZero();
+    reset();
+    return Result::Ok;
+  }
+
+  bool is_loaded() const noexcept { return wp_ != nullptr; }
+  const Weights& weights() const noexcept { return *wp_; }
 
   // Forgets every sample: the next step() starts a new warm-up.
   void reset() noexcept {
-    if (!s_) return;
-    s_->window.setZero();
-    s_->seen = 0;
+    if (sp_ == nullptr) return;
+    sp_->window.setZero();
+    sp_->seen = 0;
   }
 
   // Samples pushed since reset(), saturating at the window length.
-  int samples_seen() const noexcept { return s_ ? s_->seen : 0; }
+  int samples_seen() const noexcept { return sp_ != nullptr ? sp_->seen : 0; }
 
   // One IMU sample: appends it to the trailing window and, once W samples have been seen, outputs
   // the angles at this sample (valid = true). During warm-up it outputs valid = false with the
   // training-mean angles. NaN or Inf in the input returns ErrorNonFinite and changes nothing (the
   // window, the count and `out` stay as they were); so does a non-finite network result.
   Result step(const Input& in, Output& out) noexcept {
-    if (!w_) return Result::ErrorNotInitialized;
+    if (wp_ == nullptr) return Result::ErrorNotInitialized;
     if (!in.imu.allFinite()) return Result::ErrorNonFinite;
-    Scratch& s = *s_;
+    Scratch& s = *sp_;
     // Build the shifted window in x0 first, so an error below leaves s.window untouched.
     s.x0.template topRows<W - 1>() = s.window.template bottomRows<W - 1>();
-    s.x0.row(W - 1) = (in.imu.transpose() - w_->input_mean).cwiseQuotient(w_->input_std);
+    s.x0.row(W - 1) = (in.imu.transpose() - wp_->input_mean).cwiseQuotient(wp_->input_std);
     const int seen = s.seen < W ? s.seen + 1 : W;
     if (seen < W) {
       s.window = s.x0;
       s.seen = seen;
-      out.angles_rad = w_->target_mean.transpose();
+      out.angles_rad = wp_->target_mean.transpose();
       out.valid = false;
       return Result::Ok;
     }
@@ -368,11 +395,11 @@ class JointAngleReconstructor {
   // streaming state (it uses the scratch but leaves the window and the count alone). For
   // evaluation and tests; same cost as step().
   Result reconstruct_window(const Window& raw, Output& out) noexcept {
-    if (!w_) return Result::ErrorNotInitialized;
+    if (wp_ == nullptr) return Result::ErrorNotInitialized;
     if (!raw.allFinite()) return Result::ErrorNonFinite;
-    Scratch& s = *s_;
+    Scratch& s = *sp_;
     for (int t = 0; t < W; ++t) {
-      s.x0.row(t) = (raw.row(t) - w_->input_mean).cwiseQuotient(w_->input_std);
+      s.x0.row(t) = (raw.row(t) - wp_->input_mean).cwiseQuotient(wp_->input_std);
     }
     if (!forward(s)) return Result::ErrorNonFinite;
     out.angles_rad = s.angles;
@@ -380,7 +407,7 @@ class JointAngleReconstructor {
     return Result::Ok;
   }
 
- private:
+ public:
   struct Scratch {
     Mat<W, C> window;  // standardized samples, oldest first (the streaming state)
     int seen = 0;
@@ -400,9 +427,12 @@ class JointAngleReconstructor {
     Eigen::Matrix<S, J, 1> angles;
   };
 
+ private:
   void unload() noexcept {
     w_.reset();
     s_.reset();
+    wp_ = nullptr;
+    sp_ = nullptr;
   }
 
   bool install(std::unique_ptr<Weights> w, std::string* error, const std::string& label) {
@@ -438,7 +468,9 @@ class JointAngleReconstructor {
     if (!(w->layer_norm_eps > S(0))) return fail("layer_norm_eps", "must be positive");
     w_ = std::move(w);
     s_ = std::make_unique<Scratch>();
-    s_->x0.setZero();
+    wp_ = w_.get();
+    sp_ = s_.get();
+    sp_->x0.setZero();
     reset();
     return true;
   }
@@ -470,7 +502,7 @@ class JointAngleReconstructor {
 
   // The network on s.x0 (standardized window); writes s.y. False on a non-finite result.
   bool forward(Scratch& s) noexcept {
-    const Weights& w = *w_;
+    const Weights& w = *wp_;
     im2col<C>(s.x0, s.p1);
     s.h1.noalias() = s.p1 * w.conv1_weight.transpose();
     s.h1.rowwise() += w.conv1_bias;
@@ -548,8 +580,10 @@ class JointAngleReconstructor {
     return s.angles.allFinite();
   }
 
-  std::unique_ptr<Weights> w_;
+  std::unique_ptr<Weights> w_;  // owned by load()/load_weights(), or null after bind()
   std::unique_ptr<Scratch> s_;
+  const Weights* wp_ = nullptr;  // what the computation reads: w_.get() or the bound weights
+  Scratch* sp_ = nullptr;
 };
 
 }  // namespace phasesync

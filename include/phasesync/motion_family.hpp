@@ -23,7 +23,7 @@
 
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/motion_bank.hpp"
-#include "phasesync/nominal_gait.hpp"
+#include "phasesync/source_gait.hpp"
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync/result.hpp"
 
@@ -360,22 +360,6 @@ Validation build_paper_motion_bank(const ExoskeletonModel<S>& model,
                                    const MotionFamilyConfig<S>& config = {}) noexcept {
   return build_motion_bank(model, source, kPaperVariantDesign, paper::kNumAmplitudeVariants, bank,
                            config);
-}
-
-// Set-up in one call: load the source gait CSV (nominal_gait.hpp) and build the paper's
-// 17-variant bank from it. Not real-time. On failure returns false with a message naming the file
-// (and line and field for a malformed CSV); `bank` may then hold a partial build.
-template <typename S>
-bool load_paper_motion_bank(const std::string& gait_csv_path, PaperMotionBank<S>& bank,
-                            std::string* error, const ExoskeletonModel<S>& model = {},
-                            const MotionFamilyConfig<S>& config = {}) {
-  SourceGait<S> source;
-  if (!load_nominal_gait_csv(gait_csv_path, source, error)) return false;
-  if (const Validation v = build_paper_motion_bank(model, source, bank, config); !v) {
-    if (error != nullptr) *error = gait_csv_path + ": motion family: " + v.message;
-    return false;
-  }
-  return true;
 }
 
 }  // namespace phasesync

@@ -2,7 +2,8 @@
 // (data/nominal_gait_fukuchi2018.csv, Fukuchi et al. 2018, CC BY 4.0), turned into the
 // exoskeleton's six joint angles at the bank's frame count (62 frames per cycle, Section VI-A).
 //
-// NOT real-time: loading allocates. Builds with -fno-exceptions -fno-rtti; errors are returned as
+// The loader (this header) is NOT real-time: loading allocates. The loaded form, SourceGait, is in
+// source_gait.hpp, which the motion family reads without pulling in the CSV reader. Builds with -fno-exceptions -fno-rtti; errors are returned as
 // false plus a message naming file, line, field and reason. Treatment of the data (each choice is
 // argued in docs/motion-family.md):
 //  1. Periodicity: the 0 % and 100 % rows are the same instant (heel strike); they are averaged
@@ -28,18 +29,9 @@
 #include "phasesync/detail/csv_reader.hpp"
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/paper_defaults.hpp"
+#include "phasesync/source_gait.hpp"
 
 namespace phasesync {
-
-// Typical anterior pelvic tilt of healthy adults in walking, about 10 deg (sagittal pelvis angle
-// against the horizontal-vertical lab frame); see docs/motion-family.md "Pelvic tilt".
-inline constexpr double kDefaultSourcePelvicTiltDeg = 10.0;
-
-struct NominalGaitConfig {
-  int frames_per_cycle = paper::kFramesPerCycle;  // N, 62 in the paper (Section VI-A)
-  double source_pelvic_tilt_deg = kDefaultSourcePelvicTiltDeg;
-  int source_rows = 101;  // the file's 0..100 % grid in 1 % steps
-};
 
 // The six mean-angle columns the loader needs, in file-column naming; everything else (the _sd
 // columns) is ignored.
@@ -53,20 +45,6 @@ struct SourceGaitTable {
   std::vector<double> percent_cycle;
   std::array<std::vector<double>, 6> mean_deg{};
   int rows() const { return static_cast<int>(percent_cycle.size()); }
-};
-
-// One source cycle of exoskeleton joint angles (paper joint order, radians), frames i = 0..N-1 at
-// phase i / N; phase 0 = right heel strike.
-template <typename S, int MaxFrames = paper::kFramesPerCycle>
-struct SourceGait {
-  static constexpr int kMaxFrames = MaxFrames;
-  int frames_per_cycle = 0;
-  double source_pelvic_tilt_deg = kDefaultSourcePelvicTiltDeg;
-  std::array<JointVector<S>, MaxFrames> joint_position_rad{};
-
-  const JointVector<S>& frame(int i) const noexcept {
-    return joint_position_rad[static_cast<std::size_t>(i)];
-  }
 };
 
 namespace detail {

@@ -240,27 +240,29 @@ class PhaseSynchronizer {
 
     // With the input limits above nothing below can fail; the checks keep a failure from ever
     // committing a NaN cursor or returning Ok with stale frames (the state is written last).
+    // The fallible parts run before `out` is written.
+    if (!is_finite(e_r) || !is_finite(delta) || !is_finite(cost) || !is_finite(playback)) {
+      return Result::ErrorNonFinite;
+    }
     PhaseCursor<S> next = cursor;
     if (const Result r = next.advance(advance, n); is_error(r)) return r;
-    if (const Result r = query_frame(bank_, in.variant, cursor, playback, out.current,
-                                     config_.quaternion_interpolation);
-        is_error(r)) {
-      return r;
-    }
+    std::array<PhaseCursor<S>, kNumPreviews> previews;
     for (int k = 0; k < kNumPreviews; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      PhaseCursor<S> preview = cursor;
-      if (const Result r = preview.advance(advance * static_cast<S>(config_.preview_steps[i]), n);
-          is_error(r)) {
-        return r;
-      }
-      if (const Result r = query_frame(bank_, in.variant, preview, playback, out.previews[i],
-                                       config_.quaternion_interpolation);
+      previews[i] = cursor;
+      if (const Result r =
+              previews[i].advance(advance * static_cast<S>(config_.preview_steps[i]), n);
           is_error(r)) {
         return r;
       }
     }
-    if (!is_finite(e_r) || !is_finite(delta) || !is_finite(cost)) return Result::ErrorNonFinite;
+    // Cannot fail now: variant checked, cursors normalized and finite, playback finite.
+    query_frame(bank_, in.variant, cursor, playback, out.current, config_.quaternion_interpolation);
+    for (int k = 0; k < kNumPreviews; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      query_frame(bank_, in.variant, previews[i], playback, out.previews[i],
+                  config_.quaternion_interpolation);
+    }
 
     // Commit the state.
     estimator_.reset(e_r, true);

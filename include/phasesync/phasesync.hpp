@@ -1,6 +1,7 @@
 // phasesync: human-clock-anchored reference synchronization for exoskeleton gait
 // (PhaseSync-Exo, Sections III, V and VI). The headers are listed in the order data flows
-// through one control step; docs/architecture.md walks through it.
+// through one control step; docs/architecture.md walks through it. This umbrella includes the
+// file loaders; firmware includes phasesync/realtime.hpp (no file I/O, no <string>).
 #pragma once
 
 // The order below is the data flow, not the alphabet.
@@ -17,8 +18,10 @@
 
 // Set-up, not real-time: the source gait, the exact-FK motion family that builds the bank from it,
 // and the bank's CSV format (Section V). They allocate only while loading and never throw.
+#include "phasesync/source_gait.hpp"
 #include "phasesync/nominal_gait.hpp"
 #include "phasesync/motion_family.hpp"
+#include "phasesync/motion_family_io.hpp"
 #include "phasesync/motion_bank_io.hpp"
 
 // The human side (Section IV): the two-IMU recording format (set-up, not real-time), the causal
@@ -39,7 +42,14 @@
 // Deployable policy (Section VI-E): the 70-D actor observation, the recurrent actor (GRU -> MLP)
 // that turns it into the six actions, and the safetensors reader its weights come from.
 #include "phasesync/actor_observation.hpp"
+#include "phasesync/recurrent_actor_view.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
+
+// The whole deployable step (Sections VI-A to VI-F): Eq. 7 and the composed control step, and
+// views over data compiled into the program (flash). realtime.hpp is the same without loaders.
+#include "phasesync/joint_targets.hpp"
+#include "phasesync/gait_controller.hpp"
+#include "phasesync/flash_data.hpp"
 
 // clang-format on

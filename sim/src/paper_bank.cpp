@@ -1,5 +1,7 @@
 #include "phasesync_sim/paper_bank.hpp"
 
+#include "phasesync/motion_family_io.hpp"
+
 #include <cstdlib>
 #include <stdexcept>
 

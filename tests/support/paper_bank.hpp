@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "phasesync/motion_family.hpp"
+#include "phasesync/motion_family_io.hpp"
 
 namespace phasesync_test {
 

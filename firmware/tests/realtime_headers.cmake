@@ -1,0 +1,20 @@
+# Lists every phasesync header that phasesync/realtime.hpp pulls in (the compiler's dependency
+# output) and fails if one of them includes <fstream>, <iostream> or <string>.
+execute_process(COMMAND ${CXX} -std=c++17 -M -x c++ -I${INCLUDE} -isystem ${EIGEN}
+  ${INCLUDE}/phasesync/realtime.hpp RESULT_VARIABLE rc OUTPUT_VARIABLE deps ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "realtime.hpp does not compile alone: ${err}")
+endif()
+string(REGEX MATCHALL "[^ \\\\\n]*/phasesync/[^ \\\\\n]*\\.hpp" headers "${deps}")
+list(REMOVE_DUPLICATES headers)
+list(LENGTH headers count)
+if(count LESS 10)
+  message(FATAL_ERROR "realtime.hpp: found only ${count} phasesync headers in ${deps}")
+endif()
+foreach(h ${headers})
+  file(STRINGS "${h}" bad REGEX "^#include <(fstream|iostream|string)>")
+  if(bad)
+    message(FATAL_ERROR "${h} (pulled in by realtime.hpp) has ${bad}")
+  endif()
+endforeach()
+message("realtime.hpp pulls in ${count} phasesync headers, none with <fstream>, <iostream> or <string>")

@@ -1,0 +1,106 @@
+// The composed control step (gait_controller.hpp) and Eq. 7 (joint_targets.hpp): the chain
+// matches its parts run by hand, an error anywhere commits nothing, and a step never allocates.
+#include "support/allocation_guard.hpp"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "phasesync/phasesync.hpp"
+#include "support/property.hpp"
+#include "support/synthetic_bank.hpp"
+
+using namespace phasesync;
+
+namespace {
+const std::string kPolicy =
+    std::string(PHASESYNC_TEST_DATA_DIR) + "/../../sim/policies/test_policy.safetensors";
+}
+
+TEMPLATE_TEST_CASE("Eq. 7: clip the action, scale it around q0, clip to the joint limits",
+                   "[gait_controller]", float, double) {
+  using S = TestType;
+  const ExoskeletonModel<S> model;
+  const JointTargetMap<S> map = JointTargetMap<S>::from_model(model, S(4));
+  REQUIRE(map.validate());
+  JointVector<S> a;
+  a << S(0.2), S(-7), S(100), S(-0.1), std::numeric_limits<S>::quiet_NaN(), S(3);
+  const JointVector<S> q = action_to_joint_targets(map, a);
+  CHECK(q[0] == model.neutral_pose_rad[0] + S(0.5) * S(0.2));
+  CHECK(q[1] == std::max(model.joint_lower_rad[1], model.neutral_pose_rad[1] + S(0.5) * S(-4)));
+  CHECK(q[2] == std::min(model.joint_upper_rad[2], model.neutral_pose_rad[2] + S(2)));
+  CHECK(q[4] == model.neutral_pose_rad[4]);  // NaN -> q0
+  CHECK(q.allFinite());
+  for (int j = 0; j < kNumJoints; ++j) {
+    CHECK(q[j] >= model.joint_lower_rad[j]);
+    CHECK(q[j] <= model.joint_upper_rad[j]);
+  }
+  const JointVector<S> back = joint_targets_to_action(map, q);
+  CHECK(std::fabs(back[0] - S(0.2)) < S(1e-5));
+  JointTargetMap<S> bad = map;
+  bad.action_clip = S(0);
+  CHECK_FALSE(bad.validate());
+}
+
+TEMPLATE_TEST_CASE("gait controller = synchronizer + observation + actor + Eq. 7; errors commit "
+                   "nothing; no allocation",
+                   "[gait_controller]", float, double) {
+  using S = TestType;
+  auto bank = phasesync_test::make_synthetic_bank<S>();
+  std::string error;
+  RecurrentActor<S> actor, reference_actor;
+  REQUIRE(actor.load(kPolicy, &error));
+  REQUIRE(reference_actor.load(kPolicy, &error));
+  GaitControllerConfig<S> cfg;
+  cfg.joint_targets = JointTargetMap<S>::from_model(ExoskeletonModel<S>{});
+  auto control = std::make_unique<GaitController<S, RecurrentActor<S>>>();
+  REQUIRE(control->init(bank->view(), cfg, &actor) == Result::Ok);
+  PhaseSynchronizer<S> sync;
+  REQUIRE(sync.init(bank->view(), cfg.synchronizer) == Result::Ok);
+  JointVector<S> previous = JointVector<S>::Zero();
+
+  auto rng = phasesync_test::seeded_rng(1400);
+  GaitControllerInput<S> in;
+  GaitControllerOutput<S> out;
+  for (int k = 0; k < 300; ++k) {
+    in.human.phase_cycles = phasesync_test::uniform<S>(rng, S(0), S(1));
+    in.human.valid = k % 40 < 35;
+    for (int j = 0; j < kNumJoints; ++j) {
+      in.sensors.joint_position_rad[j] = phasesync_test::uniform<S>(rng, S(-0.4), S(0.6));
+    }
+    const bool corrupt = k % 29 == 7;
+    if (corrupt) in.sensors.torso_angular_velocity_radps[1] = std::numeric_limits<S>::infinity();
+    const PhaseCursor<S> cursor_before = control->synchronizer().cursor();
+    const JointVector<S> previous_before = control->previous_action();
+    Result r;
+    {
+      phasesync_test::NoAllocationScope guard;
+      r = control->step(in, out);
+      CHECK(guard.allocations() == 0);
+    }
+    if (corrupt) {
+      CHECK(r == Result::ErrorNonFinite);
+      CHECK(control->synchronizer().cursor().frame == cursor_before.frame);
+      CHECK(control->previous_action() == previous_before);
+      in.sensors.torso_angular_velocity_radps.setZero();
+      continue;
+    }
+    REQUIRE_FALSE(is_error(r));
+    // The same step by hand.
+    SynchronizerOutput<S> ref;
+    REQUIRE(sync.step(synchronizer_input(in), ref) == r);
+    ActorObservation<S> obs;
+    REQUIRE(observe(bank->view(), in.variant, ref, in.sensors, previous, cfg.joint_targets.neutral_pose_rad,
+                    obs) == Result::Ok);
+    JointVector<S> a;
+    REQUIRE(reference_actor.act(obs, a) == Result::Ok);
+    CHECK(obs == out.observation);
+    CHECK(a == out.action);
+    JointTargetMap<S> map = cfg.joint_targets;
+    map.action_clip = actor.action_clip();
+    CHECK(action_to_joint_targets(map, a) == out.joint_target_rad);
+    previous = a;
+  }
+}
