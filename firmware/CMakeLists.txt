@@ -103,13 +103,13 @@ if(ARM_CXX)
     add_custom_command(OUTPUT "${elf}"
       COMMAND ${CMAKE_COMMAND} -E make_directory "${dir}"
       COMMAND ${CMAKE_COMMAND} -E chdir "${dir}" ${ARM_CXX} ${PHASESYNC_ARM_FLAGS}
-        -DPHASESYNC_FIRMWARE_CONFIG=${config}
+        -DPHASESYNC_FIRMWARE_CONFIG=${config} -DPHASESYNC_FIRMWARE_TRAP_MALLOC=$<IF:$<EQUAL:${config},3>,1,0>
         -I${PHASESYNC_FIRMWARE_DIR}/src -I${PHASESYNC_FIRMWARE_DIR}/arm -I${generated}
         -I${PROJECT_SOURCE_DIR}/include -isystem ${EIGEN3_INCLUDE_DIR}
         ${PHASESYNC_FIRMWARE_DIR}/arm/startup.cpp ${PHASESYNC_FIRMWARE_DIR}/arm/main.cpp
-        "${arm_data}" -nostartfiles -T${PHASESYNC_FIRMWARE_DIR}/arm/mps2_an500.ld -Wl,--gc-sections
+        "${arm_data}" -nostartfiles -nodefaultlibs -T${PHASESYNC_FIRMWARE_DIR}/arm/mps2_an500.ld -Wl,--gc-sections
         -Wl,--wrap=malloc,--wrap=free,--wrap=calloc,--wrap=realloc,--wrap=_malloc_r,--wrap=_free_r
-        -Wl,-Map=firmware.map -lm -lc_nano -lgcc -lnosys -o "${elf}"
+        -Wl,-Map=firmware.map -lm -lc_nano -lgcc -o "${elf}"
       DEPENDS "${generated}/firmware_data.hpp" "${arm_data}" ${PHASESYNC_FIRMWARE_DIR}/src/firmware_loop.hpp
         ${PHASESYNC_FIRMWARE_DIR}/arm/startup.cpp ${PHASESYNC_FIRMWARE_DIR}/arm/main.cpp
         ${PHASESYNC_FIRMWARE_DIR}/arm/semihosting.hpp ${PHASESYNC_FIRMWARE_DIR}/arm/mps2_an500.ld

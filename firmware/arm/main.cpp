@@ -21,7 +21,7 @@ firmware::State g_state;
 
 }  // namespace
 
-int main() {
+extern "C" int firmware_main() {
   kTimer0[0] = 0u;           // CTRL: stop
   kTimer0[2] = 0xFFFFFFFFu;  // RELOAD
   kTimer0[1] = 0xFFFFFFFFu;  // VALUE

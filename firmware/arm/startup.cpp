@@ -1,8 +1,9 @@
 // Start-up for the Cortex-M7 of QEMU's mps2-an500: a minimal vector table and a reset handler that
 // copies .data, zeroes .bss, paints the stack (to measure its high-water mark), enables the FPU
-// (CPACR CP10/CP11 full access), runs the static constructors, calls main and exits through
-// semihosting with main's return value.
+// (CPACR CP10/CP11 full access), runs the static constructors, calls firmware_main and exits through
+// semihosting with its return value.
 #include <cstdint>
+#include <new>
 
 #include "semihosting.hpp"
 
@@ -11,7 +12,7 @@ extern std::uint32_t __data_load, __data_start, __data_end, __bss_start, __bss_e
 extern std::uint32_t __stack_limit, __stack_top;
 extern void (*__init_array_start[])();
 extern void (*__init_array_end[])();
-int main();
+int firmware_main();
 void reset_handler();
 void fault_handler();
 }
@@ -37,7 +38,7 @@ extern "C" __attribute__((noreturn)) void reset_handler() {
   *cpacr |= (0xFu << 20);
   asm volatile("dsb\n\tisb" ::: "memory");
   for (void (**f)() = __init_array_start; f < __init_array_end; ++f) (*f)();
-  semihosting::exit(main());
+  semihosting::exit(firmware_main());
 }
 
 // Bytes of stack ever used: the painted words no longer 0xdeadbeef, from the bottom.
@@ -47,3 +48,33 @@ std::uint32_t stack_high_water_bytes() {
   return static_cast<std::uint32_t>(reinterpret_cast<const char*>(&__stack_top) -
                                     reinterpret_cast<const char*>(p));
 }
+
+// No static destructor ever runs (the program ends through semihosting), but the compiler
+// registers them against __dso_handle.
+extern "C" {
+void* __dso_handle = nullptr;
+}
+
+// The reconstructor's owning path (load(), never called here) deletes its heap weights; bind()
+// leaves those pointers null, so these are never called. If one were, the program stops with 98.
+[[noreturn]] static void heap_used() {
+  semihosting::write("fault: heap used (97/98)\n");
+  semihosting::exit(98);
+}
+void operator delete(void*) noexcept { heap_used(); }
+void operator delete(void*, unsigned int) noexcept { heap_used(); }
+void operator delete(void*, std::align_val_t) noexcept { heap_used(); }
+void operator delete(void*, unsigned int, std::align_val_t) noexcept { heap_used(); }
+
+#if PHASESYNC_FIRMWARE_TRAP_MALLOC
+// Configuration 3 only: Eigen's matrix-matrix kernel (the reconstructor's fixed-size products)
+// references malloc in a fallback branch for buffers too large for the stack, which fixed-size
+// products never take. Instead of failing the link, malloc and friends stop the program with 97,
+// and the run shows they are never called. Configurations 1 and 2 link without any allocator.
+extern "C" {
+void* __wrap_malloc(unsigned int) { heap_used(); }
+void __wrap_free(void*) { heap_used(); }
+void* __wrap_calloc(unsigned int, unsigned int) { heap_used(); }
+void* __wrap_realloc(void*, unsigned int) { heap_used(); }
+}
+#endif

@@ -16,6 +16,10 @@
 // platform counts, and "end <steps> <ok> <degraded> <errors> <fault_refused>".
 #pragma once
 
+#ifndef PHASESYNC_FIRMWARE_CONFIG
+#define PHASESYNC_FIRMWARE_CONFIG 2
+#endif
+
 #include <cstdint>
 #include <cstring>
 
@@ -24,10 +28,6 @@
 #include "phasesync/joint_angle_reconstructor.hpp"
 #endif
 #include "firmware_data.hpp"
-
-#ifndef PHASESYNC_FIRMWARE_CONFIG
-#define PHASESYNC_FIRMWARE_CONFIG 2
-#endif
 
 namespace firmware {
 
@@ -89,11 +89,14 @@ inline S triangle(S phase) {
 
 // Static storage: nothing on the heap, nothing big on the stack.
 struct State {
+#if PHASESYNC_FIRMWARE_CONFIG == 1
   phasesync::PhaseSynchronizer<S> sync;
   phasesync::SynchronizerOutput<S> sync_out;
+#else
   phasesync::FixedRecurrentActor<S> actor;
   phasesync::GaitController<S, phasesync::FixedRecurrentActor<S>> control;
   phasesync::GaitControllerOutput<S> out;
+#endif
 #if PHASESYNC_FIRMWARE_CONFIG >= 3
   phasesync::JointAngleReconstructor<S> reconstructor;
   phasesync::JointAngleReconstructor<S>::Scratch reconstructor_scratch;
