@@ -9,6 +9,8 @@
 
 #include "phasesync/motion_bank_io.hpp"
 #include "phasesync/motion_family.hpp"
+#include "phasesync/motion_family_io.hpp"
+#include "phasesync/nominal_gait.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;

@@ -12,6 +12,8 @@
 #include <type_traits>
 
 #include "phasesync/motion_family.hpp"
+#include "phasesync/motion_family_io.hpp"
+#include "phasesync/nominal_gait.hpp"
 
 using namespace phasesync;
 
