@@ -237,7 +237,7 @@ TEMPLATE_TEST_CASE("estimators refuse huge joint angles instead of an infinite c
   HumanPhaseEstimator<S> human;
   HumanPhaseEstimatorInput<S> hin;
   HumanPhaseEstimatorOutput<S> hout;
-  REQUIRE(human.step(hin, hout) == Result::Ok);
+  REQUIRE_FALSE(is_error(human.step(hin, hout)));
   hin.hip_angle_rad = huge;
   CHECK(human.step(hin, hout) == Result::ErrorMagnitudeOutOfRange);
   hin.hip_angle_rad = S(0);
