@@ -308,7 +308,8 @@ TEMPLATE_TEST_CASE("random steps with extreme finite inputs: Ok is always finite
       REQUIRE(std::isfinite(hout.confidence));
     }
   }
-  INFO("ok " << ok << ", refused " << refused);
+  WARN(steps << " random steps: " << ok << " Ok or degraded, all finite; " << refused
+                   << " refused, state unchanged");
   CHECK(ok > steps / 10);
   CHECK(refused > steps / 10);
 }
