@@ -11,6 +11,7 @@
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/frame_query.hpp"
+#include "phasesync/gait_controller.hpp"
 #include "phasesync_sim/hip_phase_observer.hpp"
 
 namespace phasesync_sim {
@@ -108,17 +109,17 @@ class HumanPhaseSource {
   // The onset: the protocol's common shift and human-only offset move the human's clock.
   void at_onset() { unwrapped_ += cfg_.onset_common_shift_cycles + cfg_.onset_human_offset_cycles; }
 
-  // Fills the synchronizer's human-side input for the control step at t.
-  void fill(double t, double cadence, bool after_onset, phasesync::SynchronizerInput<double>& in) {
-    in.human_phase_cycles = phasesync::wrap_unit_cycles(unwrapped_);
-    in.human_phase_valid = true;
+  // Fills the control step's human-side input for the step at t.
+  void fill(double t, double cadence, bool after_onset, phasesync::HumanPhaseSample<double>& in) {
+    in.phase_cycles = phasesync::wrap_unit_cycles(unwrapped_);
+    in.valid = true;
     in.cadence_scale = cadence;
     if (!sensed_) return;
     estimate_ = sensed_->update(t);
     if (!after_onset) return;
     unwrapped_ = estimate_.true_phase_unwrapped;  // the truth, for the metrics
-    in.human_phase_cycles = estimate_.phase_cycles;
-    in.human_phase_valid = estimate_.valid;
+    in.phase_cycles = estimate_.phase_cycles;
+    in.valid = estimate_.valid;
     // While invalid the synchronizer holds its last cadence anyway; keep the input legal.
     if (estimate_.valid && estimate_.cadence_scale > 0) sensed_cadence_ = estimate_.cadence_scale;
     in.cadence_scale = sensed_cadence_;
@@ -249,42 +250,38 @@ class RolloutMetricsAccumulator {
   long jumps_ = 0, backward_jumps_ = 0;
 };
 
-// What the policy is given and what it answers (Eq. 5's observation from the reference and the
-// sensors); a failed observation or act counts as a policy failure and commands zero.
-JointVector policy_action(Policy& policy, const phasesync::SynchronizerOutput<double>& out,
-                          const SensorReading& sensors, const JointVector& previous_action,
-                          const Model& model, double stride, double f_nominal,
-                          ActorObservation& obs, RolloutMetrics& m) {
-  phasesync::ActorObservationInput<double> oi;
-  oi.reference = &out;
-  oi.torso_orientation = sensors.imu_orientation;
-  oi.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
-  oi.joint_position_rad = sensors.joint_position_rad;
-  oi.joint_velocity_radps = sensors.joint_velocity_radps;
-  oi.previous_action = previous_action;
-  oi.neutral_pose_rad = model.neutral_pose_rad;
-  oi.stride_length_m = stride;
-  oi.nominal_cycle_frequency_hz = f_nominal;
-  JointVector action = JointVector::Zero();
-  if (phasesync::is_error(phasesync::build_actor_observation(oi, obs)) ||
-      !policy.act(obs, action) || !action.allFinite()) {
-    ++m.policy_failures;
-    action.setZero();
+using Controller = phasesync::GaitController<double, PolicyActor>;
+
+// One control step of the library (gait_controller.hpp): synchronizer, observation (VI-E), actor,
+// Eq. 7. A synchronizer error ends the rollout. An observation or policy failure changed nothing
+// in the controller: it counts as a policy failure, and the rollout's fallback is the neutral pose
+// (a = 0) with the reference clock running on.
+void control_step(Controller& control, const phasesync::GaitControllerInput<double>& in,
+                  phasesync::GaitControllerOutput<double>& out, RolloutMetrics& m) {
+  if (!phasesync::is_error(control.step(in, out))) return;
+  const phasesync::Result r =
+      control.synchronizer().step(phasesync::synchronizer_input(in), out.reference);
+  if (phasesync::is_error(r)) {
+    throw std::runtime_error(std::string("rollout: synchronizer step failed: ") +
+                             phasesync::to_string(r));
   }
-  return clip_action(action, policy.action_clip());
+  ++m.policy_failures;
+  out.action.setZero();
+  control.set_previous_action(out.action);
+  out.joint_target_rad = control.joint_targets(out.action);
 }
 
 // The sample of control step t: the true state at t, the instant the reference frame refers to.
 RolloutSample sample_at(double t, double human_unwrapped, double delivered_unwrapped,
-                        const phasesync::SynchronizerInput<double>& in,
+                        const phasesync::HumanPhaseSample<double>& human,
                         const phasesync::SynchronizerOutput<double>& out, const ExoSim& sim,
                         const phasesync::MotionBankView<double>& bank, const RolloutConfig& cfg,
                         double cadence, const JointVector& action) {
   RolloutSample s;
   s.time_s = t;
   s.human_phase = phasesync::wrap_unit_cycles(human_unwrapped);
-  s.estimated_human_phase = in.human_phase_cycles;
-  s.human_phase_valid = in.human_phase_valid;
+  s.estimated_human_phase = human.phase_cycles;
+  s.human_phase_valid = human.valid;
   s.delivered_phase = out.delivered_phase_cycles;
   s.robot_phase_adapter = out.robot_phase_cycles;
   s.delta = out.delta;
@@ -305,16 +302,15 @@ RolloutSample sample_at(double t, double human_unwrapped, double delivered_unwra
   return s;
 }
 
-// Actuator derating at t, then one control step of physics.
-void step_physics(ExoSim& sim, const RolloutConfig& cfg, double t, const JointVector& action,
-                  const Policy& policy, RolloutSample& s) {
+// Actuator derating at t, then one control step of physics towards the Eq. 7 targets.
+void step_physics(ExoSim& sim, const RolloutConfig& cfg, double t,
+                  const JointVector& joint_target_rad, RolloutSample& s) {
   if (cfg.derating.enabled) {
     const bool derated = t >= cfg.derating.start_s && t < cfg.derating.end_s;
     sim.set_torque_capability(derated ? cfg.derating.scale : JointVector::Constant(1.0));
     s.torque_capability = derated ? cfg.derating.scale.minCoeff() : 1.0;
   }
-  sim.step(action_to_joint_targets(sim.model(), action, phasesync::paper::kActionScaleRad,
-                                   policy.action_clip()));
+  sim.step(joint_target_rad);
 }
 
 }  // namespace
@@ -339,23 +335,32 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
                            cfg.cadence.at(0.0), f0);
     sim.reset(initial_state_from_reference(sim.model(), f0, true));
   }
-  policy.reset();
-  // Warm-up: FC continuation with aligned clocks; the rule under test from the onset on.
-  Sync sync;
-  if (onset_step > 0) {
-    const phasesync::RateRule fixed_clock = phasesync::RateRule::FixedClock;
-    start_synchronizer(sync, bank, cfg, cfg.start_phase_cycles, cfg.cadence.at(0.0), &fixed_clock);
+  // Warm-up: FC continuation with aligned clocks; the rule under test from the onset on. init()
+  // also resets the policy's recurrent state; a restart of the synchronizer alone (the onset)
+  // carries the policy and a_{t-1} on.
+  PolicyActor actor(policy);
+  Controller control;
+  {
+    phasesync::GaitControllerConfig<double> warm;
+    warm.synchronizer = cfg.synchronizer;
+    warm.synchronizer.rate.rule = phasesync::RateRule::FixedClock;
+    warm.synchronizer.initial_phase_cycles = cfg.start_phase_cycles;
+    warm.synchronizer.initial_cadence_scale = cfg.cadence.at(0.0);
+    warm.joint_targets = phasesync::JointTargetMap<double>::from_model(sim.model());
+    if (const phasesync::Result r = control.init(bank, warm, &actor); phasesync::is_error(r)) {
+      throw std::invalid_argument(std::string("rollout: control step init failed: ") +
+                                  phasesync::to_string(r));
+    }
   }
+  Sync& sync = control.synchronizer();
   phasesync::PhaseUnwrapper<double> delivered_unwrap;
   delivered_unwrap.update(cfg.start_phase_cycles);
   HumanPhaseSource human(cfg, f_nominal, double(total_steps) * dt + 1.0);
   RobotPhaseTracker robot_phase(bank, cfg);
   RolloutMetricsAccumulator metrics(cfg);
-  const double stride = bank.variant(cfg.variant).stride_length_m;
-  JointVector previous_action = JointVector::Zero();
-  phasesync::SynchronizerInput<double> in;
-  phasesync::SynchronizerOutput<double> out;
-  ActorObservation obs;
+  phasesync::GaitControllerInput<double> in;
+  phasesync::GaitControllerOutput<double> step_out;
+  const phasesync::SynchronizerOutput<double>& out = step_out.reference;
 
   for (long k = 0; k < total_steps; ++k) {
     const double t = double(k) * dt;
@@ -369,25 +374,21 @@ RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy&
     }
     const bool after_onset = k >= onset_step;
     const SensorReading& sensors = sim.sensors();
-    human.fill(t, cadence, after_onset, in);
+    human.fill(t, cadence, after_onset, in.human);
     in.variant = cfg.variant;
-    in.joint_position_rad = sensors.joint_position_rad;
-    in.joint_velocity_radps = sensors.joint_velocity_radps;
+    in.sensors.torso_orientation = sensors.imu_orientation;
+    in.sensors.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
+    in.sensors.joint_position_rad = sensors.joint_position_rad;
+    in.sensors.joint_velocity_radps = sensors.joint_velocity_radps;
     in.dt_s = dt;
-    if (const phasesync::Result r = sync.step(in, out); phasesync::is_error(r)) {
-      throw std::runtime_error(std::string("rollout: synchronizer step failed: ") +
-                               phasesync::to_string(r));
-    }
+    control_step(control, in, step_out, m);
     const double delivered_unwrapped = delivered_unwrap.update(out.delivered_phase_cycles);
-    const JointVector action = policy_action(policy, out, sensors, previous_action, sim.model(),
-                                             stride, f_nominal, obs, m);
-    RolloutSample s = sample_at(t, human.true_unwrapped(), delivered_unwrapped, in, out, sim, bank,
-                                cfg, cadence, action);
+    RolloutSample s = sample_at(t, human.true_unwrapped(), delivered_unwrapped, in.human, out, sim,
+                                bank, cfg, cadence, step_out.action);
     s.robot_phase_observer = robot_phase.update(k, s.q_robot, cadence * f_nominal, dt);
     s.evaluating = metrics.evaluating(t);
     metrics.add(s, out, after_onset, human.estimate(), m);
-    step_physics(sim, cfg, t, action, policy, s);
-    previous_action = action;
+    step_physics(sim, cfg, t, step_out.joint_target_rad, s);
     human.advance(cadence, dt);
     result.samples.push_back(s);
     ++m.steps;
