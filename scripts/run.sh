@@ -9,13 +9,17 @@
 #   - the actuator derating (HCA, all joints at 50 % torque capability for 4 s);
 #   - the consistency study again with the human phase estimated end to end from two simulated
 #     IMUs (--sensed-human: IMU -> CNN-Transformer reconstruction -> human-phase estimator -> HCA);
+#   - the consistency study on a real human clock (--real-human: the held-out walk_5's left-leg
+#     IMUs replayed through the chain with the real-data reconstructor, the recording's heel-strike
+#     truth as the human clock; docs/real-data.md), 5 start instants x 2 shifts x 3 rules;
 #   - the human side on the eight real TUM walk recordings in data/real/ (phasesync-real-eval:
 #     the estimator on the recorded hip, the 18-channel chain, the time-based baseline, against
 #     the foot heel-strike truth; docs/real-data.md), and the TUM adaptive oscillator beside it
 #     when its source (../shared/data/real/tum-aries-walks/src) is present.
 # It prints the tables and, when python3 is present, issue 4's acceptance check
 # (tools/check_acceptance.py). Summaries (JSON), tables, SVG figures and per-trial CSVs land in
-# out/paper/{grid,consistency,reacquisition}, out/derating, out/consistency-sensed and out/real.
+# out/paper/{grid,consistency,reacquisition}, out/derating, out/consistency-sensed,
+# out/consistency-real and out/real.
 # Extra options go to every phasesync-sim run (e.g. --threads 2, --seed 1, --policy file.safetensors,
 # or --harness for the test rig with the feed-through policy; see
 # ./build/sim/phasesync-sim consistency --help).
@@ -32,8 +36,11 @@ sim=./build/sim/phasesync-sim
 "$sim" paper --no-csv --overwrite --out out/paper "$@"
 "$sim" derating --no-csv --overwrite --out out/derating "$@"
 "$sim" consistency --no-csv --sensed-human --overwrite --out out/consistency-sensed "$@"
+"$sim" consistency --no-csv --real-human data/real/walk_5_left.csv --real-starts 5 --overwrite \
+  --out out/consistency-real "$@"
 ./build/sim/phasesync-real-eval data/real/walk_*.csv --quiet --out out/real
-for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed real; do
+for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed \
+  consistency-real real; do
   echo
   cat "out/$dir/table.md"
 done

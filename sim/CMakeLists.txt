@@ -130,6 +130,25 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --skip-s 0
     ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
   set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
+  # The timing study on a real human clock (issue 13, docs/real-data.md): a short free-mode
+  # consistency run with walk_5_left replayed through the chain, and a bad --real-human path.
+  add_test(NAME sim_cli_real_human COMMAND phasesync-sim consistency --quiet --duration 2
+    --overwrite --trials-limit 3 --no-csv --real-human ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv
+    --out ${PHASESYNC_SIM_SMOKE}/real_human)
+  set_tests_properties(sim_cli_real_human PROPERTIES FIXTURES_SETUP sim_cli_real_human LABELS sim)
+  add_test(NAME sim_cli_real_human_summary
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real_human/summary.json)
+  set_tests_properties(sim_cli_real_human_summary PROPERTIES FIXTURES_REQUIRED sim_cli_real_human
+    LABELS sim
+    PASS_REGULAR_EXPRESSION "\"human_estimate_mae_deg\"")
+  add_test(NAME sim_cli_real_human_config
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real_human/summary.json)
+  set_tests_properties(sim_cli_real_human_config PROPERTIES FIXTURES_REQUIRED sim_cli_real_human
+    LABELS sim PASS_REGULAR_EXPRESSION "real_human[^\n]*walk_5_left\\.csv")
+  add_test(NAME sim_cli_real_human_bad_path COMMAND phasesync-sim consistency --quiet
+    --real-human ${PHASESYNC_SIM_SMOKE}/no_such_walk.csv --out ${PHASESYNC_SIM_SMOKE}/real_human_bad)
+  set_tests_properties(sim_cli_real_human_bad_path PROPERTIES LABELS sim
+    PASS_REGULAR_EXPRESSION "--real-human: [^\n]*no_such_walk\\.csv: field 'file': cannot open")
   add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --out ${PHASESYNC_SIM_SMOKE}/imu_corpus
     --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim

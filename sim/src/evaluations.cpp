@@ -15,6 +15,7 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/paper_defaults.hpp"
+#include "phasesync_sim/real_eval.hpp"
 
 namespace phasesync_sim {
 
@@ -66,6 +67,13 @@ std::uint64_t trial_seed(std::uint64_t seed, long index) noexcept {
 }
 
 void load_sensing_models(EvaluationOptions& o, const phasesync::MotionBankView<double>& bank) {
+  if (!o.real_human.empty() && o.real_human_replays.empty()) {
+    if (o.sensed_human)
+      throw std::invalid_argument("--real-human and --sensed-human exclude each other");
+    const std::string path = o.reconstructor.empty() ? real_reconstructor_path() : o.reconstructor;
+    o.real_human_replays = load_real_human_replays(
+        o.real_human, sibling_recordings(o.real_human.front()), path, o.real_human_offset_cycles);
+  }
   if (!o.sensed_human) return;
   const std::string path = o.reconstructor.empty() ? default_reconstructor_path() : o.reconstructor;
   o.human_sensing_models = load_human_sensing_models(bank, path);

@@ -95,6 +95,13 @@ class HumanPhaseSource {
         f_nominal_hz_(f_nominal_hz),
         unwrapped_(cfg.start_phase_cycles),
         sensed_cadence_(cfg.cadence.after) {
+    if (cfg.real_human.replay) {
+      // Whole turns between the recording's truth and the rollout's clock, so that the human's
+      // unwrapped phase at t = 0 is start_phase_cycles (real_human.hpp).
+      real_turns_ = std::round(real_human_estimate(cfg.real_human, 0.0).true_phase_unwrapped -
+                               onset_displacement() - cfg.start_phase_cycles);
+      return;
+    }
     if (!cfg.human_sensing.enabled) return;
     // The kinematic human's phase equals the rollout's human clock from the onset on (shift and
     // offset included), so it never jumps (human_sensing.hpp).
@@ -110,6 +117,10 @@ class HumanPhaseSource {
 
   // Fills the synchronizer's human-side input for the control step at t.
   void fill(double t, double cadence, bool after_onset, phasesync::SynchronizerInput<double>& in) {
+    if (cfg_.real_human.replay) {
+      fill_real(t, cadence, after_onset, in);
+      return;
+    }
     in.human_phase_cycles = phasesync::wrap_unit_cycles(unwrapped_);
     in.human_phase_valid = true;
     in.cadence_scale = cadence;
@@ -129,9 +140,36 @@ class HumanPhaseSource {
 
   double true_unwrapped() const { return unwrapped_; }
   // The chain's estimate of this step; null with the true clock.
-  const HumanPhaseEstimate* estimate() const { return sensed_ ? &estimate_ : nullptr; }
+  const HumanPhaseEstimate* estimate() const {
+    return sensed_ || cfg_.real_human.replay ? &estimate_ : nullptr;
+  }
 
  private:
+  double onset_displacement() const {
+    return cfg_.onset_common_shift_cycles + cfg_.onset_human_offset_cycles;
+  }
+
+  // A real human clock: the recording's truth sets the clock at every step (the person never
+  // jumps: before the onset the rollout's clock is the truth less the onset displacement, so
+  // that the onset moves the delivered cursor and the robot away from the person). The warm-up's
+  // FC ignores the phase it is given; from the onset on the rule gets the chain's estimate.
+  void fill_real(double t, double cadence, bool after_onset,
+                 phasesync::SynchronizerInput<double>& in) {
+    estimate_ = real_human_estimate(cfg_.real_human, t);
+    unwrapped_ =
+        estimate_.true_phase_unwrapped - real_turns_ - (after_onset ? 0.0 : onset_displacement());
+    estimate_.true_phase_unwrapped = unwrapped_;
+    in.human_phase_cycles = phasesync::wrap_unit_cycles(unwrapped_);
+    in.human_phase_valid = true;
+    in.cadence_scale = cadence;
+    if (!after_onset) return;
+    in.human_phase_cycles = estimate_.phase_cycles;
+    in.human_phase_valid = estimate_.valid;
+    if (estimate_.valid && estimate_.cadence_scale > 0) sensed_cadence_ = estimate_.cadence_scale;
+    in.cadence_scale = sensed_cadence_;
+  }
+
+  double real_turns_ = 0;
   const RolloutConfig& cfg_;
   double f_nominal_hz_;
   double unwrapped_;

@@ -126,7 +126,8 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
                "instead of the true clock");
   app.add_option("--reconstructor", o.reconstructor,
                  "reconstructor weights for --sensed-human (default: the shipped "
-                 "data/models/joint_angle_reconstructor.safetensors)");
+                 "data/models/joint_angle_reconstructor.safetensors) or for consistency's "
+                 "--real-human (default: data/models/joint_angle_reconstructor_real.safetensors)");
   add_number_option(app, "--seed", o.seed, std::uint64_t(0),
                     std::numeric_limits<std::uint64_t>::max(),
                     "run seed; trial seeds derive from (seed, trial index)");
@@ -202,8 +203,14 @@ ConfigList describe_options(const TrialStudy& study, const EvaluationOptions& o)
   kv.emplace_back("krrc", config_number(o.gains.krrc.value_or(defaults.rrc_gain)));
   kv.emplace_back("bound", config_number(o.gains.bound.value_or(defaults.bound)));
   kv.emplace_back("harness", o.harness ? "true" : "false");
-  kv.emplace_back("human_phase",
-                  o.sensed_human ? "estimated from IMUs (" + reconstructor + ")" : "true clock");
+  const std::string real_reconstructor =
+      o.reconstructor.empty() ? std::string("real-data reconstructor") : o.reconstructor;
+  kv.emplace_back("human_phase", !o.real_human.empty()
+                                     ? "estimated from a real recording's IMUs (" +
+                                           real_reconstructor +
+                                           "); the human clock is the recording's heel-strike truth"
+                                 : o.sensed_human ? "estimated from IMUs (" + reconstructor + ")"
+                                                  : "true clock");
   kv.emplace_back("seed", std::to_string(o.seed));
   kv.emplace_back("trials_limit", std::to_string(o.trials_limit));
   kv.emplace_back("duration_s", o.duration_s ? config_number(*o.duration_s) : "protocol");

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -60,10 +61,19 @@ struct EvaluationOptions {
   bool sensed_human = false;
   std::string reconstructor;  // empty: default_reconstructor_path()
   HumanSensingModels human_sensing_models;
+  // A real human clock (issue 13, real_human.hpp): recordings replayed through the chain
+  // (`reconstructor`, default the real-data model), the offset calibrated on the other
+  // recordings next to the first (or given), the rollout starting `real_human_start_s` into the
+  // recording. Loaded by load_sensing_models().
+  std::vector<std::string> real_human;
+  std::optional<double> real_human_offset_cycles;
+  double real_human_start_s = 15.0;
+  std::vector<std::shared_ptr<const RealHumanReplay>> real_human_replays;
 };
 
-// Loads options.human_sensing_models when options.sensed_human (throws std::runtime_error with
-// the loader's message naming the file).
+// Loads options.human_sensing_models when options.sensed_human, and options.real_human_replays
+// when options.real_human is set (throws std::runtime_error with the loader's message naming the
+// file).
 void load_sensing_models(EvaluationOptions& options, const phasesync::MotionBankView<double>& bank);
 
 // One rollout of an evaluation and the condition it belongs to.

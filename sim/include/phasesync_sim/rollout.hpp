@@ -25,6 +25,7 @@
 #include "phasesync_sim/exo_sim.hpp"
 #include "phasesync_sim/human_sensing.hpp"
 #include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/real_human.hpp"
 
 namespace phasesync_sim {
 
@@ -66,6 +67,11 @@ struct RolloutConfig {
   // validity estimated by IMU -> reconstruction -> human-phase estimator from a kinematic human
   // (human_sensing.hpp) instead of the true clock. The metrics still use the true human phase.
   HumanSensingConfig human_sensing{};
+  // A real human clock (issue 13, real_human.hpp): when set, the human clock is the recording's
+  // heel-strike truth phase from t = 0 on (less the onset's shift and offset before the onset, so
+  // that they displace the robot and the delivered cursor from the person, who never jumps), and
+  // from the onset on the rule gets the chain's estimate from the recording's IMUs.
+  RealHumanConfig real_human{};
 };
 
 // One control step of the time series (angles in rad, phases in cycles).
