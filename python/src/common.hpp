@@ -46,6 +46,8 @@ inline const char* describe(phasesync::Result r) noexcept {
       return "the cadence scale must be > 0";
     case Result::ErrorIndexOutOfRange:
       return "an index (motion variant, size) is out of range";
+    case Result::ErrorMagnitudeOutOfRange:
+      return "a magnitude (dt, cadence, joint angle or velocity) is beyond its documented limit";
     case Result::ErrorStaleSensor:
       return "the encoder sample is older than the configured limit (or its age is negative)";
     case Result::ErrorInvalidConfig:

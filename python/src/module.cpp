@@ -18,6 +18,7 @@ void bind_enums(py::module_& m) {
       .value("ErrorNonPositiveTimeStep", Result::ErrorNonPositiveTimeStep)
       .value("ErrorNonPositiveCadence", Result::ErrorNonPositiveCadence)
       .value("ErrorIndexOutOfRange", Result::ErrorIndexOutOfRange)
+      .value("ErrorMagnitudeOutOfRange", Result::ErrorMagnitudeOutOfRange)
       .value("ErrorStaleSensor", Result::ErrorStaleSensor)
       .value("ErrorInvalidConfig", Result::ErrorInvalidConfig)
       .value("ErrorNotInitialized", Result::ErrorNotInitialized);
