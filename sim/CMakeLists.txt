@@ -18,8 +18,9 @@ list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(phasesync_sim STATIC ${PHASESYNC_SIM_SOURCES})
 add_library(phasesync::sim ALIAS phasesync_sim)
 target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-# The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer), so
-# Bullet is a private dependency; CMake still links it into consumers of the static library.
+# The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer; only
+# the internal exo_sim_impl.hpp, included by sim/src/exo_*.cpp alone, does), so Bullet is a private
+# dependency; CMake still links it into consumers of the static library.
 # The simulator's outputs use nlohmann/json (json_output.hpp) and its studies declare their
 # options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.
 find_package(CLI11 CONFIG REQUIRED)

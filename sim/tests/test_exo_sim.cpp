@@ -166,8 +166,9 @@ TEST_CASE("torque-speed limit holds in every substep of an aggressive rollout", 
     CHECK(clipped > 100);      // the envelope really binds
     CHECK(motoring_fast > 0);  // including the velocity-dependent part of the curve
     CHECK(braking_beyond_motoring > 0);
-    // ExoSim makes Bullet's limit rows speculative (exo_sim.cpp, update_joint_stops); without that
-    // a joint hitting its stop at speed w would overshoot by up to w h (0.07-0.10 rad measured).
+    // ExoSim makes Bullet's limit rows speculative (exo_physics_step.cpp, update_joint_stops);
+    // without that a joint hitting its stop at speed w would overshoot by up to w h (0.07-0.10 rad
+    // measured).
     CHECK(overshoot < 0.02);
     WARN("largest joint-limit overshoot " << overshoot << " rad");
   }
