@@ -155,87 +155,36 @@ bool save_motion_bank_csv(const std::string& path, const MotionBankView<S>& bank
   return true;
 }
 
-template <typename S, int MaxVariants, int MaxFrames>
-bool load_motion_bank_csv(const std::string& path, MotionBank<S, MaxVariants, MaxFrames>& bank,
-                          std::string* error) {
-  using detail::fail;
-  using detail::located_error;
-  detail::CsvLineReader reader(path);
-  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", reader.open_error()));
-  std::string line;
-  // Line 1: the magic (also the version).
-  if (!reader.next(line) || detail::trim(line) != kMotionBankMagic) {
-    return fail(error, located_error(path, 1, "magic",
-                                     std::string("first line must be '") + kMotionBankMagic + "'"));
-  }
-  // Metadata up to "[variants]".
-  long frames_per_cycle = -1, num_variants = -1;
-  S frame_rate_hz = S(-1);  // parsed straight into S: bit-exact round trip
-  for (;;) {
-    if (!detail::next_content_line(reader, line)) {
-      return fail(error, located_error(path, reader.line_number(), "[variants]",
-                                       "file ends before the variant table"));
-    }
-    const std::string_view t = detail::trim(line);
-    const int ln = reader.line_number();
-    if (t == "[variants]") break;
-    const std::size_t eq = t.find('=');
-    if (eq == std::string_view::npos) {
-      return fail(error, located_error(path, ln, t.substr(0, 40), "expected key=value metadata"));
-    }
-    const std::string_view key = detail::trim(t.substr(0, eq));
-    const std::string_view value = detail::trim(t.substr(eq + 1));
-    if (key == "frames_per_cycle" || key == "num_variants") {
-      long& target = key == "frames_per_cycle" ? frames_per_cycle : num_variants;
-      const long capacity = key == "frames_per_cycle" ? MaxFrames : MaxVariants;
-      const long minimum = key == "frames_per_cycle" ? 3 : 1;
-      if (target != -1) return fail(error, located_error(path, ln, key, "given twice"));
-      if (!detail::parse_int(value, target)) {
-        return fail(error,
-                    located_error(path, ln, key, "not an integer: '" + std::string(value) + "'"));
-      }
-      if (target < minimum) {
-        return fail(error,
-                    located_error(path, ln, key, "must be at least " + std::to_string(minimum)));
-      }
-      if (target > capacity) {
-        return fail(error, located_error(path, ln, key,
-                                         "capacity exceeded: " + std::string(value) +
-                                             " > bank capacity " + std::to_string(capacity)));
-      }
-    } else if (key == "frame_rate_hz") {
-      if (frame_rate_hz != S(-1)) return fail(error, located_error(path, ln, key, "given twice"));
-      const detail::NumberStatus s = detail::parse_real(value, frame_rate_hz);
-      if (s != detail::NumberStatus::Ok) {
-        return fail(error, located_error(path, ln, key, detail::number_error_reason(s, value)));
-      }
-      if (!(frame_rate_hz > S(0))) return fail(error, located_error(path, ln, key, "must be > 0"));
-    } else {
-      return fail(error, located_error(path, ln, key, "unknown metadata key"));
-    }
-  }
-  const int variants_line = reader.line_number();
-  if (frames_per_cycle < 0) {
-    return fail(error, located_error(path, variants_line, "frames_per_cycle", "missing metadata"));
-  }
-  if (frame_rate_hz < S(0)) {
-    return fail(error, located_error(path, variants_line, "frame_rate_hz", "missing metadata"));
-  }
-  if (num_variants < 0) {
-    return fail(error, located_error(path, variants_line, "num_variants", "missing metadata"));
-  }
-  const int n = int(frames_per_cycle), nv = int(num_variants);
+namespace detail {
 
+// The metadata block between the magic line and "[variants]".
+template <typename S>
+struct MotionBankMetadata {
+  long frames_per_cycle = -1;
+  long num_variants = -1;
+  S frame_rate_hz = S(-1);  // parsed straight into S: bit-exact round trip
+  int variants_line = 0;    // the "[variants]" line: where missing metadata is reported
+};
+
+// Where the loader stands in a bank file: the reader, the current line and its cells, and where
+// errors go. Every stage of load_motion_bank_csv reads through one cursor.
+template <typename S>
+struct MotionBankCursor {
+  const std::string& path;
+  CsvLineReader& reader;
+  std::string* error;
+  std::string line;
   std::vector<std::string_view> fields;
+
   // Reads one data row of `cols.size()` cells; checks the column count and the leading index
   // cells against their expected values (rows must come in order).
-  const auto read_row = [&](const std::vector<std::string>& cols, const char* what,
-                            const long* expected_index, int index_cells) -> bool {
-    if (!detail::next_content_line(reader, line)) {
+  bool read_row(const std::vector<std::string>& cols, const char* what, const long* expected_index,
+                int index_cells) {
+    if (!next_content_line(reader, line)) {
       return fail(error, located_error(path, reader.line_number(), cols[0],
                                        std::string("file ends early: missing ") + what + " rows"));
     }
-    detail::split_fields(line, fields);
+    split_fields(line, fields);
     if (fields.size() != cols.size()) {
       return fail(error, located_error(path, reader.line_number(), what,
                                        "wrong column count: " + std::to_string(fields.size()) +
@@ -243,7 +192,7 @@ bool load_motion_bank_csv(const std::string& path, MotionBank<S, MaxVariants, Ma
     }
     for (int c = 0; c < index_cells; ++c) {
       long idx = 0;
-      if (!detail::parse_int(fields[std::size_t(c)], idx) || idx != expected_index[c]) {
+      if (!parse_int(fields[std::size_t(c)], idx) || idx != expected_index[c]) {
         return fail(
             error,
             located_error(path, reader.line_number(), cols[std::size_t(c)],
@@ -252,96 +201,218 @@ bool load_motion_bank_csv(const std::string& path, MotionBank<S, MaxVariants, Ma
       }
     }
     return true;
-  };
-  const auto read_number = [&](const std::vector<std::string>& cols, std::size_t c,
-                               S& value) -> bool {
-    const detail::NumberStatus s = detail::parse_real(fields[c], value);
-    if (s == detail::NumberStatus::Ok) return true;
-    return fail(error, located_error(path, reader.line_number(), cols[c],
-                                     detail::number_error_reason(s, fields[c])));
-  };
-
-  // Variant table.
-  const std::vector<std::string>& vcols = detail::motion_variant_columns();
-  if (!detail::next_content_line(reader, line)) {
-    return fail(error,
-                located_error(path, reader.line_number(), "index", "missing variant header"));
   }
-  if (!detail::check_header(path, reader.line_number(), line, vcols, error)) return false;
-  std::vector<MotionVariantInfo<S>> infos(static_cast<std::size_t>(nv));
+
+  // Cell c of the current row as a finite number.
+  bool read_number(const std::vector<std::string>& cols, std::size_t c, S& value) {
+    const NumberStatus s = parse_real(fields[c], value);
+    if (s == NumberStatus::Ok) return true;
+    return fail(error, located_error(path, reader.line_number(), cols[c],
+                                     number_error_reason(s, fields[c])));
+  }
+
+  // The next content line must be the header `cols`; `field` names it when the file ends first.
+  bool read_header(const std::vector<std::string>& cols, std::string_view field,
+                   const char* missing) {
+    if (!next_content_line(reader, line)) {
+      return fail(error, located_error(path, reader.line_number(), field, missing));
+    }
+    return check_header(path, reader.line_number(), line, cols, error);
+  }
+};
+
+// One "key=value" metadata line (line ln) into meta: the key is known, given once, and in range.
+template <int MaxVariants, int MaxFrames, typename S>
+bool parse_motion_bank_metadata_entry(MotionBankCursor<S>& cur, int ln, std::string_view key,
+                                      std::string_view value, MotionBankMetadata<S>& meta) {
+  const std::string& path = cur.path;
+  std::string* error = cur.error;
+  if (key == "frames_per_cycle" || key == "num_variants") {
+    long& target = key == "frames_per_cycle" ? meta.frames_per_cycle : meta.num_variants;
+    const long capacity = key == "frames_per_cycle" ? MaxFrames : MaxVariants;
+    const long minimum = key == "frames_per_cycle" ? 3 : 1;
+    if (target != -1) return fail(error, located_error(path, ln, key, "given twice"));
+    if (!parse_int(value, target)) {
+      return fail(error,
+                  located_error(path, ln, key, "not an integer: '" + std::string(value) + "'"));
+    }
+    if (target < minimum) {
+      return fail(error,
+                  located_error(path, ln, key, "must be at least " + std::to_string(minimum)));
+    }
+    if (target > capacity) {
+      return fail(error, located_error(path, ln, key,
+                                       "capacity exceeded: " + std::string(value) +
+                                           " > bank capacity " + std::to_string(capacity)));
+    }
+  } else if (key == "frame_rate_hz") {
+    if (meta.frame_rate_hz != S(-1)) {
+      return fail(error, located_error(path, ln, key, "given twice"));
+    }
+    const NumberStatus s = parse_real(value, meta.frame_rate_hz);
+    if (s != NumberStatus::Ok) {
+      return fail(error, located_error(path, ln, key, number_error_reason(s, value)));
+    }
+    if (!(meta.frame_rate_hz > S(0))) {
+      return fail(error, located_error(path, ln, key, "must be > 0"));
+    }
+  } else {
+    return fail(error, located_error(path, ln, key, "unknown metadata key"));
+  }
+  return true;
+}
+
+// Stage 1: the magic line (also the version), then metadata up to "[variants]"; all three keys
+// must be present.
+template <int MaxVariants, int MaxFrames, typename S>
+bool read_motion_bank_metadata(MotionBankCursor<S>& cur, MotionBankMetadata<S>& meta) {
+  const std::string& path = cur.path;
+  std::string* error = cur.error;
+  if (!cur.reader.next(cur.line) || trim(cur.line) != kMotionBankMagic) {
+    return fail(error, located_error(path, 1, "magic",
+                                     std::string("first line must be '") + kMotionBankMagic + "'"));
+  }
+  for (;;) {
+    if (!next_content_line(cur.reader, cur.line)) {
+      return fail(error, located_error(path, cur.reader.line_number(), "[variants]",
+                                       "file ends before the variant table"));
+    }
+    const std::string_view t = trim(cur.line);
+    const int ln = cur.reader.line_number();
+    if (t == "[variants]") break;
+    const std::size_t eq = t.find('=');
+    if (eq == std::string_view::npos) {
+      return fail(error, located_error(path, ln, t.substr(0, 40), "expected key=value metadata"));
+    }
+    if (!parse_motion_bank_metadata_entry<MaxVariants, MaxFrames>(cur, ln, trim(t.substr(0, eq)),
+                                                                  trim(t.substr(eq + 1)), meta)) {
+      return false;
+    }
+  }
+  meta.variants_line = cur.reader.line_number();
+  if (meta.frames_per_cycle < 0) {
+    return fail(error,
+                located_error(path, meta.variants_line, "frames_per_cycle", "missing metadata"));
+  }
+  if (meta.frame_rate_hz < S(0)) {
+    return fail(error,
+                located_error(path, meta.variants_line, "frame_rate_hz", "missing metadata"));
+  }
+  if (meta.num_variants < 0) {
+    return fail(error, located_error(path, meta.variants_line, "num_variants", "missing metadata"));
+  }
+  return true;
+}
+
+// Stage 2: the variant table's header and its nv rows, in index order; scales must be > 0.
+template <typename S>
+bool read_motion_bank_variants(MotionBankCursor<S>& cur, int nv,
+                               std::vector<MotionVariantInfo<S>>& infos) {
+  const std::vector<std::string>& vcols = motion_variant_columns();
+  if (!cur.read_header(vcols, "index", "missing variant header")) return false;
+  infos.assign(static_cast<std::size_t>(nv), MotionVariantInfo<S>{});
   for (int v = 0; v < nv; ++v) {
     const long expected[1] = {v};
-    if (!read_row(vcols, "variant", expected, 1)) return false;
+    if (!cur.read_row(vcols, "variant", expected, 1)) return false;
     MotionVariantInfo<S>& info = infos[std::size_t(v)];
     long id = 0;
-    if (!detail::parse_int(fields[1], id) || id < 0 || id > 1000000) {
-      return fail(error, located_error(path, reader.line_number(), "id",
-                                       "not a non-negative integer: '" +
-                                           std::string(fields[1].substr(0, 20)) + "'"));
+    if (!parse_int(cur.fields[1], id) || id < 0 || id > 1000000) {
+      return fail(cur.error, located_error(cur.path, cur.reader.line_number(), "id",
+                                           "not a non-negative integer: '" +
+                                               std::string(cur.fields[1].substr(0, 20)) + "'"));
     }
     info.id = int(id);
     S* targets[4] = {&info.scales.hip, &info.scales.knee, &info.scales.ankle,
                      &info.stride_length_m};
     for (std::size_t c = 2; c < 6; ++c) {
-      if (!read_number(vcols, c, *targets[c - 2])) return false;
+      if (!cur.read_number(vcols, c, *targets[c - 2])) return false;
       if (c < 5 && !(*targets[c - 2] > S(0))) {
-        return fail(error,
-                    located_error(path, reader.line_number(), vcols[c], "scale must be > 0"));
+        return fail(cur.error, located_error(cur.path, cur.reader.line_number(), vcols[c],
+                                             "scale must be > 0"));
       }
     }
   }
+  return true;
+}
 
-  // Frame rows.
-  if (!detail::next_content_line(reader, line) || detail::trim(line) != "[frames]") {
-    return fail(error, located_error(path, reader.line_number(), "[frames]",
-                                     "expected the [frames] section after " + std::to_string(nv) +
-                                         " variant rows"));
+// The frame's quaternion columns (R* and each body's orientation) must be unit within
+// kMotionBankQuaternionNormTolerance.
+template <typename S>
+bool check_motion_frame_quaternions(MotionBankCursor<S>& cur, const MotionFrame<S>& f) {
+  const auto check_unit = [&](const Quat<S>& q, const std::string& field) {
+    const double norm = std::sqrt(double(q.w()) * double(q.w()) + double(q.x()) * double(q.x()) +
+                                  double(q.y()) * double(q.y()) + double(q.z()) * double(q.z()));
+    if (std::fabs(norm - 1.0) <= kMotionBankQuaternionNormTolerance) return true;
+    return fail(cur.error,
+                located_error(cur.path, cur.reader.line_number(), field,
+                              "non-unit quaternion (norm " + std::to_string(norm) + ")"));
+  };
+  if (!check_unit(f.torso_orientation, "torso_orientation_qw")) return false;
+  for (int b = 0; b < kNumBodies; ++b) {
+    if (!check_unit(f.bodies[std::size_t(b)].orientation, std::string(body_name(b)) + "_qw")) {
+      return false;
+    }
   }
-  const std::vector<std::string> fcols = detail::motion_frame_columns();
-  if (!detail::next_content_line(reader, line)) {
-    return fail(error,
-                located_error(path, reader.line_number(), "variant", "missing frame header"));
+  return true;
+}
+
+// Stage 3: "[frames]", the frame header and nv x n rows in (variant, frame) order, then nothing.
+template <typename S>
+bool read_motion_bank_frames(MotionBankCursor<S>& cur, int nv, int n,
+                             std::vector<MotionFrame<S>>& frames) {
+  if (!next_content_line(cur.reader, cur.line) || trim(cur.line) != "[frames]") {
+    return fail(cur.error, located_error(cur.path, cur.reader.line_number(), "[frames]",
+                                         "expected the [frames] section after " +
+                                             std::to_string(nv) + " variant rows"));
   }
-  if (!detail::check_header(path, reader.line_number(), line, fcols, error)) return false;
-  std::vector<MotionFrame<S>> frames(static_cast<std::size_t>(nv) * static_cast<std::size_t>(n));
+  const std::vector<std::string> fcols = motion_frame_columns();
+  if (!cur.read_header(fcols, "variant", "missing frame header")) return false;
+  frames.assign(static_cast<std::size_t>(nv) * static_cast<std::size_t>(n), MotionFrame<S>{});
   for (int v = 0; v < nv; ++v) {
     for (int i = 0; i < n; ++i) {
       const long expected[2] = {v, i};
-      if (!read_row(fcols, "frame", expected, 2)) return false;
+      if (!cur.read_row(fcols, "frame", expected, 2)) return false;
       MotionFrame<S>& f = frames[std::size_t(v) * std::size_t(n) + std::size_t(i)];
       std::size_t c = 2;
       bool ok = true;
-      detail::visit_frame_fields(f, [&](std::string_view, std::string_view, S& x) {
-        ok = ok && read_number(fcols, c, x);
+      visit_frame_fields(f, [&](std::string_view, std::string_view, S& x) {
+        ok = ok && cur.read_number(fcols, c, x);
         ++c;
       });
-      if (!ok) return false;
-      // Quaternion columns: R* and each body's orientation.
-      const auto check_unit = [&](const Quat<S>& q, const std::string& field) {
-        const double norm =
-            std::sqrt(double(q.w()) * double(q.w()) + double(q.x()) * double(q.x()) +
-                      double(q.y()) * double(q.y()) + double(q.z()) * double(q.z()));
-        if (std::fabs(norm - 1.0) <= kMotionBankQuaternionNormTolerance) return true;
-        return fail(error,
-                    located_error(path, reader.line_number(), field,
-                                  "non-unit quaternion (norm " + std::to_string(norm) + ")"));
-      };
-      if (!check_unit(f.torso_orientation, "torso_orientation_qw")) return false;
-      for (int b = 0; b < kNumBodies; ++b) {
-        if (!check_unit(f.bodies[std::size_t(b)].orientation, std::string(body_name(b)) + "_qw")) {
-          return false;
-        }
-      }
+      if (!ok || !check_motion_frame_quaternions(cur, f)) return false;
     }
   }
-  if (detail::next_content_line(reader, line)) {
-    return fail(error, located_error(path, reader.line_number(), "frame",
-                                     "unexpected row after the last frame (num_variants x "
-                                     "frames_per_cycle rows expected)"));
+  if (next_content_line(cur.reader, cur.line)) {
+    return fail(cur.error, located_error(cur.path, cur.reader.line_number(), "frame",
+                                         "unexpected row after the last frame (num_variants x "
+                                         "frames_per_cycle rows expected)"));
   }
+  return true;
+}
+
+}  // namespace detail
+
+// Reads in three checked stages (metadata, variant table, frame rows) into temporaries and
+// writes the bank only once the whole file has passed.
+template <typename S, int MaxVariants, int MaxFrames>
+bool load_motion_bank_csv(const std::string& path, MotionBank<S, MaxVariants, MaxFrames>& bank,
+                          std::string* error) {
+  using detail::fail;
+  using detail::located_error;
+  detail::CsvLineReader reader(path);
+  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", reader.open_error()));
+  detail::MotionBankCursor<S> cur{path, reader, error, {}, {}};
+  detail::MotionBankMetadata<S> meta;
+  if (!detail::read_motion_bank_metadata<MaxVariants, MaxFrames>(cur, meta)) return false;
+  const int n = int(meta.frames_per_cycle), nv = int(meta.num_variants);
+  std::vector<MotionVariantInfo<S>> infos;
+  if (!detail::read_motion_bank_variants(cur, nv, infos)) return false;
+  std::vector<MotionFrame<S>> frames;
+  if (!detail::read_motion_bank_frames(cur, nv, n, frames)) return false;
   // Commit.
-  if (is_error(bank.reset(n, frame_rate_hz))) {
-    return fail(error, located_error(path, variants_line, "frame_rate_hz", "rejected by the bank"));
+  if (is_error(bank.reset(n, meta.frame_rate_hz))) {
+    return fail(error,
+                located_error(path, meta.variants_line, "frame_rate_hz", "rejected by the bank"));
   }
   for (int v = 0; v < nv; ++v) {
     bank.add_variant(infos[std::size_t(v)], &frames[std::size_t(v) * std::size_t(n)]);
