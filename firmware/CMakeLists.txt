@@ -82,6 +82,9 @@ if(PHASESYNC_BUILD_TESTS)
 endif()
 
 # ---- The Cortex-M7 build (bare metal, hard float) and its QEMU test ---------------------------------
+# The cross build does not depend on the host's build type or sanitizers, so scripts/test.sh builds
+# and runs it once (in its Release tree) and turns it off in the sanitized Debug tree.
+option(PHASESYNC_FIRMWARE_ARM "Cross-build the Cortex-M7 firmware and run it under QEMU" ON)
 find_program(ARM_CXX arm-none-eabi-g++)
 find_program(ARM_SIZE arm-none-eabi-size)
 find_program(QEMU_ARM qemu-system-arm)
@@ -89,7 +92,7 @@ set(PHASESYNC_ARM_FLAGS -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb 
   -fno-exceptions -fno-rtti -fno-threadsafe-statics -ffunction-sections -fdata-sections
   -Wall -Wextra -Wpedantic -Wdouble-promotion -Werror -fstack-usage
   -include alloca.h -DEIGEN_NO_IO -DEIGEN_NO_DEBUG)
-if(ARM_CXX)
+if(ARM_CXX AND PHASESYNC_FIRMWARE_ARM)
   set(arm_data "${CMAKE_CURRENT_BINARY_DIR}/arm-data/firmware_data.o")
   add_custom_command(OUTPUT "${arm_data}"
     COMMAND ${CMAKE_COMMAND} -E make_directory "${CMAKE_CURRENT_BINARY_DIR}/arm-data"
@@ -122,6 +125,9 @@ endif()
 # build. Where the toolchain or QEMU is missing it says so and is skipped, except in CI (the
 # environment variable CI is set, as on every common CI service), where it fails.
 foreach(config 2 3)
+  if(NOT PHASESYNC_FIRMWARE_ARM)
+    break()
+  endif()
   add_test(NAME firmware_qemu_matches_host_${config} COMMAND ${CMAKE_COMMAND}
     -DQEMU=${QEMU_ARM} -DARM_CXX=${ARM_CXX}
     -DELF=${CMAKE_CURRENT_BINARY_DIR}/arm-config${config}/firmware.elf

@@ -25,9 +25,10 @@ jobs="${PHASESYNC_JOBS:-2}"
 
 echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
 # -O1 keeps Eigen's assertions (no NDEBUG) and the sanitizers' reports exact, at a fraction of
-# -O0's run time for the property tests.
+# -O0's run time for the property tests. The Cortex-M7 cross build and its QEMU test run once, in
+# build-release: they do not depend on the host's build type.
 cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
-  -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined
+  -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined -DPHASESYNC_FIRMWARE_ARM=OFF
 cmake --build build-test -j "$jobs"
 ctest --test-dir build-test --output-on-failure -j "$jobs"
 
