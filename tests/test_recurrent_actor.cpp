@@ -17,11 +17,13 @@
 
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
+#include "support/random_actor_weights.hpp"
 #include "support/safetensors_files.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;
 using phasesync_test::NoAllocationScope;
+using phasesync_test::random_weights;
 
 namespace {
 
@@ -101,34 +103,6 @@ void erase(std::vector<TensorToSave>& t, const std::string& name) {
       return;
     }
   }
-}
-
-template <typename S>
-RecurrentActorWeights<S> random_weights(int obs, int hidden, const std::vector<int>& layers,
-                                        unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-0.1, 0.1);
-  auto fill = [&](auto& m) {
-    for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = S(u(rng));
-  };
-  RecurrentActorWeights<S> w;
-  w.weight_ih.resize(3 * hidden, obs);
-  w.weight_hh.resize(3 * hidden, hidden);
-  w.bias_ih.resize(3 * hidden);
-  w.bias_hh.resize(3 * hidden);
-  fill(w.weight_ih);
-  fill(w.weight_hh);
-  fill(w.bias_ih);
-  fill(w.bias_hh);
-  int in = hidden;
-  for (int d : layers) {
-    w.layer_weights.emplace_back(d, in);
-    w.layer_biases.emplace_back(d);
-    fill(w.layer_weights.back());
-    fill(w.layer_biases.back());
-    in = d;
-  }
-  return w;
 }
 
 }  // namespace

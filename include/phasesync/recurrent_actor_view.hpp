@@ -18,6 +18,7 @@
 #include <cmath>
 #include <limits>
 
+#include "phasesync/linear_layer.hpp"
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync/result.hpp"
 
@@ -59,13 +60,16 @@ struct RecurrentActorView {
   S action_clip = S(paper::kLegacyActionClip);
   Activation activation = Activation::Elu;
 
-  int action_size() const noexcept { return num_layers > 0 ? layer_rows[std::size_t(num_layers - 1)] : 0; }
+  int action_size() const noexcept {
+    return num_layers > 0 ? layer_rows[std::size_t(num_layers - 1)] : 0;
+  }
   int layer_cols(int l) const noexcept {
     return l == 0 ? hidden_size : layer_rows[std::size_t(l - 1)];
   }
   int widest_layer() const noexcept {
     int w = 0;
-    for (int l = 0; l < num_layers; ++l) w = layer_rows[std::size_t(l)] > w ? layer_rows[std::size_t(l)] : w;
+    for (int l = 0; l < num_layers; ++l)
+      w = layer_rows[std::size_t(l)] > w ? layer_rows[std::size_t(l)] : w;
     return w;
   }
 
@@ -132,6 +136,48 @@ void actor_activate(Activation a, V& y) noexcept {
   }
 }
 
+// The stages of one column of a policy step. The single and the batched forward pass both run
+// exactly these on each column, so a column of a batch is bit-identical to the same step alone.
+
+// x = (obs - mean) / (std + eps), or obs without a normalizer.
+template <typename S>
+void actor_normalize(const RecurrentActorView<S>& w, const S* obs, S* x) noexcept {
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  const Eigen::Index n_obs = w.observation_size;
+  Eigen::Map<const Vec> o(obs, n_obs);
+  Eigen::Map<Vec> xv(x, n_obs);
+  if (w.normalizer_mean != nullptr) {
+    xv.array() = (o.array() - Eigen::Map<const Vec>(w.normalizer_mean, n_obs).array()) /
+                 Eigen::Map<const Vec>(w.normalizer_denominator, n_obs).array();
+  } else {
+    xv = o;
+  }
+}
+
+// torch's GRU cell from its gate pre-activations gi = W_ih x + b_ih, gh = W_hh h + b_hh (gate
+// order r, z, n): h' = (1 - z) n + z h.
+template <typename S>
+void gru_update(Eigen::Index n, const S* gi, const S* gh, const S* h, S* h_next) noexcept {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const S r = actor_sigmoid(gi[i] + gh[i]);
+    const S z = actor_sigmoid(gi[n + i] + gh[n + i]);
+    const S c = std::tanh(gi[2 * n + i] + r * gh[2 * n + i]);
+    h_next[i] = (S(1) - z) * c + z * h[i];
+  }
+}
+
+// Commits a finite step: h = h', action = clip(mean). Nothing changes on a non-finite one.
+template <typename S>
+Result actor_commit(const RecurrentActorView<S>& w, const S* mean_in, const S* h_next, S* h,
+                    S* action) noexcept {
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  const Eigen::Map<const Vec> mean(mean_in, w.action_size()), hn(h_next, w.hidden_size);
+  if (!mean.allFinite() || !hn.allFinite()) return Result::ErrorNonFinite;
+  Eigen::Map<Vec>(h, w.hidden_size) = hn;
+  Eigen::Map<Vec>(action, mean.size()) = mean.cwiseMax(-w.action_clip).cwiseMin(w.action_clip);
+  return Result::Ok;
+}
+
 }  // namespace detail
 
 // One policy step: normalizer, GRU update, MLP with the view's activation between the layers, clip
@@ -143,48 +189,83 @@ template <typename S>
 Result recurrent_actor_forward(const RecurrentActorView<S>& w, const RecurrentActorScratch<S>& s,
                                const S* obs, S* h, S* action) noexcept {
   using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
-  using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
   const Eigen::Index n_obs = w.observation_size, n = w.hidden_size;
-  Eigen::Map<const Vec> o(obs, n_obs);
-  Eigen::Map<Vec> x(s.x, n_obs), gi(s.gi, 3 * n), gh(s.gh, 3 * n), h_next(s.h_next, n);
-  Eigen::Map<Vec> hv(h, n);
-  if (!o.allFinite()) return Result::ErrorNonFinite;
-  if (w.normalizer_mean != nullptr) {
-    x.array() = (o.array() - Eigen::Map<const Vec>(w.normalizer_mean, n_obs).array()) /
-                Eigen::Map<const Vec>(w.normalizer_denominator, n_obs).array();
-  } else {
-    x = o;
+  if (!Eigen::Map<const Vec>(obs, n_obs).allFinite()) return Result::ErrorNonFinite;
+  detail::actor_normalize(w, obs, s.x);
+  linear_layer(w.weight_ih, 3 * n, n_obs, s.x, w.bias_ih, s.gi);
+  linear_layer(w.weight_hh, 3 * n, n, h, w.bias_hh, s.gh);
+  detail::gru_update(n, s.gi, s.gh, h, s.h_next);
+  const int layers = w.num_layers;
+  for (int l = 0; l < layers; ++l) {
+    const auto li = std::size_t(l);
+    const Eigen::Index rows = w.layer_rows[li];
+    linear_layer(w.layer_weight[li], rows, Eigen::Index(w.layer_cols(l)),
+                 l == 0 ? s.h_next : s.layer_out[li - 1], w.layer_bias[li], s.layer_out[li]);
+    Eigen::Map<Vec> y(s.layer_out[li], rows);
+    if (l + 1 < layers) detail::actor_activate(w.activation, y);
   }
-  gi.noalias() = Eigen::Map<const Mat>(w.weight_ih, 3 * n, n_obs) * x;
-  gi += Eigen::Map<const Vec>(w.bias_ih, 3 * n);
-  gh.noalias() = Eigen::Map<const Mat>(w.weight_hh, 3 * n, n) * hv;
-  gh += Eigen::Map<const Vec>(w.bias_hh, 3 * n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const S r = detail::actor_sigmoid(gi[i] + gh[i]);
-    const S z = detail::actor_sigmoid(gi[n + i] + gh[n + i]);
-    const S c = std::tanh(gi[2 * n + i] + r * gh[2 * n + i]);
-    h_next[i] = (S(1) - z) * c + z * hv[i];
+  return detail::actor_commit(w, s.layer_out[std::size_t(layers - 1)], s.h_next, h, action);
+}
+
+// Work buffers of a batched forward pass, owned by the caller; each holds `capacity` columns,
+// column-major: x [obs x capacity], gi and gh [3H x capacity], h_next [H x capacity],
+// layer_out[l] [rows_l x capacity].
+template <typename S>
+struct RecurrentActorBatchScratch {
+  int capacity = 0;
+  S* x = nullptr;
+  S* gi = nullptr;
+  S* gh = nullptr;
+  S* h_next = nullptr;
+  std::array<S*, kMaxActorLayers> layer_out{};
+};
+
+// `batch` policy steps side by side, as matrix-matrix products (linear_layer_batch): every weight
+// read from memory serves the whole batch instead of one step, which is what makes a batch of
+// rollouts cheaper than the same rollouts one by one (issue 17). Column j of obs [obs x batch],
+// h [H x batch] and action [actions x batch] ends exactly as recurrent_actor_forward leaves it for
+// that column alone, result[j] included: a column with a non-finite observation or result keeps
+// its h and action, and the other columns are not affected. 1 <= batch <= s.capacity.
+template <typename S>
+void recurrent_actor_forward_batch(const RecurrentActorView<S>& w,
+                                   const RecurrentActorBatchScratch<S>& s, int batch, const S* obs,
+                                   S* h, S* action, Result* result) noexcept {
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  const Eigen::Index n_obs = w.observation_size, n = w.hidden_size, b = batch;
+  for (Eigen::Index j = 0; j < b; ++j) {
+    const bool finite = Eigen::Map<const Vec>(obs + j * n_obs, n_obs).allFinite();
+    result[j] = finite ? Result::Ok : Result::ErrorNonFinite;
+    // A rejected column computes on zeros: its outputs are discarded, and no NaN is carried.
+    if (finite) {
+      detail::actor_normalize(w, obs + j * n_obs, s.x + j * n_obs);
+    } else {
+      Eigen::Map<Vec>(s.x + j * n_obs, n_obs).setZero();
+    }
+  }
+  linear_layer_batch(w.weight_ih, 3 * n, n_obs, s.x, n_obs, b, w.bias_ih, s.gi, 3 * n);
+  linear_layer_batch(w.weight_hh, 3 * n, n, h, n, b, w.bias_hh, s.gh, 3 * n);
+  for (Eigen::Index j = 0; j < b; ++j) {
+    detail::gru_update(n, s.gi + j * 3 * n, s.gh + j * 3 * n, h + j * n, s.h_next + j * n);
   }
   const int layers = w.num_layers;
   for (int l = 0; l < layers; ++l) {
     const auto li = std::size_t(l);
     const Eigen::Index rows = w.layer_rows[li], cols = w.layer_cols(l);
-    Eigen::Map<Vec> y(s.layer_out[li], rows);
-    const Eigen::Map<const Mat> m(w.layer_weight[li], rows, cols);
-    if (l == 0) {
-      y.noalias() = m * h_next;
-    } else {
-      y.noalias() = m * Eigen::Map<const Vec>(s.layer_out[li - 1], cols);
+    const S* in = l == 0 ? s.h_next : s.layer_out[li - 1];
+    linear_layer_batch(w.layer_weight[li], rows, cols, in, cols, b, w.layer_bias[li],
+                       s.layer_out[li], rows);
+    for (Eigen::Index j = 0; l + 1 < layers && j < b; ++j) {
+      Eigen::Map<Vec> y(s.layer_out[li] + j * rows, rows);
+      detail::actor_activate(w.activation, y);
     }
-    y += Eigen::Map<const Vec>(w.layer_bias[li], rows);
-    if (l + 1 < layers) detail::actor_activate(w.activation, y);
   }
   const auto last = std::size_t(layers - 1);
-  const Eigen::Map<const Vec> mean(s.layer_out[last], w.layer_rows[last]);
-  if (!mean.allFinite() || !h_next.allFinite()) return Result::ErrorNonFinite;
-  hv = h_next;
-  Eigen::Map<Vec>(action, mean.size()) = mean.cwiseMax(-w.action_clip).cwiseMin(w.action_clip);
-  return Result::Ok;
+  const Eigen::Index actions = w.action_size();
+  for (Eigen::Index j = 0; j < b; ++j) {
+    if (result[j] != Result::Ok) continue;
+    result[j] = detail::actor_commit(w, s.layer_out[last] + j * actions, s.h_next + j * n,
+                                     h + j * n, action + j * actions);
+  }
 }
 
 // A recurrent actor bound to weights it does not own (flash), with its GRU state and scratch in

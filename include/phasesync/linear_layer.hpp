@@ -1,0 +1,99 @@
+// The product y = W x + b of one Linear (or GRU gate) layer, for one input column or a batch, the
+// arithmetic behind every actor step (Section VI-E): 0.55 M multiply-adds per step for the paper's
+// actor, against a few thousand flops for everything else in the control step.
+//
+// One rounding rule for every shape: each output y[i] is accumulated alone, acc = 0, then
+// acc += W[i][k] * x[k] for k = 0, 1, ..., cols - 1 in that order, and y[i] = acc + b[i]. The
+// tiling below (rows in registers, batch columns side by side) never splits or reorders a sum, so
+// a column of a batch is bit-identical to the same column alone, whatever the batch size, and the
+// one-column kernel is the batch kernel with one column. (A compiler that contracts a * b + c into
+// a fused multiply-add, as arm-none-eabi-g++ does for the Cortex-M7, does so the same way in every
+// tile; results then differ from an x86 build without FMA by rounding only.)
+//
+// Why not Eigen's general matrix-vector product: its column blocking depends on the shapes and its
+// scalar fallback on a core without SIMD spends about three instructions per multiply-add (the
+// paper-size actor took 3.3x its multiply-add count on a Cortex-M7, issue 14). Here a tile of
+// kRowTile rows keeps its accumulators in registers and reads each weight once: one load and one
+// multiply-add per weight, plus one load of x[k] per tile column (docs/decisions.md).
+//
+// Layout: W column-major [rows x cols] with leading dimension `rows` (Eigen's default, the layout
+// RecurrentActorView documents), x column-major [cols x batch] with leading dimension ldx, y
+// [rows x batch] with leading dimension ldy. Real-time: noexcept, no heap, no I/O; float and
+// double.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace phasesync {
+namespace detail {
+
+// One tile: rows [row, row + R) of W times columns [0, C) of x.
+template <typename S, int R, int C>
+void linear_tile(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x, Eigen::Index ldx,
+                 const S* b, S* y, Eigen::Index ldy) noexcept {
+  using Col = Eigen::Matrix<S, R, 1>;
+  Eigen::Matrix<S, R, C> acc = Eigen::Matrix<S, R, C>::Zero();
+  for (Eigen::Index k = 0; k < cols; ++k) {
+    const Eigen::Map<const Col> wk(w + k * rows);
+    for (int c = 0; c < C; ++c) acc.col(c) += wk * x[c * ldx + k];
+  }
+  const Eigen::Map<const Col> bias(b);
+  for (int c = 0; c < C; ++c) Eigen::Map<Col>(y + c * ldy) = acc.col(c) + bias;
+}
+
+// Rows in tiles of R, then of R / 2, ... down to single rows: the same sums in every case.
+template <typename S, int R, int C>
+void linear_rows(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::Index row, const S* x,
+                 Eigen::Index ldx, const S* b, S* y, Eigen::Index ldy) noexcept {
+  for (; row + R <= rows; row += R) {
+    linear_tile<S, R, C>(w + row, rows, cols, x, ldx, b + row, y + row, ldy);
+  }
+  if constexpr (R > 1) linear_rows<S, R / 2, C>(w, rows, cols, row, x, ldx, b, y, ldy);
+}
+
+// The batch: each row tile stays in cache while it meets every column block of the batch.
+template <typename S, int R, int C>
+void linear_rows_batch(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::Index row,
+                       const S* x, Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
+                       Eigen::Index ldy) noexcept {
+  for (; row + R <= rows; row += R) {
+    Eigen::Index j = 0;
+    for (; j + C <= batch; j += C) {
+      linear_tile<S, R, C>(w + row, rows, cols, x + j * ldx, ldx, b + row, y + row + j * ldy, ldy);
+    }
+    for (; j < batch; ++j) {
+      linear_tile<S, R, 1>(w + row, rows, cols, x + j * ldx, ldx, b + row, y + row + j * ldy, ldy);
+    }
+  }
+  if constexpr (R > 1) linear_rows_batch<S, R / 2, C>(w, rows, cols, row, x, ldx, batch, b, y, ldy);
+}
+
+// Register budgets: one column keeps 24 accumulators (a Cortex-M7 has 32 single-precision
+// registers; x86-64 SSE2 holds 24 doubles in 12 of its 16); a batch keeps a tile of 8 x 4 (float)
+// or 4 x 4 (double) accumulators, so that each weight loaded serves four batch columns.
+template <typename S>
+inline constexpr int kSingleRowTile = 24;
+template <typename S>
+inline constexpr int kBatchRowTile = sizeof(S) == 4 ? 8 : 4;
+inline constexpr int kBatchColumnTile = 4;
+
+}  // namespace detail
+
+// y = W x + b for one column: W [rows x cols], x [cols], b and y [rows]. y must not alias x.
+template <typename S>
+void linear_layer(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x, const S* b,
+                  S* y) noexcept {
+  detail::linear_rows<S, detail::kSingleRowTile<S>, 1>(w, rows, cols, 0, x, cols, b, y, rows);
+}
+
+// Y = W X + b for `batch` columns: X [cols x batch] (leading dimension ldx), Y [rows x batch]
+// (leading dimension ldy). Column j of Y is bit-identical to linear_layer on column j of X.
+template <typename S>
+void linear_layer_batch(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x,
+                        Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
+                        Eigen::Index ldy) noexcept {
+  detail::linear_rows_batch<S, detail::kBatchRowTile<S>, detail::kBatchColumnTile>(
+      w, rows, cols, 0, x, ldx, batch, b, y, ldy);
+}
+
+}  // namespace phasesync
