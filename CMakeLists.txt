@@ -39,6 +39,19 @@ if(PHASESYNC_SANITIZE)
   target_link_options(phasesync_project_options INTERFACE -fsanitize=${PHASESYNC_SANITIZE})
 endif()
 
+# The host's own instruction set (AVX2/FMA and wider on x86-64) for the programs whose speed users
+# wait on: the simulator and everything linking it (trainer, Python module, sim tests) and the
+# benchmarks. Off by default: such binaries do not run on an older CPU, and a package must.
+# Every translation unit of one program gets the same flags (phasesync_sim passes them on), since
+# Eigen's fixed-size types change alignment with the instruction set. Fused multiply-adds change
+# the rounding of the actor's sums: the simulator's results then match the portable build within
+# the tolerance of docs/results.md, not bit for bit (docs/decisions.md).
+option(PHASESYNC_NATIVE "Compile the simulator, its users and the benchmarks with -march=native" OFF)
+add_library(phasesync_native_options INTERFACE)
+if(PHASESYNC_NATIVE)
+  target_compile_options(phasesync_native_options INTERFACE -march=native)
+endif()
+
 set(PHASESYNC_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # Install and export (after nlohmann/json): the config package and the pkg-config file go under the

@@ -1,6 +1,8 @@
 # Per-step benchmarks (bench/README.md). Meaningful figures need a Release build:
 #   cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release && bench/run.sh build-bench
 find_package(benchmark REQUIRED)
+# PHASESYNC_NATIVE (top-level CMakeLists.txt) applies to every benchmark here.
+link_libraries(phasesync_native_options)
 
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE phasesync::phasesync phasesync_project_options
@@ -19,3 +21,12 @@ target_compile_definitions(bench_reconstructor PRIVATE
   PHASESYNC_RECONSTRUCTOR_MODEL="${PROJECT_SOURCE_DIR}/tests/data/test_reconstructor.safetensors")
 add_test(NAME bench_reconstructor_smoke COMMAND bench_reconstructor --benchmark_min_time=0.01)
 set_tests_properties(bench_reconstructor_smoke PROPERTIES LABELS bench TIMEOUT 120)
+
+# The paper-size recurrent actor: the pre-issue-17 Eigen path, the tiled single step and the
+# batched step, with the multiply-add floor and this core's measured peak (bench/README.md).
+add_executable(bench_actor bench_actor.cpp)
+target_link_libraries(bench_actor PRIVATE phasesync::phasesync phasesync_project_options
+  benchmark::benchmark)
+add_test(NAME bench_actor_smoke COMMAND bench_actor --benchmark_min_time=0.01
+  --benchmark_repetitions=1)
+set_tests_properties(bench_actor_smoke PROPERTIES LABELS bench TIMEOUT 120)

@@ -26,7 +26,7 @@ target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/inc
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.9 REQUIRED)
 target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
-  nlohmann_json::nlohmann_json PRIVATE PkgConfig::BULLET64 phasesync_project_options)
+  nlohmann_json::nlohmann_json phasesync_native_options PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
 
 add_executable(phasesync_sim_bench_physics tools/bench_physics.cpp)

@@ -51,31 +51,44 @@ void linear_rows(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::Index 
   if constexpr (R > 1) linear_rows<S, R / 2, C>(w, rows, cols, row, x, ldx, b, y, ldy);
 }
 
+// Columns [0, batch) of one row tile: blocks of C columns, the rest in blocks of C / 2, ... 1.
+template <typename S, int R, int C>
+void linear_tile_columns(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x,
+                         Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
+                         Eigen::Index ldy) noexcept {
+  Eigen::Index j = 0;
+  for (; j + C <= batch; j += C) {
+    linear_tile<S, R, C>(w, rows, cols, x + j * ldx, ldx, b, y + j * ldy, ldy);
+  }
+  if constexpr (C > 1) {
+    linear_tile_columns<S, R, C / 2>(w, rows, cols, x + j * ldx, ldx, batch - j, b, y + j * ldy,
+                                     ldy);
+  }
+}
+
 // The batch: each row tile stays in cache while it meets every column block of the batch.
 template <typename S, int R, int C>
 void linear_rows_batch(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::Index row,
                        const S* x, Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
                        Eigen::Index ldy) noexcept {
   for (; row + R <= rows; row += R) {
-    Eigen::Index j = 0;
-    for (; j + C <= batch; j += C) {
-      linear_tile<S, R, C>(w + row, rows, cols, x + j * ldx, ldx, b + row, y + row + j * ldy, ldy);
-    }
-    for (; j < batch; ++j) {
-      linear_tile<S, R, 1>(w + row, rows, cols, x + j * ldx, ldx, b + row, y + row + j * ldy, ldy);
-    }
+    linear_tile_columns<S, R, C>(w + row, rows, cols, x, ldx, batch, b + row, y + row, ldy);
   }
   if constexpr (R > 1) linear_rows_batch<S, R / 2, C>(w, rows, cols, row, x, ldx, batch, b, y, ldy);
 }
 
-// Register budgets: one column keeps 24 accumulators (a Cortex-M7 has 32 single-precision
-// registers; x86-64 SSE2 holds 24 doubles in 12 of its 16); a batch keeps a tile of 8 x 4 (float)
-// or 4 x 4 (double) accumulators, so that each weight loaded serves four batch columns.
+// Register budgets, from the SIMD width P (scalars per Eigen packet) of the build:
+//   one column: 4 packets of rows (SSE2: 16 floats or 8 doubles); 24 rows on a core without SIMD
+//     (a Cortex-M7 has 32 single-precision registers: 24 accumulators, x[k] and a weight);
+//   a batch: 2 packets of rows times 4 columns (8 of 16 vector registers), 8 columns where there
+//     are 32 (AVX-512), so that each weight loaded serves four or eight batch columns.
 template <typename S>
-inline constexpr int kSingleRowTile = 24;
+inline constexpr int kPacket = Eigen::internal::packet_traits<S>::size;
 template <typename S>
-inline constexpr int kBatchRowTile = sizeof(S) == 4 ? 8 : 4;
-inline constexpr int kBatchColumnTile = 4;
+inline constexpr int kSingleRowTile = kPacket<S> == 1 ? 24 : 4 * kPacket<S>;
+template <typename S>
+inline constexpr int kBatchRowTile = kPacket<S> == 1 ? 4 : 2 * kPacket<S>;
+inline constexpr int kBatchColumnTile = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32 ? 8 : 4;
 
 }  // namespace detail
 
