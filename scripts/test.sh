@@ -11,7 +11,10 @@
 #  3. build-fuzz:    clang, libFuzzer, ASan + UBSan: the six loader harnesses of tests/fuzz/, each
 #                    replaying its regression inputs and then fuzzing for PHASESYNC_FUZZ_SECONDS
 #                    (default 8; docs/fuzzing.md has the command for long runs).
-# Environment: PHASESYNC_PROPERTY_CASES (random cases per property test, default 100000),
+# Environment: PHASESYNC_PROPERTY_CASES (random cases per property test in build-release, default
+#              100000; build-test runs PHASESYNC_SANITIZED_PROPERTY_CASES, default 20000: the
+#              sanitizers look for memory errors and undefined behaviour, which do not need the
+#              optimized build's count, and each case costs about ten times as much there),
 #              PHASESYNC_JOBS (parallel build and test jobs, default 2),
 #              PHASESYNC_FUZZ_SECONDS (fuzzing time per loader harness, default 8).
 set -euo pipefail
@@ -19,9 +22,16 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 ./scripts/install-deps.sh --trainer --python
 
-export PHASESYNC_PROPERTY_CASES="${PHASESYNC_PROPERTY_CASES:-100000}"
+property_cases="${PHASESYNC_PROPERTY_CASES:-100000}"
+sanitized_property_cases="${PHASESYNC_SANITIZED_PROPERTY_CASES:-20000}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
 jobs="${PHASESYNC_JOBS:-2}"
+# Each stage prints its wall time, so a slow stage shows in the CI log.
+stage_start=$SECONDS
+stage_done() {
+  echo "-- $1 took $((SECONDS - stage_start)) s (total $SECONDS s)"
+  stage_start=$SECONDS
+}
 
 echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
 # -O1 keeps Eigen's assertions (no NDEBUG) and the sanitizers' reports exact, at a fraction of
@@ -30,7 +40,10 @@ echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
 cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
   -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined -DPHASESYNC_FIRMWARE_ARM=OFF
 cmake --build build-test -j "$jobs"
-ctest --test-dir build-test --output-on-failure -j "$jobs"
+stage_done "build-test build"
+PHASESYNC_PROPERTY_CASES="$sanitized_property_cases" \
+  ctest --test-dir build-test --output-on-failure -j "$jobs"
+stage_done "build-test tests"
 
 echo "== build-release: Release, -Werror, examples, benchmarks and trainers =="
 cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
@@ -38,18 +51,23 @@ cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
   -DPHASESYNC_BUILD_BENCHMARKS=ON -DPHASESYNC_BUILD_TRAINER=ON \
   -DPHASESYNC_BUILD_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build build-release -j "$jobs"
+stage_done "build-release build"
 # The consumer builds do not depend on the build type and already ran in build-test; pytest
 # (label python) runs next, on its own.
-ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude "consumer|python"
+PHASESYNC_PROPERTY_CASES="$property_cases" \
+  ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude "consumer|python"
+stage_done "build-release tests"
 
 echo "== pytest: the Python module (docs/python.md) =="
 PYTHONPATH=build-release/python PHASESYNC_BUILD_DIR=build-release \
   /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python
+stage_done "pytest"
 
 echo "== build-fuzz: clang, libFuzzer, ASan + UBSan: the loader harnesses =="
 cmake -S tests/fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ \
   "-DPHASESYNC_FUZZ_SECONDS=${PHASESYNC_FUZZ_SECONDS:-8}"
 cmake --build build-fuzz -j "$jobs"
 ctest --test-dir build-fuzz --output-on-failure -j "$jobs"
+stage_done "build-fuzz"
 
 echo "== all tests passed =="
