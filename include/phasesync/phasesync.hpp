@@ -42,6 +42,7 @@
 // Deployable policy (Section VI-E): the 70-D actor observation, the recurrent actor (GRU -> MLP)
 // that turns it into the six actions, and the safetensors reader its weights come from.
 #include "phasesync/actor_observation.hpp"
+#include "phasesync/linear_layer.hpp"
 #include "phasesync/recurrent_actor_view.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"

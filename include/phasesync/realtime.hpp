@@ -37,6 +37,7 @@
 #include "phasesync/frame_query.hpp"
 #include "phasesync/phase_synchronizer.hpp"
 #include "phasesync/actor_observation.hpp"
+#include "phasesync/linear_layer.hpp"
 #include "phasesync/recurrent_actor_view.hpp"
 #include "phasesync/joint_targets.hpp"
 #include "phasesync/gait_controller.hpp"
