@@ -77,15 +77,34 @@ void linear_rows_batch(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::
   if constexpr (R > 1) linear_rows_batch<S, R / 2, C>(w, rows, cols, row, x, ldx, batch, b, y, ldy);
 }
 
+// One column with SIMD: y += W[:, k] x[k] for four columns k at a time, written so that each
+// y[i] still takes the four terms one after another, in order (the same sums as a row tile). The
+// weights stream through memory in storage order, which matters more than registers on a core
+// whose 2 MB of weights come from cache: a row tile walks them with a stride of `rows`.
+template <typename S>
+void linear_column_stream(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x, const S* b,
+                          S* y) noexcept {
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  Eigen::Map<Vec> yv(y, rows);
+  auto col = [&](Eigen::Index k) { return Eigen::Map<const Vec>(w + k * rows, rows); };
+  yv.setZero();
+  Eigen::Index k = 0;
+  for (; k + 4 <= cols; k += 4) {
+    yv = (((yv + col(k) * x[k]) + col(k + 1) * x[k + 1]) + col(k + 2) * x[k + 2]) +
+         col(k + 3) * x[k + 3];
+  }
+  for (; k < cols; ++k) yv = yv + col(k) * x[k];
+  yv = yv + Eigen::Map<const Vec>(b, rows);
+}
+
 // Register budgets, from the SIMD width P (scalars per Eigen packet) of the build:
-//   one column: 4 packets of rows (SSE2: 16 floats or 8 doubles); 24 rows on a core without SIMD
-//     (a Cortex-M7 has 32 single-precision registers: 24 accumulators, x[k] and a weight);
+//   one column: 24 rows on a core without SIMD (a Cortex-M7 has 32 single-precision registers:
+//     24 accumulators, x[k] and a weight); with SIMD, linear_column_stream instead;
 //   a batch: 2 packets of rows times 4 columns (8 of 16 vector registers), 8 columns where there
 //     are 32 (AVX-512), so that each weight loaded serves four or eight batch columns.
 template <typename S>
 inline constexpr int kPacket = Eigen::internal::packet_traits<S>::size;
-template <typename S>
-inline constexpr int kSingleRowTile = kPacket<S> == 1 ? 24 : 4 * kPacket<S>;
+inline constexpr int kSingleRowTile = 24;  // used without SIMD only
 template <typename S>
 inline constexpr int kBatchRowTile = kPacket<S> == 1 ? 4 : 2 * kPacket<S>;
 inline constexpr int kBatchColumnTile = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32 ? 8 : 4;
@@ -96,7 +115,11 @@ inline constexpr int kBatchColumnTile = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >
 template <typename S>
 void linear_layer(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x, const S* b,
                   S* y) noexcept {
-  detail::linear_rows<S, detail::kSingleRowTile<S>, 1>(w, rows, cols, 0, x, cols, b, y, rows);
+  if constexpr (detail::kPacket<S> == 1) {
+    detail::linear_rows<S, detail::kSingleRowTile, 1>(w, rows, cols, 0, x, cols, b, y, rows);
+  } else {
+    detail::linear_column_stream(w, rows, cols, x, b, y);
+  }
 }
 
 // Y = W X + b for `batch` columns: X [cols x batch] (leading dimension ldx), Y [rows x batch]
