@@ -370,9 +370,7 @@ TEMPLATE_TEST_CASE("recurrent actor: the action bound comes from the file's meta
   std::string error;
   auto save = [&](const std::string& name,
                   const std::vector<std::pair<std::string, std::string>>& meta) {
-    const std::string path = dir + "/" + name;
-    REQUIRE(save_safetensors(path, t, &error, meta));
-    return path;
+    return phasesync_test::save_tensors_with_metadata(dir, name, t, meta);
   };
   auto peak = [](RecurrentActor<S>& actor) {
     VectorX<S> obs(actor.observation_size()), a(actor.action_size());

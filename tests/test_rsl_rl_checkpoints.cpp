@@ -157,9 +157,7 @@ TEST_CASE("recurrent actor: the metadata records the activation and the bound",
   std::string error;
   auto save = [&](const std::string& name,
                   const std::vector<std::pair<std::string, std::string>>& meta) {
-    const std::string path = dir + "/" + name;
-    REQUIRE(save_safetensors(path, t, &error, meta));
-    return path;
+    return phasesync_test::save_tensors_with_metadata(dir, name, t, meta);
   };
   RecurrentActor<double> actor;
   // No activation key: ELU (the paper's network and phasesync-train's files).

@@ -1,6 +1,7 @@
 // Helpers for the weight-file tests (recurrent actor, joint-angle reconstructor): read the numbers
 // of a JSON array of expected values, read every tensor of a shipped safetensors file so that
-// broken variants of it can be written, and find a tensor by name. Include after Catch2.
+// broken variants of it can be written, find a tensor by name, and save tensors with metadata.
+// Include after Catch2.
 #pragma once
 
 #include <string>
@@ -42,6 +43,18 @@ inline phasesync::TensorToSave* find_tensor(std::vector<phasesync::TensorToSave>
     if (s.name == name) return &s;
   }
   return nullptr;
+}
+
+// Saves `tensors` with `metadata` as dir/name (the test fails if it cannot) and returns the path.
+inline std::string save_tensors_with_metadata(
+    const std::string& dir, const std::string& name,
+    const std::vector<phasesync::TensorToSave>& tensors,
+    const std::vector<std::pair<std::string, std::string>>& metadata) {
+  const std::string path = dir + "/" + name;
+  std::string error;
+  INFO(path << ": " << error);
+  REQUIRE(phasesync::save_safetensors(path, tensors, &error, metadata));
+  return path;
 }
 
 }  // namespace phasesync_test
