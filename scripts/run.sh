@@ -39,7 +39,7 @@ sim=./build/sim/phasesync-sim
 "$sim" consistency --no-csv --sensed-human --overwrite --out out/consistency-sensed "$@"
 "$sim" consistency --no-csv --real-human data/real/walk_5_left.csv --real-starts 5 --overwrite \
   --out out/consistency-real "$@"
-./build/sim/phasesync-real-eval data/real/walk_*.csv --quiet --out out/real
+./build/sim/phasesync-real-eval data/real/walk_*.csv --quiet --overwrite --out out/real
 for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed \
   consistency-real real; do
   echo

@@ -110,13 +110,23 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     PASS_REGULAR_EXPRESSION "\"steady_phase_rmse_pct\"")
   # The real-data evaluation (docs/real-data.md): a short run on two committed TUM walks with the
   # chain, and the bad-input cases of the gait-signal CSV (each must name file, line and field).
-  add_test(NAME real_eval_cli COMMAND phasesync-real-eval --quiet
+  add_test(NAME real_eval_cli COMMAND phasesync-real-eval --quiet --overwrite
     ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv
     --out ${PHASESYNC_SIM_SMOKE}/real)
   set_tests_properties(real_eval_cli PROPERTIES FIXTURES_SETUP sim_cli_real)
   add_test(NAME real_eval_cli_table COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real/table.md)
   set_tests_properties(real_eval_cli_table PROPERTIES FIXTURES_REQUIRED sim_cli_real
     PASS_REGULAR_EXPRESSION "\\*\\*pooled\\*\\* \\| 18 ch -> reconstructor \\| \\*\\*[0-9.]+\\*\\*")
+  # Complete or absent (output_directory.hpp): the finished run carries its COMPLETE mark, and a
+  # second run into it without --overwrite is refused.
+  add_test(NAME real_eval_cli_complete
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real/COMPLETE)
+  add_test(NAME real_eval_cli_refuses_earlier_run COMMAND phasesync-real-eval --quiet --no-chain
+    ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv --out ${PHASESYNC_SIM_SMOKE}/real)
+  set_tests_properties(real_eval_cli_complete PROPERTIES FIXTURES_REQUIRED sim_cli_real LABELS sim
+    PASS_REGULAR_EXPRESSION "phasesync-real-eval")
+  set_tests_properties(real_eval_cli_refuses_earlier_run PROPERTIES FIXTURES_REQUIRED sim_cli_real
+    LABELS sim PASS_REGULAR_EXPRESSION "--out [^\n]*real[^\n]*--overwrite")
   set(PHASESYNC_GAIT_BAD ${PROJECT_SOURCE_DIR}/tests/data/gait_signal)
   foreach(case_regex
       "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
@@ -131,7 +141,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     set_tests_properties(real_eval_bad_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}"
       LABELS sim)
   endforeach()
-  add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --skip-s 0
+  add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --overwrite --skip-s 0
     ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
   set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
   # The timing study on a real human clock (issue 13, docs/real-data.md): a short free-mode
@@ -153,8 +163,8 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     --real-human ${PHASESYNC_SIM_SMOKE}/no_such_walk.csv --out ${PHASESYNC_SIM_SMOKE}/real_human_bad)
   set_tests_properties(sim_cli_real_human_bad_path PROPERTIES LABELS sim
     PASS_REGULAR_EXPRESSION "--real-human: [^\n]*no_such_walk\\.csv: field 'file': cannot open")
-  add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --out ${PHASESYNC_SIM_SMOKE}/imu_corpus
-    --recordings 2 --duration-s 5 --seed 3 --split)
+  add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --overwrite
+    --out ${PHASESYNC_SIM_SMOKE}/imu_corpus --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
     PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
   # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).

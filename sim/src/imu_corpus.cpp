@@ -3,10 +3,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <utility>
 
 #include "phasesync_sim/imu_model.hpp"
 #include "phasesync_sim/json_output.hpp"
+#include "phasesync_sim/output_directory.hpp"
 
 namespace phasesync_sim {
 
@@ -159,9 +161,13 @@ bool write_imu_corpus(const KinematicHuman& human, const ImuCorpusOptions& optio
   if (test >= options.recordings) return fail("test recording index is not in the corpus");
   if (const Validation v = options.script.validate(); !v) return fail(v.message);
   if (const Validation v = options.imu.validate(); !v) return fail(v.message);
-  std::error_code ec;
-  std::filesystem::create_directories(options.out_dir, ec);
-  if (ec) return fail(options.out_dir + ": cannot create directory: " + ec.message());
+  std::optional<StagedOutput> staged;
+  try {
+    staged.emplace(options.out_dir, options.overwrite);
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  const std::string dir = staged->path();
   ImuCorpusSummary s;
   s.test_recording = test;
   for (int i = 0; i < options.recordings; ++i) {
@@ -174,15 +180,22 @@ bool write_imu_corpus(const KinematicHuman& human, const ImuCorpusOptions& optio
         ", recording seed=" + std::to_string(info.seed) +
         "\nsynthetic: kinematic human on the paper motion bank, "
         "LEFT thigh and shank IMUs; script and IMU draw in corpus.json; docs/imu-corpus.md";
-    if (!phasesync::save_imu_recording(options.out_dir + "/" + info.file, rec, comment, error)) {
+    if (!phasesync::save_imu_recording(dir + "/" + info.file, rec, comment, error)) {
       return false;
     }
     s.total_samples += info.samples;
     s.recordings.push_back(std::move(info));
   }
-  std::ofstream json(options.out_dir + "/corpus.json", std::ios::trunc);
-  json << imu_corpus_json(options, s);
-  if (!json) return fail(options.out_dir + "/corpus.json: write failed");
+  {
+    std::ofstream json(dir + "/corpus.json", std::ios::trunc);
+    json << imu_corpus_json(options, s);
+    if (!json) return fail(options.out_dir + "/corpus.json: write failed");
+  }
+  try {
+    staged->commit("phasesync-imu-corpus");
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
   summary = std::move(s);
   return true;
 }

@@ -12,6 +12,7 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/svg_plot.hpp"
 #include "phasesync_sim/time_based_phase.hpp"
@@ -553,12 +554,10 @@ std::string real_eval_table(const RealEvalResult& r) {
 }
 
 void write_real_eval(const RealEvalResult& result, const std::vector<GaitSignal>& signals,
-                     const std::string& out_dir) {
+                     const std::string& out_dir, bool overwrite) {
   namespace fs = std::filesystem;
-  const fs::path out(out_dir);
-  const fs::path tmp = out.string() + ".tmp";
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
+  StagedOutput staged(out_dir, overwrite);
+  const fs::path tmp = staged.path();
   {
     std::ofstream f(tmp / "summary.json");
     f << summary_json(result).dump(2) << "\n";
@@ -574,9 +573,7 @@ void write_real_eval(const RealEvalResult& result, const std::vector<GaitSignal>
     write_svg(result.recordings[i], signals[i], result.config,
               (tmp / (result.recordings[i].name + ".svg")).string());
   }
-  fs::remove_all(out);
-  if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  fs::rename(tmp, out);
+  staged.commit("phasesync-real-eval");
 }
 
 }  // namespace phasesync_sim

@@ -14,6 +14,7 @@
 #include "phasesync/imu_recording.hpp"
 #include "phasesync_sim/imu_model.hpp"
 #include "phasesync_sim/json_output.hpp"
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 
 using namespace phasesync_sim;
@@ -386,9 +387,16 @@ TEST_CASE("The corpus generator's files load with the library loader", "[imu]") 
   o.recordings = 3;
   o.script.duration_s = 20.0;
   o.seed = 9;
+  o.overwrite = true;  // a rerun of the test with the same pid
   ImuCorpusSummary summary;
   std::string error;
   REQUIRE(write_imu_corpus(human(), o, summary, &error));
+  CHECK_NOTHROW(require_complete_output(o.out_dir));
+  o.overwrite = false;
+  ImuCorpusSummary again;
+  CHECK_FALSE(write_imu_corpus(human(), o, again, &error));
+  CHECK_THAT(error, Catch::Contains("--overwrite"));
+  o.overwrite = true;
   CHECK(summary.test_recording == 2);
   std::size_t total = 0;
   for (int i = 0; i < o.recordings; ++i) {

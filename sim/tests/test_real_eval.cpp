@@ -9,6 +9,7 @@
 #include <random>
 
 #include "phasesync/circular_phase.hpp"
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/real_eval.hpp"
 
@@ -158,11 +159,19 @@ TEST_CASE("real-data outputs are complete", "[real_eval]") {
   const std::vector<GaitSignal> signals = {synthetic_walk(0.9, 0.2, 30, 5)};
   const RealEvalResult r = evaluate_real(signals, RealEvalConfig{});
   const auto dir = std::filesystem::temp_directory_path() / "phasesync_test_real_eval_out";
-  write_real_eval(r, signals, dir.string());
+  std::filesystem::remove_all(dir);
+  write_real_eval(r, signals, dir.string(), false);
   for (const char* f : {"summary.json", "table.md", "samples.csv", "synthetic_5.svg"}) {
     CHECK(std::filesystem::file_size(dir / f) > 100);
   }
-  CHECK_FALSE(std::filesystem::exists(dir.string() + ".tmp"));
+  CHECK_NOTHROW(require_complete_output(dir.string()));
+  CHECK_FALSE(std::filesystem::exists(dir.string() + ".incomplete"));
+  // An earlier run is replaced only when asked.
+  CHECK_THROWS_WITH(write_real_eval(r, signals, dir.string(), false),
+                    Catch::Contains("--overwrite"));
+  CHECK_NOTHROW(write_real_eval(r, signals, dir.string(), true));
+  CHECK_NOTHROW(require_complete_output(dir.string()));
+  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("the committed TUM walks load as recordings with truth", "[real_eval]") {

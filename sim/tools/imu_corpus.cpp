@@ -18,7 +18,9 @@ int main(int argc, char** argv) {
   CLI::App app{
       "phasesync-imu-corpus: synthetic two-IMU walking recordings with joint-angle "
       "targets (docs/imu-corpus.md)"};
-  app.add_option("--out", o.out_dir, "output directory")->capture_default_str();
+  app.add_option("--out", o.out_dir, "output directory (complete or absent)")
+      ->capture_default_str();
+  app.add_flag("--overwrite", o.overwrite, "replace an earlier corpus in --out");
   app.add_option("--recordings", o.recordings, "number of recordings")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));

@@ -73,11 +73,12 @@ int main(int argc, char** argv) {
   std::string out_dir = "out/real";
   std::string reconstructor = phasesync_sim::real_reconstructor_path();
   phasesync_sim::RealEvalConfig cfg;
-  bool no_chain = false, quiet = false;
+  bool no_chain = false, quiet = false, overwrite = false;
   CLI::App app{"phasesync-real-eval: the human phase on real recordings (docs/real-data.md)"};
   app.add_option("files", files, "recording CSVs (docs/imu-corpus.md) or gait-signal CSVs")
       ->required();
   app.add_option("--out", out_dir, "output directory (complete or absent)")->capture_default_str();
+  app.add_flag("--overwrite", overwrite, "replace an earlier run in --out");
   app.add_option(
          "--reconstructor", reconstructor,
          "joint-angle reconstructor for the chain (default: the one trained on the real walks; "
@@ -120,7 +121,7 @@ int main(int argc, char** argv) {
   }
   try {
     const phasesync_sim::RealEvalResult result = phasesync_sim::evaluate_real(signals, cfg);
-    phasesync_sim::write_real_eval(result, signals, out_dir);
+    phasesync_sim::write_real_eval(result, signals, out_dir, overwrite);
     if (!quiet)
       std::printf("%s\nwrote %s\n", phasesync_sim::real_eval_table(result).c_str(),
                   out_dir.c_str());

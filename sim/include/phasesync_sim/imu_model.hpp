@@ -253,7 +253,8 @@ std::array<double, 3> roll_pitch_yaw(const Eigen::Matrix3d& r);
 
 struct ImuCorpusOptions {
   std::string out_dir = "runs/imu_corpus";
-  int recordings = 6;  // the paper's 5 plus one spare
+  bool overwrite = false;  // replace an earlier corpus in out_dir (output_directory.hpp)
+  int recordings = 6;      // the paper's 5 plus one spare
   std::uint64_t seed = 1;
   GaitScriptConfig script{};
   ImuModelConfig imu{};
@@ -281,7 +282,9 @@ phasesync::ImuRecording generate_corpus_recording(const KinematicHuman& human,
                                                   const ImuCorpusOptions& options, int index,
                                                   ImuCorpusRecordingInfo& info);
 
-// Writes recording_00.csv ... and corpus.json into options.out_dir (created if missing).
+// Writes recording_00.csv ... and corpus.json into options.out_dir, staged and committed with
+// output_directory.hpp's rule (complete or absent; an earlier corpus replaced only with
+// options.overwrite).
 bool write_imu_corpus(const KinematicHuman& human, const ImuCorpusOptions& options,
                       ImuCorpusSummary& summary, std::string* error);
 

@@ -108,9 +108,10 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
 std::string real_eval_table(const RealEvalResult& result);
 
 // summary.json, table.md, samples.csv (one row per sample and recording) and
-// <recording>.svg in out_dir; written to a sibling temporary folder and renamed, so out_dir is
-// complete or absent. Throws std::runtime_error on I/O failure.
+// <recording>.svg in out_dir, staged and committed with output_directory.hpp's rule: out_dir is
+// complete (with its COMPLETE mark) or absent, and an earlier run there is replaced only with
+// `overwrite`. Throws std::runtime_error on I/O failure or a refused out_dir.
 void write_real_eval(const RealEvalResult& result, const std::vector<GaitSignal>& signals,
-                     const std::string& out_dir);
+                     const std::string& out_dir, bool overwrite);
 
 }  // namespace phasesync_sim
