@@ -21,9 +21,10 @@
 // Input limits (docs/decisions.md, "Input limits of the real-time calls"): besides NaN/Inf, a
 // finite input beyond a documented magnitude is refused with ErrorMagnitudeOutOfRange and changes
 // nothing: dt > max_dt_s, s_omega > max_cadence_scale, |q| > estimator.max_joint_position_rad,
-// |q_dot| > estimator.max_joint_velocity_radps. Together they bound the advance of Eq. 2 (under 10^3
-// frames a step) and keep the estimator's cost finite in float. The human phase may be any finite
-// value (a firmware counting cycles for hours): it is wrapped to [0, 1) before any difference.
+// |q_dot| > estimator.max_joint_velocity_radps. Together they bound the advance of Eq. 2 (under
+// 10^3 frames a step) and keep the estimator's cost finite in float. The human phase may be any
+// finite value (a firmware counting cycles for hours): it is wrapped to [0, 1) before any
+// difference.
 #pragma once
 
 #include <array>
@@ -61,8 +62,8 @@ struct SynchronizerConfig {
   S initial_cadence_scale = S(1);  // cadence held if the human phase is lost before first use
   // Input limits (not paper figures; docs/decisions.md): far outside any gait, well inside what
   // float arithmetic carries through the estimator's squared errors.
-  S max_dt_s = S(1);                      // 60 control periods
-  S max_cadence_scale = S(10);            // 10x the nominal cadence
+  S max_dt_s = S(1);            // 60 control periods
+  S max_cadence_scale = S(10);  // 10x the nominal cadence
   // The encoder limits are the estimator's (estimator.max_joint_position_rad, ..._velocity_radps).
 };
 
@@ -256,12 +257,14 @@ class PhaseSynchronizer {
         return r;
       }
     }
-    // Cannot fail now: variant checked, cursors normalized and finite, playback finite.
-    query_frame(bank_, in.variant, cursor, playback, out.current, config_.quaternion_interpolation);
+    // Cannot fail now: variant checked, cursors normalized and finite, playback finite, so the
+    // three frames skip query_frame()'s checks.
+    detail::interpolate_frame(bank_, in.variant, cursor, playback, out.current,
+                              config_.quaternion_interpolation);
     for (int k = 0; k < kNumPreviews; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      query_frame(bank_, in.variant, previews[i], playback, out.previews[i],
-                  config_.quaternion_interpolation);
+      detail::interpolate_frame(bank_, in.variant, previews[i], playback, out.previews[i],
+                                config_.quaternion_interpolation);
     }
 
     // Commit the state.
@@ -313,7 +316,8 @@ class PhaseSynchronizer {
   // Section VI-C: FC and FC reset run at delta = 0 whatever the human phase does; the configured
   // fallback replaces the rules whose rate uses it.
   RateRule rule_without_human_phase() const noexcept {
-    if (config_.rate.rule == RateRule::FixedClock || config_.rate.rule == RateRule::FixedClockReset) {
+    if (config_.rate.rule == RateRule::FixedClock ||
+        config_.rate.rule == RateRule::FixedClockReset) {
       return RateRule::FixedClock;
     }
     return config_.human_phase_loss == HumanPhaseLossPolicy::ContinueFixedClock

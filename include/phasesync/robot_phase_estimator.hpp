@@ -26,6 +26,7 @@
 #include <cmath>
 
 #include "phasesync/circular_phase.hpp"
+#include "phasesync/detail/inline.hpp"
 #include "phasesync/frame_query.hpp"
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/paper_defaults.hpp"
@@ -131,12 +132,8 @@ class ProprioceptiveRobotPhaseEstimator {
     const Validation v = validate(config);
     if (!v) return v.result;
     config_ = config;
-    const S spacing = config_.candidate_spacing_cycles();
-    for (int k = 0; k < config_.num_candidates; ++k) {
-      // Symmetric about 0, so the middle candidate is exactly 0 for an odd count.
-      offsets_cycles_[static_cast<std::size_t>(k)] =
-          spacing * (S(k) - S(0.5) * static_cast<S>(config_.num_candidates - 1));
-    }
+    spacing_cycles_ = config_.candidate_spacing_cycles();
+    centre_index_ = S(0.5) * static_cast<S>(config_.num_candidates - 1);
     for (int j = 0; j < kNumJoints; ++j) {
       const S w = config_.joint_weight(j);
       position_weight_[j] = w / (config_.position_scale_rad * config_.position_scale_rad);
@@ -147,7 +144,8 @@ class ProprioceptiveRobotPhaseEstimator {
   }
 
   // Encoder readings within the configured magnitudes (finite ones; NaN fails too).
-  bool encoders_in_range(const JointVector<S>& q_rad, const JointVector<S>& qd_radps) const noexcept {
+  bool encoders_in_range(const JointVector<S>& q_rad,
+                         const JointVector<S>& qd_radps) const noexcept {
     return (q_rad.array().abs() <= config_.max_joint_position_rad).all() &&
            (qd_radps.array().abs() <= config_.max_joint_velocity_radps).all();
   }
@@ -161,29 +159,52 @@ class ProprioceptiveRobotPhaseEstimator {
   const RobotPhaseEstimatorConfig<S>& config() const noexcept { return config_; }
   S filtered_offset_cycles() const noexcept { return filtered_offset_cycles_; }
   bool initialized() const noexcept { return initialized_; }
+  // Offset of candidate k, symmetric about 0, so the middle candidate is exactly 0 for an odd
+  // count. Computed where it is used (one subtraction and one product, the same operations as a
+  // table filled at configure) instead of stored: a table of MaxCandidates scalars was half of
+  // the synchronizer object (issue 17).
   S candidate_offset_cycles(int k) const noexcept {
-    return offsets_cycles_[static_cast<std::size_t>(k)];
+    return spacing_cycles_ * (S(k) - centre_index_);
   }
 
   // Pure part of the estimate: the winning offset for one measurement; no state is touched.
   // Input must be valid (finite, variant in range): the caller validates.
+  //
+  // The costs are computed a block at a time and scanned afterwards (issue 17): a block's
+  // candidates are independent and branch-free, so the core overlaps them; the comparison, whose
+  // outcome the branch predictor cannot know, no longer stalls the next candidate's loads. The
+  // scan visits the candidates in the same order with the same rule as one loop would, so the
+  // winner is the same.
   void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
              S& cost, int& best) const noexcept {
-    best = 0;
-    cost = candidate_cost(bank, in, 0);
-    for (int k = 1; k < config_.num_candidates; ++k) {
-      const S c = candidate_cost(bank, in, k);
-      // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
-      if (c < cost || (c == cost && std::fabs(offsets_cycles_[std::size_t(k)]) <
-                                        std::fabs(offsets_cycles_[std::size_t(best)]))) {
-        best = k;
-        cost = c;
+    constexpr int kBlock = 8;  // 8 scalars of stack; 29 candidates are 4 blocks
+    const CandidateQuery q = query(bank, in);
+    const int count = config_.num_candidates;
+    int best_k = 0;
+    S best_cost = S(0);
+    S best_abs_offset = S(0);
+    for (int first = 0; first < count; first += kBlock) {
+      const int size = count - first < kBlock ? count - first : kBlock;
+      S costs[kBlock];
+      for (int b = 0; b < size; ++b) costs[b] = cost_at(q, candidate_offset_cycles(first + b));
+      for (int b = 0; b < size; ++b) {
+        const int k = first + b;
+        const S abs_offset = std::fabs(candidate_offset_cycles(k));
+        // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
+        if (k == 0 || costs[b] < best_cost ||
+            (costs[b] == best_cost && abs_offset < best_abs_offset)) {
+          best_k = k;
+          best_cost = costs[b];
+          best_abs_offset = abs_offset;
+        }
       }
     }
-    offset = offsets_cycles_[std::size_t(best)];
-    if (config_.refine_parabolic && best > 0 && best + 1 < config_.num_candidates) {
-      const S cm = candidate_cost(bank, in, best - 1);
-      const S cp = candidate_cost(bank, in, best + 1);
+    best = best_k;
+    cost = best_cost;
+    offset = candidate_offset_cycles(best);
+    if (config_.refine_parabolic && best > 0 && best + 1 < count) {
+      const S cm = cost_at(q, candidate_offset_cycles(best - 1));
+      const S cp = cost_at(q, candidate_offset_cycles(best + 1));
       const S denom = cm - S(2) * cost + cp;
       if (denom > S(0)) {
         const S shift = S(0.5) * (cm - cp) / denom;  // in candidate spacings, |shift| <= 0.5
@@ -195,14 +216,7 @@ class ProprioceptiveRobotPhaseEstimator {
   // Weighted, normalized squared error of candidate k (Section VI-B).
   S candidate_cost(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
                    int k) const noexcept {
-    const S n = static_cast<S>(bank.frames_per_cycle());
-    const S vel_scale = config_.scale_reference_velocity ? in.playback_scale : S(1);
-    JointVector<S> q_ref, qd_ref;
-    const S local_frame = in.delivered_cursor.frame + offsets_cycles_[std::size_t(k)] * n;
-    interpolate_joints(bank, in.variant, local_frame, vel_scale, q_ref, qd_ref);
-    return (position_weight_.array() * (in.joint_position_rad - q_ref).array().square() +
-            velocity_weight_.array() * (in.joint_velocity_radps - qd_ref).array().square())
-        .sum();
+    return cost_at(query(bank, in), candidate_offset_cycles(k));
   }
 
   // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
@@ -247,8 +261,49 @@ class ProprioceptiveRobotPhaseEstimator {
   ProprioceptiveRobotPhaseEstimator() noexcept { configure(RobotPhaseEstimatorConfig<S>{}); }
 
  private:
+  // What every candidate of one match shares, taken out of the candidate loop (issue 17): the
+  // variant's first frame, the frame count, the velocity scale and the measurement.
+  struct CandidateQuery {
+    const MotionFrame<S>* frames;  // frame 0 of the variant; frames[i] for i in [0, n)
+    int n;
+    S n_frames;
+    S cursor_frame;
+    S velocity_scale;
+    const JointVector<S>* q_rad;
+    const JointVector<S>* qd_radps;
+  };
+
+  CandidateQuery query(const MotionBankView<S>& bank,
+                       const RobotPhaseEstimatorInput<S>& in) const noexcept {
+    const int n = bank.frames_per_cycle();
+    return {&bank.frame(in.variant, 0),
+            n,
+            static_cast<S>(n),
+            in.delivered_cursor.frame,
+            config_.scale_reference_velocity ? in.playback_scale : S(1),
+            &in.joint_position_rad,
+            &in.joint_velocity_radps};
+  }
+
+  // The cost of Section VI-B at a local frame position (delivered cursor + offset): the same
+  // operations, in the same order, as interpolate_joints() followed by the weighted sum, so every
+  // candidate's cost is bit-identical to the per-candidate query it replaces.
+  PHASESYNC_ALWAYS_INLINE S cost_at(const CandidateQuery& q, S offset_cycles) const noexcept {
+    const auto p = detail::local_frame_pair(q.cursor_frame + offset_cycles * q.n_frames, q.n);
+    const MotionFrame<S>& a = q.frames[p.lower];
+    const MotionFrame<S>& b = q.frames[p.upper];
+    const S w0 = S(1) - p.weight;
+    const JointVector<S> q_ref = w0 * a.joint_position_rad + p.weight * b.joint_position_rad;
+    const JointVector<S> qd_ref =
+        q.velocity_scale * (w0 * a.joint_velocity_radps + p.weight * b.joint_velocity_radps);
+    return (position_weight_.array() * (*q.q_rad - q_ref).array().square() +
+            velocity_weight_.array() * (*q.qd_radps - qd_ref).array().square())
+        .sum();
+  }
+
   RobotPhaseEstimatorConfig<S> config_{};
-  std::array<S, MaxCandidates> offsets_cycles_{};
+  S spacing_cycles_ = S(0);  // candidate spacing (cycles)
+  S centre_index_ = S(0);    // (num_candidates - 1) / 2: the index of offset 0
   JointVector<S> position_weight_ = JointVector<S>::Zero();
   JointVector<S> velocity_weight_ = JointVector<S>::Zero();
   S filtered_offset_cycles_ = S(0);
