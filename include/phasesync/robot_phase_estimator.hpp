@@ -170,34 +170,25 @@ class ProprioceptiveRobotPhaseEstimator {
   // Pure part of the estimate: the winning offset for one measurement; no state is touched.
   // Input must be valid (finite, variant in range): the caller validates.
   //
-  // The costs are computed a block at a time and scanned afterwards (issue 17): a block's
-  // candidates are independent and branch-free, so the core overlaps them; the comparison, whose
-  // outcome the branch predictor cannot know, no longer stalls the next candidate's loads. The
-  // scan visits the candidates in the same order with the same rule as one loop would, so the
-  // winner is the same.
+  // The running minimum is kept with selects rather than a branch (issue 17): whether a candidate
+  // wins cannot be predicted, and a mispredicted branch stalled the next candidates' loads. The
+  // candidates are visited in the same order with the same rule, so the winner is the same.
   void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
              S& cost, int& best) const noexcept {
-    constexpr int kBlock = 8;  // 8 scalars of stack; 29 candidates are 4 blocks
     const CandidateQuery q = query(bank, in);
     const int count = config_.num_candidates;
     int best_k = 0;
-    S best_cost = S(0);
-    S best_abs_offset = S(0);
-    for (int first = 0; first < count; first += kBlock) {
-      const int size = count - first < kBlock ? count - first : kBlock;
-      S costs[kBlock];
-      for (int b = 0; b < size; ++b) costs[b] = cost_at(q, candidate_offset_cycles(first + b));
-      for (int b = 0; b < size; ++b) {
-        const int k = first + b;
-        const S abs_offset = std::fabs(candidate_offset_cycles(k));
-        // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
-        if (k == 0 || costs[b] < best_cost ||
-            (costs[b] == best_cost && abs_offset < best_abs_offset)) {
-          best_k = k;
-          best_cost = costs[b];
-          best_abs_offset = abs_offset;
-        }
-      }
+    S best_cost = cost_at(q, candidate_offset_cycles(0));
+    S best_abs_offset = std::fabs(candidate_offset_cycles(0));
+    for (int k = 1; k < count; ++k) {
+      const S o = candidate_offset_cycles(k);
+      const S c = cost_at(q, o);
+      const S abs_offset = std::fabs(o);
+      // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
+      const bool wins = c < best_cost || (c == best_cost && abs_offset < best_abs_offset);
+      best_k = wins ? k : best_k;
+      best_cost = wins ? c : best_cost;
+      best_abs_offset = wins ? abs_offset : best_abs_offset;
     }
     best = best_k;
     cost = best_cost;
