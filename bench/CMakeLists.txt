@@ -19,3 +19,15 @@ target_compile_definitions(bench_reconstructor PRIVATE
   PHASESYNC_RECONSTRUCTOR_MODEL="${PROJECT_SOURCE_DIR}/tests/data/test_reconstructor.safetensors")
 add_test(NAME bench_reconstructor_smoke COMMAND bench_reconstructor --benchmark_min_time=0.01)
 set_tests_properties(bench_reconstructor_smoke PROPERTIES LABELS bench TIMEOUT 120)
+
+# The pre-issue-17 reference step (tests/support/pre_issue17_reference.hpp) runs beside the new one
+# in bench_step, and alone in the callgrind driver bench_step_instructions (bench/README.md).
+target_include_directories(bench_step PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+add_executable(bench_step_instructions bench_step_instructions.cpp)
+target_link_libraries(bench_step_instructions PRIVATE phasesync::phasesync
+  phasesync_project_options)
+target_include_directories(bench_step_instructions PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(bench_step_instructions PRIVATE
+  PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}")
+add_test(NAME bench_step_instructions_smoke COMMAND bench_step_instructions 2048)
+set_tests_properties(bench_step_instructions_smoke PROPERTIES LABELS bench TIMEOUT 120)

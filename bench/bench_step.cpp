@@ -4,6 +4,9 @@
 //   RuleUpdate  rate_correction (HCA, Eq. 5) + cursor advance (Eq. 2)
 //   FrameQuery  query_frame for the current frame and the two previews (Eq. 6)
 //   Step        the whole PhaseSynchronizer::step
+//   StepPreIssue17  the same step as it was before issue 17
+//   (tests/support/pre_issue17_reference.hpp),
+//               in the same run, so old/new is a ratio measured on the same machine state
 // Inputs are realistic: the cursor advances at cadence 1.1 and the encoders are the reference at
 // the cursor plus a small, varying phase offset (a precomputed ring of inputs, so producing them
 // costs nothing in the timed loop).
@@ -20,84 +23,22 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "phasesync/motion_family.hpp"
-#include "phasesync/nominal_gait.hpp"
-#include "phasesync/phasesync.hpp"
-
-#ifndef PHASESYNC_DATA_DIR
-#define PHASESYNC_DATA_DIR "data"
-#endif
+#include "pre_issue17_reference.hpp"
+#include "step_inputs.hpp"
 
 namespace {
 
 using namespace phasesync;
+using namespace phasesync_bench;
 
 constexpr int kRepetitions = 10;
-constexpr int kRingSize = 1024;  // distinct inputs, cycled through
-constexpr double kCadence = 1.1;
-constexpr int kVariant = 9;  // the paper's reported triple; any variant costs the same
-
-std::string g_gait_csv = std::string(PHASESYNC_DATA_DIR) + "/nominal_gait_fukuchi2018.csv";
-
-template <typename S>
-const PaperMotionBank<S>& paper_bank() {
-  static const std::unique_ptr<PaperMotionBank<S>> bank = [] {
-    auto b = std::make_unique<PaperMotionBank<S>>();
-    SourceGait<S> source;
-    std::string error;
-    if (!load_nominal_gait_csv(g_gait_csv, source, &error)) {
-      std::fprintf(stderr, "bench: %s\n", error.c_str());
-      std::exit(1);
-    }
-    if (const Validation v = build_paper_motion_bank(ExoskeletonModel<S>{}, source, *b); !v) {
-      std::fprintf(stderr, "bench: motion bank: %s\n", v.message);
-      std::exit(1);
-    }
-    return b;
-  }();
-  return *bank;
-}
-
-// A ring of synchronizer inputs along a walk at kCadence: human phase slightly ahead of the
-// cursor, encoders from the reference a small (+-0.03 cycle) varying offset behind.
-template <typename S>
-struct InputRing {
-  std::vector<SynchronizerInput<S>> inputs;
-  std::vector<PhaseCursor<S>> cursors;  // the cursor the encoders were generated around
-
-  InputRing() {
-    const MotionBankView<S> view = paper_bank<S>().view();
-    const int n = view.frames_per_cycle();
-    const S dt = S(1) / S(paper::kControlRateHz);
-    const S advance = cursor_advance_frames(view.frame_rate_hz(), dt, S(kCadence), S(0));
-    PhaseCursor<S> cursor;
-    for (int k = 0; k < kRingSize; ++k) {
-      SynchronizerInput<S> in;
-      const S offset = S(-0.02) + S(0.03) * S(std::sin(0.05 * k));
-      in.variant = kVariant;
-      in.cadence_scale = S(kCadence);
-      in.dt_s = dt;
-      in.human_phase_cycles = cursor.phase_cycles(n) + S(0.01);
-      interpolate_joints(view, kVariant, cursor.frame + offset * S(n), S(kCadence),
-                         in.joint_position_rad, in.joint_velocity_radps);
-      inputs.push_back(in);
-      cursors.push_back(cursor);
-      cursor.advance(advance, n);
-    }
-  }
-};
-
-template <typename S>
-const InputRing<S>& ring() {
-  static const InputRing<S> r;
-  return r;
-}
-
 // ---- The four parts, each as "set up state, then call(i) once per control step" ----------------
 
 template <typename S>
@@ -161,6 +102,19 @@ struct StepPart {
   }
 };
 
+// The same step as it was before issue 17 (tests/support/pre_issue17_reference.hpp), run in the
+// same process on the same inputs, so that old/new is a ratio from one run.
+template <typename S>
+struct StepPreIssue17Part {
+  pre_issue17::PhaseSynchronizer<S> sync;
+  SynchronizerOutput<S> out;
+  StepPreIssue17Part() { sync.init(paper_bank<S>().view(), SynchronizerConfig<S>{}); }
+  void call(int i) noexcept {
+    sync.step(ring<S>().inputs[std::size_t(i)], out);
+    benchmark::DoNotOptimize(out);
+  }
+};
+
 template <typename Part>
 void BM_Throughput(benchmark::State& state) {
   auto part = std::make_unique<Part>();
@@ -212,6 +166,62 @@ void BM_Latency(benchmark::State& state) {
   state.counters["clock_ns"] = percentile(clock_cost, 0.50);
 }
 
+// ---- The physical floor of one step (issue 17, item 5) -----------------------------------------
+//
+// Floating-point operations of one PhaseSynchronizer::step, counted from the code (one per add,
+// subtract, multiply, divide or square root of a scalar; comparisons, floor and conversions not
+// counted), with the paper's defaults (29 candidates, two previews, nlerp, HCA):
+//   estimator, per candidate: offset (k - centre) * spacing * N + frame 4, weight 2,
+//     q_ref 6 x 3, qd_ref 6 x 4, cost 6 x 7 (2 differences, 2 squares, 2 weights, 1 add) + 5 for
+//     the sum = 95;
+//   frame query, per frame: weights and stride offset 6, phase 2, joints 6 x 3 + 6 x 4 = 42,
+//     per body position 3 x 3 + 1, velocities 2 x 3 x 4, nlerp 31 (dot 7, lerp 4 x 3, norm 7,
+//     sqrt 1, 4 divisions) = 65 x 7 bodies, torso nlerp 31: 536;
+//   the rest (EMA, Eq. 3 wrap, Eq. 5, Eq. 2 and four cursor advances): about 40.
+constexpr long kEstimatorFlopsPerCandidate = 4 + 2 + 6 * 3 + 6 * 4 + 6 * 7 + 5;
+constexpr long kFrameFlops = 6 + 2 + 42 + 7 * (3 * 3 + 1 + 2 * 3 * 4 + 31) + 31;
+constexpr long kStepFlops = paper::kEstimatorCandidates * kEstimatorFlopsPerCandidate +
+                            (1 + kNumPreviews) * kFrameFlops + 40;
+
+// Bytes one step must move at least, each counted once: the joint rows of the frames the 29
+// candidates touch (+-0.22 cycle = 27.3 frames, so 29 rows of 12 scalars), the two frames of
+// each of the three frame queries (whole MotionFrame), the input, the synchronizer's state and
+// the output it writes.
+template <typename S>
+constexpr long step_bytes() {
+  return 29L * 12 * long(sizeof(S)) + 6L * long(sizeof(MotionFrame<S>)) +
+         long(sizeof(SynchronizerInput<S>)) + long(sizeof(PhaseSynchronizer<S>)) +
+         long(sizeof(SynchronizerOutput<S>));
+}
+
+// The clock the core runs at while the benchmark runs (turbo included): a chain of dependent
+// integer additions retires one per cycle whatever else shares the core, so additions per second
+// of this thread's CPU time is the frequency. Best of five, in GHz; 0 where not x86-64.
+double core_clock_ghz() {
+#if defined(__x86_64__)
+  double best = 0.0;
+  for (int rep = 0; rep < 5; ++rep) {
+    timespec t0{}, t1{};
+    std::uint64_t x = 0;
+    constexpr long kAdds = 100'000'000;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
+    for (long i = 0; i < kAdds; i += 8) {
+      asm volatile(
+          "add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\t"
+          "add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0"
+          : "+r"(x));
+    }
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+    const double s = double(t1.tv_sec - t0.tv_sec) + 1e-9 * double(t1.tv_nsec - t0.tv_nsec);
+    if (s > 0 && double(kAdds) / s * 1e-9 > best) best = double(kAdds) / s * 1e-9;
+    benchmark::DoNotOptimize(x);
+  }
+  return best;
+#else
+  return 0.0;
+#endif
+}
+
 double max_of(const std::vector<double>& v) {
   return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
 }
@@ -232,6 +242,8 @@ PHASESYNC_BENCH(FrameQueryPart, double);
 PHASESYNC_BENCH(FrameQueryPart, float);
 PHASESYNC_BENCH(StepPart, double);
 PHASESYNC_BENCH(StepPart, float);
+PHASESYNC_BENCH(StepPreIssue17Part, double);
+PHASESYNC_BENCH(StepPreIssue17Part, float);
 
 }  // namespace
 
@@ -261,6 +273,10 @@ int main(int argc, char** argv) {
                               std::to_string(sizeof(SynchronizerOutput<double>)));
   benchmark::AddCustomContext("sizeof(SynchronizerOutput<float>)",
                               std::to_string(sizeof(SynchronizerOutput<float>)));
+  benchmark::AddCustomContext("flops_per_step", std::to_string(kStepFlops));
+  benchmark::AddCustomContext("bytes_per_step<double>", std::to_string(step_bytes<double>()));
+  benchmark::AddCustomContext("bytes_per_step<float>", std::to_string(step_bytes<float>()));
+  benchmark::AddCustomContext("core_clock_ghz", std::to_string(core_clock_ghz()));
   // Build both banks and input rings before anything is timed.
   ring<double>();
   ring<float>();

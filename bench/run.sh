@@ -19,5 +19,5 @@ cmake --build "$build" -j "${PHASESYNC_JOBS:-2}" --target bench_step
 
 mkdir -p bench/results
 "$build/bench/bench_step" --benchmark_format=json --benchmark_out=bench/results/step.json \
-  --benchmark_out_format=json "$@" > /dev/null
+  --benchmark_out_format=json --benchmark_enable_random_interleaving=true "$@" > /dev/null
 python3 bench/summarize.py bench/results/step.json
