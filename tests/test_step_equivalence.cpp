@@ -223,7 +223,7 @@ Comparison run_all_configurations(int steps_per_configuration) {
           cfg.hold_cadence_on_loss = false;
         } else if (variant_of_config == 2) {
           cfg.estimator.scale_reference_velocity = false;
-          cfg.estimator.num_candidates = 17;  // another count: the block scan's remainder
+          cfg.estimator.num_candidates = 17;  // another candidate count
           cfg.preview_steps = {1, 9};
           cfg.rate.bound = S(0.05);  // saturation
         }
