@@ -30,3 +30,15 @@ target_link_libraries(bench_actor PRIVATE phasesync::phasesync phasesync_project
 add_test(NAME bench_actor_smoke COMMAND bench_actor --benchmark_min_time=0.01
   --benchmark_repetitions=1)
 set_tests_properties(bench_actor_smoke PROPERTIES LABELS bench TIMEOUT 120)
+
+# The pre-issue-17 reference step (tests/support/pre_issue17_reference.hpp) runs beside the new one
+# in bench_step, and alone in the callgrind driver bench_step_instructions (bench/README.md).
+target_include_directories(bench_step PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+add_executable(bench_step_instructions bench_step_instructions.cpp)
+target_link_libraries(bench_step_instructions PRIVATE phasesync::phasesync
+  phasesync_project_options)
+target_include_directories(bench_step_instructions PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(bench_step_instructions PRIVATE
+  PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}")
+add_test(NAME bench_step_instructions_smoke COMMAND bench_step_instructions 2048)
+set_tests_properties(bench_step_instructions_smoke PROPERTIES LABELS bench TIMEOUT 120)
