@@ -150,6 +150,38 @@ struct ActorCriticImpl : torch::nn::Module {
     auto [y, hn] = rnn->forward(x.unsqueeze(0), h);
     return {y.squeeze(0), hn};
   }
+  // The GRU over a whole sequence x [T, B, in] from h [1, B, H], the state multiplied by
+  // masks[t] [B, 1] before step t (episode ends); returns the outputs [T, B, H]. The same cell as
+  // torch::nn::GRU (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, but the
+  // input projection of all T steps is one matrix product: stepping the module computes it T times
+  // with an inner dimension of only 70 or 139, and its weight gradient T times too.
+  static torch::Tensor gru_sequence(torch::nn::GRU& rnn, const torch::Tensor& x, torch::Tensor h,
+                                    const torch::Tensor& masks) {
+    const auto params = rnn->named_parameters();
+    const torch::Tensor& w_hh = params["weight_hh_l0"];
+    const torch::Tensor& b_hh = params["bias_hh_l0"];
+    const std::int64_t T = x.size(0), B = x.size(1);
+    // unbind, not gi[t]: the backward of gi[t] fills a zero tensor of all of gi per step.
+    const std::vector<torch::Tensor> gi =
+        torch::addmm(params["bias_ih_l0"], x.reshape({T * B, x.size(2)}),
+                     params["weight_ih_l0"].t())
+            .view({T, B, -1})
+            .unbind(0);
+    const torch::Tensor w_hh_t = w_hh.t();
+    torch::Tensor state = h.squeeze(0);
+    std::vector<torch::Tensor> ys(static_cast<std::size_t>(T));
+    for (std::int64_t t = 0; t < T; ++t) {
+      state = state * masks[t];
+      const std::vector<torch::Tensor> i = gi[static_cast<std::size_t>(t)].chunk(3, 1);
+      const std::vector<torch::Tensor> g = torch::addmm(b_hh, state, w_hh_t).chunk(3, 1);
+      const torch::Tensor r = torch::sigmoid(i[0] + g[0]);
+      const torch::Tensor z = torch::sigmoid(i[1] + g[1]);
+      const torch::Tensor n = torch::tanh(i[2] + r * g[2]);
+      state = n + z * (state - n);
+      ys[static_cast<std::size_t>(t)] = state;
+    }
+    return torch::stack(ys);
+  }
   torch::Tensor std() const { return torch::exp(log_std).clamp_min(1e-3); }
 
   int hidden_size;
@@ -170,11 +202,13 @@ torch::Tensor gaussian_log_prob(const torch::Tensor& a, const torch::Tensor& mu,
 // ------------------------------------------------------------------------------------------------
 // Conversions between the environment's Eigen matrices (column-major, double) and tensors.
 
+// Each conversion reads the Eigen buffer in place (from_blob) and writes the float tensor in one
+// pass: converting first and making the transpose contiguous afterwards copied twice.
 torch::Tensor to_tensor(const Eigen::MatrixXd& m) {
-  return torch::from_blob(const_cast<double*>(m.data()), {m.cols(), m.rows()}, torch::kFloat64)
-      .t()
-      .to(torch::kFloat32)
-      .contiguous();
+  torch::Tensor t = torch::empty({m.rows(), m.cols()}, torch::kFloat32);
+  t.copy_(
+      torch::from_blob(const_cast<double*>(m.data()), {m.cols(), m.rows()}, torch::kFloat64).t());
+  return t;
 }
 torch::Tensor to_tensor(const Eigen::VectorXd& v) {
   return torch::from_blob(const_cast<double*>(v.data()), {v.size()}, torch::kFloat64)
@@ -184,12 +218,11 @@ torch::Tensor to_tensor(const Eigen::VectorXi& v) {
   return torch::from_blob(const_cast<int*>(v.data()), {v.size()}, torch::kInt32)
       .to(torch::kFloat32);
 }
-Eigen::MatrixXd to_eigen(const torch::Tensor& t) {  // [N, K]
-  const torch::Tensor c = t.to(torch::kFloat64).contiguous();
-  Eigen::MatrixXd m(c.size(0), c.size(1));
-  m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      c.data_ptr<double>(), c.size(0), c.size(1));
-  return m;
+// Writes t [N, K] into m (resized to N x K): the tensor is read through a column-major view of
+// m's own buffer, so the float-to-double conversion and the transpose are one copy.
+void to_eigen(const torch::Tensor& t, Eigen::MatrixXd& m) {
+  m.resize(t.size(0), t.size(1));
+  torch::from_blob(m.data(), {m.cols(), m.rows()}, torch::kFloat64).t().copy_(t);
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -366,7 +399,7 @@ struct IterationLog {
   double episode_length = 0, episode_return = 0, fall_rate = 0, tracking_rate = 0, timeout_rate = 0;
   long episodes = 0;
   double policy_loss = 0, value_loss = 0, entropy = 0, kl = 0, bc_loss = 0;
-  double collect_s = 0, learn_s = 0, env_s = 0;
+  double collect_s = 0, learn_s = 0, env_s = 0, gae_s = 0;
 };
 
 class Trainer {
@@ -408,12 +441,15 @@ class Trainer {
     env_.set_curriculum_progress(progress());
     net_->train();
     Rollout r = collect(bc, log);
-    advantages(r);
     const auto t1 = std::chrono::steady_clock::now();
-    learn(r, bc, log);
+    advantages(r);
     const auto t2 = std::chrono::steady_clock::now();
-    log.collect_s = std::chrono::duration<double>(t1 - t0).count();
-    log.learn_s = std::chrono::duration<double>(t2 - t1).count();
+    learn(r, bc, log);
+    const auto t3 = std::chrono::steady_clock::now();
+    // collect_s (log.csv) keeps its meaning, rollout and GAE; the printed line splits them.
+    log.collect_s = std::chrono::duration<double>(t2 - t0).count();
+    log.gae_s = std::chrono::duration<double>(t2 - t1).count();
+    log.learn_s = std::chrono::duration<double>(t3 - t2).count();
     finish_log(r, log);
     return log;
   }
@@ -473,7 +509,8 @@ class Trainer {
       r.logp[i] = gaussian_log_prob(a, mu, sigma_old);
       r.val[i] = v;
       const auto te0 = std::chrono::steady_clock::now();
-      env_.step(to_eigen(a));
+      to_eigen(a, actions_);
+      env_.step(actions_);
       log.env_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - te0).count();
       torch::Tensor rw = to_tensor(env_.rewards());
       const torch::Tensor d = to_tensor(env_.dones());
@@ -529,7 +566,7 @@ class Trainer {
   // Learning: epochs x minibatches split by environments; truncated BPTT from the GRU states at
   // the rollout's start.
   void learn(const Rollout& r, bool bc, IterationLog& log) {
-    const int T = opt_.steps, N = env_.num_envs();
+    const int N = env_.num_envs();
     const int M = std::max(1, std::min(opt_.minibatches, N));
     long updates = 0;
     for (int epoch = 0; epoch < opt_.epochs; ++epoch) {
@@ -537,7 +574,7 @@ class Trainer {
       for (int m = 0; m < M; ++m) {
         const long lo = long(m) * N / M, hi = long(m + 1) * N / M;
         const torch::Tensor idx = perm.slice(0, lo, hi);
-        const auto [mu, yc] = replay(r, idx, bc, T);
+        const auto [mu, yc] = replay(r, idx, bc);
         const torch::Tensor loss = bc ? bc_loss(r, idx, mu, log) : ppo_loss(r, idx, mu, yc, log);
         adam_.zero_grad();
         loss.backward();
@@ -556,26 +593,14 @@ class Trainer {
 
   // The actor's means [T, B, A] and (unless bc) the critic GRU outputs of a minibatch.
   std::pair<torch::Tensor, torch::Tensor> replay(const Rollout& r, const torch::Tensor& idx,
-                                                 bool bc, int T) {
-    const std::size_t steps = std::size_t(T);
-    const torch::Tensor oa = r.OA.index_select(1, idx), oc = r.OC.index_select(1, idx);
+                                                 bool bc) {
     const torch::Tensor mk = r.masks.index_select(1, idx);
-    torch::Tensor ha = r.h_a0.index_select(1, idx), hc = r.h_c0.index_select(1, idx);
-    std::vector<torch::Tensor> ya(steps), yc(steps);
-    for (int t = 0; t < T; ++t) {
-      ha = ha * mk[t].unsqueeze(0);
-      hc = hc * mk[t].unsqueeze(0);
-      auto [y1, h1] = ActorCriticImpl::gru_step(net_->actor_rnn, oa[t], ha);
-      ha = h1;
-      ya[std::size_t(t)] = y1;
-      if (!bc) {
-        auto [y2, h2] = ActorCriticImpl::gru_step(net_->critic_rnn, oc[t], hc);
-        hc = h2;
-        yc[std::size_t(t)] = y2;
-      }
-    }
-    const torch::Tensor mu = net_->actor->forward(torch::stack(ya));
-    return {mu, bc ? torch::Tensor() : torch::stack(yc)};
+    const torch::Tensor ya = ActorCriticImpl::gru_sequence(
+        net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
+    const torch::Tensor mu = net_->actor->forward(ya);
+    if (bc) return {mu, torch::Tensor()};
+    return {mu, ActorCriticImpl::gru_sequence(net_->critic_rnn, r.OC.index_select(1, idx),
+                                              r.h_c0.index_select(1, idx), mk)};
   }
 
   torch::Tensor bc_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
@@ -653,6 +678,7 @@ class Trainer {
   torch::optim::Adam adam_;
   TrainState state_;
   torch::Tensor h_actor_, h_critic_;
+  Eigen::MatrixXd actions_;  // the step's actions, reused so that no step allocates them
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -971,8 +997,8 @@ void print_iteration(const Trainer& trainer, const Options& o, const IterationLo
             << std::setprecision(4) << l.policy_loss << " vl " << l.value_loss << " bc "
             << l.bc_loss << " std " << std_mean << " prog " << trainer.progress() << " "
             << std::setprecision(0) << double(o.steps) * o.envs / (l.collect_s + l.learn_s)
-            << " steps/s (" << std::setprecision(2) << l.collect_s << " s (env " << l.env_s
-            << " s) + " << l.learn_s << " s)\n"
+            << " steps/s (rollout " << std::setprecision(2) << l.collect_s - l.gae_s << " s (env "
+            << l.env_s << " s) + GAE " << l.gae_s << " s + update " << l.learn_s << " s)\n"
             << std::defaultfloat << std::flush;
 }
 
