@@ -44,9 +44,10 @@ TEMPLATE_TEST_CASE("Eq. 7: clip the action, scale it around q0, clip to the join
   CHECK_FALSE(bad.validate());
 }
 
-TEMPLATE_TEST_CASE("gait controller = synchronizer + observation + actor + Eq. 7; errors commit "
-                   "nothing; no allocation",
-                   "[gait_controller]", float, double) {
+TEMPLATE_TEST_CASE(
+    "gait controller = synchronizer + observation + actor + Eq. 7; errors commit "
+    "nothing; no allocation",
+    "[gait_controller]", float, double) {
   using S = TestType;
   auto bank = phasesync_test::make_synthetic_bank<S>();
   std::string error;
@@ -92,8 +93,8 @@ TEMPLATE_TEST_CASE("gait controller = synchronizer + observation + actor + Eq. 7
     SynchronizerOutput<S> ref;
     REQUIRE(sync.step(synchronizer_input(in), ref) == r);
     ActorObservation<S> obs;
-    REQUIRE(observe(bank->view(), in.variant, ref, in.sensors, previous, cfg.joint_targets.neutral_pose_rad,
-                    obs) == Result::Ok);
+    REQUIRE(observe(bank->view(), in.variant, ref, in.sensors, previous,
+                    cfg.joint_targets.neutral_pose_rad, obs) == Result::Ok);
     JointVector<S> a;
     REQUIRE(reference_actor.act(obs, a) == Result::Ok);
     CHECK(obs == out.observation);
@@ -102,5 +103,71 @@ TEMPLATE_TEST_CASE("gait controller = synchronizer + observation + actor + Eq. 7
     map.action_clip = actor.action_clip();
     CHECK(action_to_joint_targets(map, a) == out.joint_target_rad);
     previous = a;
+  }
+}
+
+TEMPLATE_TEST_CASE(
+    "gait controller split: prepare + the caller's actor + commit = step; a failed "
+    "prepare or a commit without one changes nothing",
+    "[gait_controller]", float, double) {
+  using S = TestType;
+  auto bank = phasesync_test::make_synthetic_bank<S>();
+  std::string error;
+  RecurrentActor<S> actor_whole, actor_split;
+  REQUIRE(actor_whole.load(kPolicy, &error));
+  REQUIRE(actor_split.load(kPolicy, &error));
+  GaitControllerConfig<S> cfg;
+  cfg.joint_targets = JointTargetMap<S>::from_model(ExoskeletonModel<S>{});
+  auto whole = std::make_unique<GaitController<S, RecurrentActor<S>>>();
+  auto split = std::make_unique<GaitController<S, RecurrentActor<S>>>();
+  REQUIRE(whole->init(bank->view(), cfg, &actor_whole) == Result::Ok);
+  REQUIRE(split->init(bank->view(), cfg, &actor_split) == Result::Ok);
+
+  auto rng = phasesync_test::seeded_rng(1701);
+  GaitControllerInput<S> in;
+  GaitControllerOutput<S> out_whole, out_split;
+  // Nothing prepared yet: commit refuses and leaves everything as it was.
+  CHECK(split->commit(JointVector<S>::Constant(S(0.5)), out_split) == Result::ErrorNotInitialized);
+  CHECK(split->previous_action() == JointVector<S>::Zero());
+  for (int k = 0; k < 200; ++k) {
+    in.human.phase_cycles = phasesync_test::uniform<S>(rng, S(0), S(1));
+    in.human.valid = k % 30 < 26;
+    for (int j = 0; j < kNumJoints; ++j) {
+      in.sensors.joint_position_rad[j] = phasesync_test::uniform<S>(rng, S(-0.4), S(0.6));
+    }
+    const bool corrupt = k % 23 == 5;
+    if (corrupt) in.sensors.torso_angular_velocity_radps[0] = std::numeric_limits<S>::quiet_NaN();
+    const Result r_whole = whole->step(in, out_whole);
+    const PhaseCursor<S> cursor_before = split->synchronizer().cursor();
+    const JointVector<S> previous_before = split->previous_action();
+    Result r_split;
+    {
+      phasesync_test::NoAllocationScope guard;
+      r_split = split->prepare(in);
+      CHECK(guard.allocations() == 0);
+    }
+    CHECK(r_split == r_whole);
+    if (corrupt) {
+      CHECK(r_split == Result::ErrorNonFinite);
+      CHECK(split->commit(JointVector<S>::Zero(), out_split) == Result::ErrorNotInitialized);
+      CHECK(split->synchronizer().cursor().frame == cursor_before.frame);
+      CHECK(split->previous_action() == previous_before);
+      in.sensors.torso_angular_velocity_radps.setZero();
+      continue;
+    }
+    REQUIRE_FALSE(is_error(r_split));
+    // Staging only: the committed state is untouched until commit().
+    CHECK(split->synchronizer().cursor().frame == cursor_before.frame);
+    CHECK(split->previous_action() == previous_before);
+    JointVector<S> a;
+    REQUIRE(actor_split.act(split->staged_observation(), a) == Result::Ok);
+    REQUIRE(split->commit(a, out_split) == Result::Ok);
+    CHECK(out_split.observation == out_whole.observation);
+    CHECK(out_split.action == out_whole.action);
+    CHECK(out_split.joint_target_rad == out_whole.joint_target_rad);
+    CHECK(out_split.reference.delivered_phase_cycles == out_whole.reference.delivered_phase_cycles);
+    CHECK(split->previous_action() == whole->previous_action());
+    // A second commit of the same staging is refused.
+    CHECK(split->commit(a, out_split) == Result::ErrorNotInitialized);
   }
 }

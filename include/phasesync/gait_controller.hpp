@@ -20,7 +20,9 @@
 // returns it. Real-time: noexcept, no heap, no I/O; float and double.
 //
 // The stages are public too (observe(), joint_targets()), for a training environment that takes
-// its action from outside the step (sim/src/walk_env.cpp).
+// its action from outside the step (sim/src/walk_env.cpp), and the step itself splits into
+// prepare() (synchronizer + observation, staged) and commit() (Eq. 7, state), for a caller that
+// steps many controllers' actors together (sim/src/batched_rollouts.cpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -65,7 +67,7 @@ template <typename S>
 struct GaitControllerOutput {
   SynchronizerOutput<S> reference{};  // frames, previews, delta, phases, diagnostics
   ActorObservation<S> observation = ActorObservation<S>::Zero();
-  JointVector<S> action = JointVector<S>::Zero();  // a_t, clipped to the actor's bound
+  JointVector<S> action = JointVector<S>::Zero();            // a_t, clipped to the actor's bound
   JointVector<S> joint_target_rad = JointVector<S>::Zero();  // q_des of Eq. 7
 };
 
@@ -134,6 +136,7 @@ class GaitController {
     map_ = map;
     actor_ = actor;
     previous_action_.setZero();
+    prepared_ = false;
     actor_->reset();
     return Result::Ok;
   }
@@ -142,6 +145,7 @@ class GaitController {
   void reset(S phase_cycles) noexcept {
     sync_.reset(phase_cycles);
     previous_action_.setZero();
+    prepared_ = false;
     if (actor_ != nullptr) actor_->reset();
   }
 
@@ -156,9 +160,25 @@ class GaitController {
     return Result::Ok;
   }
 
+  // step() = prepare() + actor->act(staged_observation()) + commit(). A caller that runs the actor
+  // itself (the simulator's lockstep batches of rollouts, issue 17) calls the two halves around
+  // its own actor step; the error rule holds across the split: prepare() changes nothing but the
+  // staging, and only commit() changes the controller and `out`.
   Result step(const GaitControllerInput<S>& in, GaitControllerOutput<S>& out) noexcept {
+    const Result prepared = prepare(in);
+    if (is_error(prepared)) return prepared;
+    JointVector<S> action;
+    if (const Result r = actor_->act(staged_observation_, action); is_error(r)) return r;
+    commit(action, out);
+    return prepared;
+  }
+
+  // The half before the actor: the synchronizer on a staged copy and the observation, both kept in
+  // staging. Returns the synchronizer's result (Ok or HumanPhaseUnavailable) or the first error;
+  // the controller's state is unchanged either way.
+  Result prepare(const GaitControllerInput<S>& in) noexcept {
+    prepared_ = false;
     if (const Result r = check_input(in); is_error(r)) return r;
-    // Every stage writes to staging members; state and `out` change only when all succeeded.
     staged_sync_ = sync_;
     const Result sync_result = staged_sync_.step(synchronizer_input(in), staged_reference_);
     if (is_error(sync_result)) return sync_result;
@@ -167,16 +187,27 @@ class GaitController {
         is_error(r)) {
       return r;
     }
-    JointVector<S> action;
-    if (const Result r = actor_->act(staged_observation_, action); is_error(r)) return r;
-    action = clip_action(action, map_.action_clip);
+    prepared_ = true;
+    return sync_result;
+  }
+
+  // The observation of the last successful prepare(): what the actor is to act on.
+  const ActorObservation<S>& staged_observation() const noexcept { return staged_observation_; }
+
+  // The half after the actor: clips its action, applies Eq. 7 and commits the staged synchronizer
+  // and a_t. ErrorNotInitialized, changing nothing, unless prepare() succeeded since the last
+  // commit (so a stale staging is never committed).
+  Result commit(const JointVector<S>& actor_action, GaitControllerOutput<S>& out) noexcept {
+    if (!prepared_) return Result::ErrorNotInitialized;
+    const JointVector<S> action = clip_action(actor_action, map_.action_clip);
     out.reference = staged_reference_;
     out.observation = staged_observation_;
     out.action = action;
     out.joint_target_rad = action_to_joint_targets(map_, action);
     sync_ = staged_sync_;
     previous_action_ = action;
-    return sync_result;
+    prepared_ = false;
+    return Result::Ok;
   }
 
   // Eq. 7 with this controller's map (the actor's bound).
@@ -201,6 +232,7 @@ class GaitController {
   Synchronizer staged_sync_{};  // the step runs here; committed to sync_ on success
   SynchronizerOutput<S> staged_reference_{};
   ActorObservation<S> staged_observation_ = ActorObservation<S>::Zero();
+  bool prepared_ = false;  // the staging holds a step that commit() may apply
   JointTargetMap<S> map_{};
   JointVector<S> previous_action_ = JointVector<S>::Zero();
   Actor* actor_ = nullptr;
