@@ -288,15 +288,33 @@ class RolloutMetricsAccumulator {
   long jumps_ = 0, backward_jumps_ = 0;
 };
 
-using Controller = phasesync::GaitController<double, PolicyActor>;
+// The actor slot of a rollout's controller: the controller only prepares and commits (the
+// actor runs outside, alone or in a lockstep batch), so this carries the policy's sizes and bound
+// for GaitController::init and never acts.
+class ExternalActor {
+ public:
+  explicit ExternalActor(double action_clip) noexcept : action_clip_(action_clip) {}
+  int observation_size() const noexcept { return phasesync::paper::kActorObservationDim; }
+  int action_size() const noexcept { return phasesync::kNumJoints; }
+  double action_clip() const noexcept { return action_clip_; }
+  void reset() noexcept {}
+  phasesync::Result act(const Eigen::Ref<const phasesync::VectorX<double>>&,
+                        Eigen::Ref<phasesync::VectorX<double>>) noexcept {
+    return phasesync::Result::ErrorNotInitialized;
+  }
 
-// One control step of the library (gait_controller.hpp): synchronizer, observation (VI-E), actor,
-// Eq. 7. A synchronizer error ends the rollout. An observation or policy failure changed nothing
-// in the controller: it counts as a policy failure, and the rollout's fallback is the neutral pose
-// (a = 0) with the reference clock running on.
-void control_step(Controller& control, const phasesync::GaitControllerInput<double>& in,
-                  phasesync::GaitControllerOutput<double>& out, RolloutMetrics& m) {
-  if (!phasesync::is_error(control.step(in, out))) return;
+ private:
+  double action_clip_;
+};
+
+using Controller = phasesync::GaitController<double, ExternalActor>;
+
+// The fallback of a failed control step (gait_controller.hpp): a synchronizer error ends the
+// rollout; an observation or policy failure changed nothing in the controller: it counts as a
+// policy failure, and the rollout holds the neutral pose (a = 0) with the reference clock running
+// on.
+void fallback_step(Controller& control, const phasesync::GaitControllerInput<double>& in,
+                   phasesync::GaitControllerOutput<double>& out, RolloutMetrics& m) {
   const phasesync::Result r =
       control.synchronizer().step(phasesync::synchronizer_input(in), out.reference);
   if (phasesync::is_error(r)) {
@@ -353,95 +371,193 @@ void step_physics(ExoSim& sim, const RolloutConfig& cfg, double t,
 
 }  // namespace
 
+// The state of one rollout between control steps: what run_rollout's loop carried from one
+// step to the next.
+struct Rollout::State {
+  State(const phasesync::MotionBankView<double>& bank_in, const RolloutConfig& cfg,
+        double action_clip);
+
+  const phasesync::MotionBankView<double>& bank;
+  RolloutResult result;
+  const RolloutConfig& cfg;  // result.config, which outlives the parts that read it
+  int frames;
+  double f_nominal;
+  long onset_step, total_steps;
+  long k = 0;  // the next control step
+  bool finished = false;
+  ExoSim sim;
+  ExternalActor actor;
+  Controller control;
+  phasesync::PhaseUnwrapper<double> delivered_unwrap;
+  HumanPhaseSource human;
+  RobotPhaseTracker robot_phase;
+  RolloutMetricsAccumulator metrics;
+  phasesync::GaitControllerInput<double> in;
+  phasesync::GaitControllerOutput<double> out;
+  bool prepared = false;  // this step's observation waits for the actor
+};
+
+namespace {
+
+// The simulator at the reference frame of the start phase.
+void reset_sim(ExoSim& sim, const phasesync::MotionBankView<double>& bank,
+               const RolloutConfig& cfg) {
+  phasesync::ReferenceFrame<double> f0;
+  phasesync::query_frame(
+      bank, cfg.variant,
+      phasesync::PhaseCursor<double>::from_phase(cfg.start_phase_cycles, bank.frames_per_cycle()),
+      cfg.cadence.at(0.0), f0);
+  sim.reset(initial_state_from_reference(sim.model(), f0, true));
+}
+
+// Warm-up: FC continuation with aligned clocks; the rule under test from the onset on. A restart
+// of the synchronizer alone (the onset) carries the policy's state and a_{t-1} on.
+void init_controller(Controller& control, ExternalActor& actor,
+                     const phasesync::MotionBankView<double>& bank, const RolloutConfig& cfg,
+                     const ExoSim& sim) {
+  phasesync::GaitControllerConfig<double> warm;
+  warm.synchronizer = cfg.synchronizer;
+  warm.synchronizer.rate.rule = phasesync::RateRule::FixedClock;
+  warm.synchronizer.initial_phase_cycles = cfg.start_phase_cycles;
+  warm.synchronizer.initial_cadence_scale = cfg.cadence.at(0.0);
+  warm.joint_targets = phasesync::JointTargetMap<double>::from_model(sim.model());
+  if (const phasesync::Result r = control.init(bank, warm, &actor); phasesync::is_error(r)) {
+    throw std::invalid_argument(std::string("rollout: control step init failed: ") +
+                                phasesync::to_string(r));
+  }
+}
+
+const RolloutConfig& validated(const phasesync::MotionBankView<double>& bank,
+                               const RolloutConfig& cfg) {
+  validate(bank, cfg);
+  return cfg;
+}
+
+}  // namespace
+
+Rollout::State::State(const phasesync::MotionBankView<double>& bank_in, const RolloutConfig& cfg_in,
+                      double action_clip)
+    : bank(bank_in),
+      result{validated(bank_in, cfg_in), {}, {}},
+      cfg(result.config),
+      frames(bank.frames_per_cycle()),
+      f_nominal(bank.nominal_cycle_frequency_hz()),
+      onset_step(std::lround(cfg.warmup_s / kControlDt)),
+      total_steps(onset_step + std::lround(cfg.duration_s / kControlDt)),
+      sim(cfg.sim),
+      actor(action_clip),
+      human(cfg, f_nominal, double(total_steps) * kControlDt + 1.0),
+      robot_phase(bank, cfg),
+      metrics(cfg) {
+  reset_sim(sim, bank, cfg);
+  init_controller(control, actor, bank, cfg, sim);
+  delivered_unwrap.update(cfg.start_phase_cycles);
+  finished = total_steps <= 0;
+}
+
+Rollout::Rollout(const phasesync::MotionBankView<double>& bank, const RolloutConfig& config,
+                 double action_clip)
+    : s_(std::make_unique<State>(bank, config, action_clip)) {}
+
+Rollout::~Rollout() = default;
+Rollout::Rollout(Rollout&&) noexcept = default;
+Rollout& Rollout::operator=(Rollout&&) noexcept = default;
+
+bool Rollout::finished() const noexcept {
+  return s_->finished;
+}
+
+bool Rollout::begin_step() {
+  State& st = *s_;
+  const RolloutConfig& cfg = st.cfg;
+  const double t = double(st.k) * kControlDt;
+  const double cadence = cfg.cadence.at(t);
+  if (st.k == st.onset_step) {
+    Sync& sync = st.control.synchronizer();
+    const double phi_d =
+        st.onset_step > 0 ? sync.cursor().phase_cycles(st.frames) : cfg.start_phase_cycles;
+    start_synchronizer(sync, st.bank, cfg,
+                       phasesync::wrap_unit_cycles(phi_d + cfg.onset_common_shift_cycles), cadence);
+    st.human.at_onset();
+  }
+  const SensorReading& sensors = st.sim.sensors();
+  st.human.fill(t, cadence, st.k >= st.onset_step, st.in.human);
+  st.in.variant = cfg.variant;
+  st.in.sensors.torso_orientation = sensors.imu_orientation;
+  st.in.sensors.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
+  st.in.sensors.joint_position_rad = sensors.joint_position_rad;
+  st.in.sensors.joint_velocity_radps = sensors.joint_velocity_radps;
+  st.in.dt_s = kControlDt;
+  st.prepared = !phasesync::is_error(st.control.prepare(st.in));
+  return st.prepared;
+}
+
+const ActorObservation& Rollout::observation() const noexcept {
+  return s_->control.staged_observation();
+}
+
+void Rollout::finish_step(const JointVector* action) {
+  State& st = *s_;
+  const bool usable = st.prepared && action != nullptr && action->allFinite();
+  if (!usable || phasesync::is_error(st.control.commit(*action, st.out))) {
+    fallback_step(st.control, st.in, st.out, st.result.metrics);
+  }
+  st.prepared = false;
+  record_step();
+}
+
+// The step's sample, metrics and physics, then the end conditions.
+void Rollout::record_step() {
+  State& st = *s_;
+  const RolloutConfig& cfg = st.cfg;
+  RolloutMetrics& m = st.result.metrics;
+  const double t = double(st.k) * kControlDt;
+  const double cadence = cfg.cadence.at(t);
+  const phasesync::SynchronizerOutput<double>& out = st.out.reference;
+  const double delivered_unwrapped = st.delivered_unwrap.update(out.delivered_phase_cycles);
+  RolloutSample s = sample_at(t, st.human.true_unwrapped(), delivered_unwrapped, st.in.human, out,
+                              st.sim, st.bank, cfg, cadence, st.out.action);
+  s.robot_phase_observer =
+      st.robot_phase.update(st.k, s.q_robot, cadence * st.f_nominal, kControlDt);
+  s.evaluating = st.metrics.evaluating(t);
+  st.metrics.add(s, out, st.k >= st.onset_step, st.human.estimate(), m);
+  step_physics(st.sim, cfg, t, st.out.joint_target_rad, s);
+  st.human.advance(cadence, kControlDt);
+  st.result.samples.push_back(s);
+  ++m.steps;
+  ++st.k;
+  m.final_lag_cycles = s.lag_cycles;
+  if (st.sim.fallen()) {
+    m.fell = true;
+    m.fall_time_s = st.sim.fall_status().time_s;
+    m.fall_reason = fall_reason_name(st.sim.fall_status().reason);
+  }
+  st.finished = m.fell || st.k >= st.total_steps;
+}
+
+RolloutResult Rollout::take_result() {
+  State& st = *s_;
+  RolloutMetrics& m = st.result.metrics;
+  m.completed = !m.fell && m.steps == st.total_steps;
+  st.metrics.finish(st.human.estimate() != nullptr, m);
+  if (!st.cfg.record) st.result.samples.clear();
+  RolloutResult result = std::move(st.result);
+  s_.reset();
+  return result;
+}
+
 RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy& policy,
                           const RolloutConfig& cfg) {
-  validate(bank, cfg);
-  RolloutResult result;
-  result.config = cfg;
-  RolloutMetrics& m = result.metrics;
-  const int n = bank.frames_per_cycle();
-  const double f_nominal = bank.nominal_cycle_frequency_hz();
-  const double dt = kControlDt;
-  const long onset_step = std::lround(cfg.warmup_s / dt);
-  const long total_steps = onset_step + std::lround(cfg.duration_s / dt);
-
-  ExoSim sim(cfg.sim);
-  {
-    phasesync::ReferenceFrame<double> f0;
-    phasesync::query_frame(bank, cfg.variant,
-                           phasesync::PhaseCursor<double>::from_phase(cfg.start_phase_cycles, n),
-                           cfg.cadence.at(0.0), f0);
-    sim.reset(initial_state_from_reference(sim.model(), f0, true));
+  Rollout rollout(bank, cfg, policy.action_clip());
+  policy.reset();
+  JointVector action;
+  while (!rollout.finished()) {
+    const bool act = rollout.begin_step();
+    action.setZero();
+    const bool acted = act && policy.act(rollout.observation(), action);
+    rollout.finish_step(acted ? &action : nullptr);
   }
-  // Warm-up: FC continuation with aligned clocks; the rule under test from the onset on. init()
-  // also resets the policy's recurrent state; a restart of the synchronizer alone (the onset)
-  // carries the policy and a_{t-1} on.
-  PolicyActor actor(policy);
-  Controller control;
-  {
-    phasesync::GaitControllerConfig<double> warm;
-    warm.synchronizer = cfg.synchronizer;
-    warm.synchronizer.rate.rule = phasesync::RateRule::FixedClock;
-    warm.synchronizer.initial_phase_cycles = cfg.start_phase_cycles;
-    warm.synchronizer.initial_cadence_scale = cfg.cadence.at(0.0);
-    warm.joint_targets = phasesync::JointTargetMap<double>::from_model(sim.model());
-    if (const phasesync::Result r = control.init(bank, warm, &actor); phasesync::is_error(r)) {
-      throw std::invalid_argument(std::string("rollout: control step init failed: ") +
-                                  phasesync::to_string(r));
-    }
-  }
-  Sync& sync = control.synchronizer();
-  phasesync::PhaseUnwrapper<double> delivered_unwrap;
-  delivered_unwrap.update(cfg.start_phase_cycles);
-  HumanPhaseSource human(cfg, f_nominal, double(total_steps) * dt + 1.0);
-  RobotPhaseTracker robot_phase(bank, cfg);
-  RolloutMetricsAccumulator metrics(cfg);
-  phasesync::GaitControllerInput<double> in;
-  phasesync::GaitControllerOutput<double> step_out;
-  const phasesync::SynchronizerOutput<double>& out = step_out.reference;
-
-  for (long k = 0; k < total_steps; ++k) {
-    const double t = double(k) * dt;
-    const double cadence = cfg.cadence.at(t);
-    if (k == onset_step) {
-      const double phi_d = onset_step > 0 ? sync.cursor().phase_cycles(n) : cfg.start_phase_cycles;
-      start_synchronizer(sync, bank, cfg,
-                         phasesync::wrap_unit_cycles(phi_d + cfg.onset_common_shift_cycles),
-                         cadence);
-      human.at_onset();
-    }
-    const bool after_onset = k >= onset_step;
-    const SensorReading& sensors = sim.sensors();
-    human.fill(t, cadence, after_onset, in.human);
-    in.variant = cfg.variant;
-    in.sensors.torso_orientation = sensors.imu_orientation;
-    in.sensors.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
-    in.sensors.joint_position_rad = sensors.joint_position_rad;
-    in.sensors.joint_velocity_radps = sensors.joint_velocity_radps;
-    in.dt_s = dt;
-    control_step(control, in, step_out, m);
-    const double delivered_unwrapped = delivered_unwrap.update(out.delivered_phase_cycles);
-    RolloutSample s = sample_at(t, human.true_unwrapped(), delivered_unwrapped, in.human, out, sim,
-                                bank, cfg, cadence, step_out.action);
-    s.robot_phase_observer = robot_phase.update(k, s.q_robot, cadence * f_nominal, dt);
-    s.evaluating = metrics.evaluating(t);
-    metrics.add(s, out, after_onset, human.estimate(), m);
-    step_physics(sim, cfg, t, step_out.joint_target_rad, s);
-    human.advance(cadence, dt);
-    result.samples.push_back(s);
-    ++m.steps;
-    m.final_lag_cycles = s.lag_cycles;
-    if (sim.fallen()) {
-      m.fell = true;
-      m.fall_time_s = sim.fall_status().time_s;
-      m.fall_reason = fall_reason_name(sim.fall_status().reason);
-      break;
-    }
-  }
-  m.completed = !m.fell && m.steps == total_steps;
-  metrics.finish(human.estimate() != nullptr, m);
-  if (!cfg.record) result.samples.clear();
-  return result;
+  return rollout.take_result();
 }
 
 WindowMetrics window_metrics(const std::vector<RolloutSample>& samples, double t0_s, double t1_s) {

@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -133,8 +134,43 @@ struct RolloutResult {
   std::vector<RolloutSample> samples;  // empty unless config.record
 };
 
-// Runs one rollout. The bank view must outlive the call. Throws std::invalid_argument for a bad
-// configuration (with the synchronizer's validation message).
+// One rollout as a stepper, so that a caller can run the actor of many rollouts together
+// (batched_rollouts.hpp, issue 17). A control step is two stages around the actor:
+//   begin_step():  the onset (if it is this step), the human input, the synchronizer and the 70-D
+//                  observation, staged in the controller (GaitController::prepare). True when the
+//                  actor is to act on observation(); false when a stage failed (the step then takes
+//                  the fallback below without an action).
+//   finish_step(a): commits the step with the actor's action a (clipped, Eq. 7), or takes the
+//                  fallback when a is null or not finite: the synchronizer steps alone, the step
+//                  counts as a policy failure and the rollout holds the neutral pose (a = 0); then
+//                  the sample, the metrics and one control step of physics; a fall finishes it.
+// The actor's state belongs to the caller (reset it when the rollout starts). Steps until
+// finished(), then take_result() once. The bank view must outlive the stepper. The constructor
+// throws std::invalid_argument for a bad configuration (with the synchronizer's validation
+// message); a synchronizer error during a step throws std::runtime_error.
+class Rollout {
+ public:
+  Rollout(const phasesync::MotionBankView<double>& bank, const RolloutConfig& config,
+          double action_clip);
+  ~Rollout();
+  Rollout(Rollout&&) noexcept;
+  Rollout& operator=(Rollout&&) noexcept;
+
+  bool finished() const noexcept;
+  bool begin_step();
+  // The observation of the step begun (valid after begin_step() returned true).
+  const ActorObservation& observation() const noexcept;
+  void finish_step(const JointVector* action);
+  RolloutResult take_result();
+
+ private:
+  void record_step();
+
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// Runs one rollout: the stepper above with `policy` acting on each observation (reset first).
 RolloutResult run_rollout(const phasesync::MotionBankView<double>& bank, Policy& policy,
                           const RolloutConfig& config);
 
