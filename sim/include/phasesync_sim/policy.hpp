@@ -7,7 +7,10 @@
 //    q_ref - q0). It has no balance of its own: it is for harness mode and tests.
 //  - ActorPolicy: the deployable recurrent actor (include/phasesync/recurrent_actor.hpp) loaded
 //    from a safetensors file; its bound is the file's "action_clip" metadata (kLegacyActionClip
-//    when absent), which RecurrentActor reads and clips to.
+//    when absent), which RecurrentActor reads and clips to. It computes in double or in float
+//    (ActorPrecision; float rounds the observation to float and widens the action back), always
+//    through its batched form (batch_policy.hpp) with one column, so that a rollout alone and the
+//    same rollout in a lockstep batch give the same numbers bit for bit.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,6 +27,14 @@ namespace phasesync_sim {
 
 using ActorObservation = Eigen::Matrix<double, phasesync::paper::kActorObservationDim, 1>;
 
+class BatchPolicy;  // batch_policy.hpp
+
+// The arithmetic of the recurrent actor (docs/decisions.md, "The simulator's actor in float").
+enum class ActorPrecision { Double, Float };
+// "double" / "float"; parse throws std::invalid_argument on anything else.
+const char* to_string(ActorPrecision precision) noexcept;
+ActorPrecision parse_actor_precision(const std::string& text);
+
 class Policy {
  public:
   virtual ~Policy() = default;
@@ -34,6 +45,9 @@ class Policy {
   virtual std::string name() const = 0;
   // The action bound the policy was trained with (actuator.hpp, kActionClip).
   virtual double action_clip() const = 0;
+  // The policy's own batched form with `capacity` fresh slots (batch_policy.hpp), or null when it
+  // has none (the batch then holds independent instances).
+  virtual std::unique_ptr<BatchPolicy> make_batch(int capacity) const;
 };
 
 class FeedThroughPolicy final : public Policy {
@@ -54,19 +68,25 @@ class FeedThroughPolicy final : public Policy {
 class ActorPolicy final : public Policy {
  public:
   // Loads the actor; throws std::runtime_error with the loader's message on failure.
-  explicit ActorPolicy(const std::string& path);
+  explicit ActorPolicy(const std::string& path, ActorPrecision precision = ActorPrecision::Double);
   // Takes an actor that is already loaded (e.g. built in memory for benchmarks).
-  ActorPolicy(phasesync::RecurrentActor<double> actor, std::string label);
-  void reset() override { actor_.reset(); }
+  ActorPolicy(phasesync::RecurrentActor<double> actor, std::string label,
+              ActorPrecision precision = ActorPrecision::Double);
+  ~ActorPolicy() override;
+  void reset() override;
   bool act(const ActorObservation& obs, JointVector& action) override;
   std::string name() const override { return "actor:" + path_; }
   double action_clip() const override { return actor_.action_clip(); }
+  std::unique_ptr<BatchPolicy> make_batch(int capacity) const override;
+  ActorPrecision precision() const noexcept { return precision_; }
 
  private:
+  void check_loaded() const;
+
   std::string path_;
-  phasesync::RecurrentActor<double> actor_;
-  phasesync::VectorX<double> obs_;
-  phasesync::VectorX<double> action_;
+  phasesync::RecurrentActor<double> actor_;  // the weights as loaded
+  ActorPrecision precision_;
+  std::unique_ptr<BatchPolicy> single_;  // the one-column batch that act() runs
 };
 
 // A Policy seen as the actor of phasesync::GaitController (gait_controller.hpp), so the rollout
@@ -103,8 +123,9 @@ std::string shipped_policy_path();
 // policy in free mode; "wfc" is the shipped policy; anything else is returned unchanged.
 std::string resolve_policy_spec(const std::string& spec, bool harness);
 
-// "feed-through", "wfc" or a path to a .safetensors actor. Loads once to validate (throws with the
-// loader's message), then returns a factory.
-PolicyFactory make_policy_factory(const std::string& spec);
+// "feed-through", "wfc" or a path to a .safetensors actor (run in `precision`). Loads once to
+// validate (throws with the loader's message), then returns a factory.
+PolicyFactory make_policy_factory(const std::string& spec,
+                                  ActorPrecision precision = ActorPrecision::Double);
 
 }  // namespace phasesync_sim
