@@ -33,7 +33,7 @@ struct PaperCommand {
     const auto t0 = std::chrono::steady_clock::now();
     if (!options.rules.empty()) throw CLI::ValidationError("--rule", "not for paper");
     finish_common_options(options, shard_text);
-    const PolicyFactory factory = make_policy_factory(options.policy);
+    const PolicyFactory factory = make_policy_factory(options.policy, options.actor_precision);
     // OUT as a whole is complete or absent; each OUT/<study> also carries its own mark, so a
     // shard's OUT/<study> can be merged on its own.
     StagedOutput root(options.out_dir, options.overwrite);

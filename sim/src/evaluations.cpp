@@ -15,6 +15,7 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/paper_defaults.hpp"
+#include "phasesync_sim/batched_rollouts.hpp"
 #include "phasesync_sim/real_eval.hpp"
 
 namespace phasesync_sim {
@@ -130,11 +131,10 @@ DeratingResult analyse_derating(const std::vector<RolloutSample>& samples, const
   return d;
 }
 
-TrialRecord run_trial(const TrialSpec& spec, const phasesync::MotionBankView<double>& bank,
-                      Policy& policy, std::vector<RolloutSample>* samples_out) {
+TrialRecord record_trial(const TrialSpec& spec, RolloutResult&& r,
+                         std::vector<RolloutSample>* samples_out) {
   TrialRecord rec;
   rec.spec = spec;
-  RolloutResult r = run_rollout(bank, policy, spec.config);
   rec.metrics = r.metrics;
   const long onset = std::lround(spec.config.warmup_s / kControlDt);
   const long total = onset + std::lround(spec.config.duration_s / kControlDt);
@@ -153,47 +153,82 @@ TrialRecord run_trial(const TrialSpec& spec, const phasesync::MotionBankView<dou
   return rec;
 }
 
-std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
-                                    const phasesync::MotionBankView<double>& bank,
-                                    const PolicyFactory& factory, const EvaluationOptions& o,
-                                    const ProgressFn& progress) {
-  std::vector<TrialRecord> records(trials.size());
+TrialRecord run_trial(const TrialSpec& spec, const phasesync::MotionBankView<double>& bank,
+                      Policy& policy, std::vector<RolloutSample>* samples_out) {
+  return record_trial(spec, run_rollout(bank, policy, spec.config), samples_out);
+}
+
+namespace {
+
+// The shared state of a run's worker threads: the trial counter, the records and the first error.
+struct TrialPool {
+  TrialPool(const std::vector<TrialSpec>& trials_in, std::vector<TrialRecord>& records_in,
+            const EvaluationOptions& options_in)
+      : trials(trials_in),
+        records(records_in),
+        options(options_in),
+        rollout_dir(options_in.out_dir + "/rollouts") {}
+
+  const std::vector<TrialSpec>& trials;
+  std::vector<TrialRecord>& records;
+  const EvaluationOptions& options;
+  std::string rollout_dir;
   std::atomic<std::size_t> next{0};
   std::atomic<long> done{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
   std::mutex error_mutex;
-  const std::string rollout_dir = o.out_dir + "/rollouts";
-  bool need_dir = false;
-  for (const TrialSpec& t : trials) need_dir = need_dir || o.write_csv || t.figure;
-  if (need_dir) std::filesystem::create_directories(rollout_dir);
 
-  auto worker = [&]() {
+  const RolloutConfig* take(std::size_t& i) {
+    i = next.fetch_add(1);
+    return i < trials.size() && !failed.load() ? &trials[i].config : nullptr;
+  }
+
+  // Records a finished rollout and writes its CSV when asked (or when a figure needs it).
+  void finish(std::size_t i, RolloutResult&& r) {
+    const TrialSpec& spec = trials[i];
+    if (!(options.write_csv || spec.figure)) {
+      records[i] = record_trial(spec, std::move(r), nullptr);
+    } else {
+      RolloutResult csv;
+      csv.config = spec.config;
+      records[i] = record_trial(spec, std::move(r), &csv.samples);
+      csv.metrics = records[i].metrics;
+      write_rollout_csv(rollout_dir + "/" + spec.name + ".csv", csv);
+    }
+    done.fetch_add(1);
+  }
+
+  // One worker: lockstep batches of options.batch rollouts (batched_rollouts.hpp).
+  void work(const phasesync::MotionBankView<double>& bank, const PolicyFactory& factory) {
     try {
-      std::unique_ptr<Policy> policy = factory();
-      std::vector<RolloutSample> samples;
-      for (;;) {
-        const std::size_t i = next.fetch_add(1);
-        if (i >= trials.size() || failed.load()) break;
-        const TrialSpec& spec = trials[i];
-        const bool csv = o.write_csv || spec.figure;
-        records[i] = run_trial(spec, bank, *policy, &samples);
-        if (csv) {
-          RolloutResult r;
-          r.config = spec.config;
-          r.metrics = records[i].metrics;
-          r.samples = std::move(samples);
-          write_rollout_csv(rollout_dir + "/" + spec.name + ".csv", r);
-          samples = std::move(r.samples);
-        }
-        done.fetch_add(1);
-      }
+      std::unique_ptr<BatchPolicy> policy = make_batch_policy(factory, options.batch);
+      run_batched_rollouts(
+          bank, *policy, [this](std::size_t& i) { return take(i); },
+          [this](std::size_t i, RolloutResult&& r) { finish(i, std::move(r)); });
     } catch (...) {
       std::lock_guard<std::mutex> lock(error_mutex);
       if (!error) error = std::current_exception();
       failed.store(true);
     }
-  };
+  }
+};
+
+}  // namespace
+
+std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
+                                    const phasesync::MotionBankView<double>& bank,
+                                    const PolicyFactory& factory, const EvaluationOptions& o,
+                                    const ProgressFn& progress) {
+  if (o.batch < 1) throw std::invalid_argument("--batch must be >= 1");
+  std::vector<TrialRecord> records(trials.size());
+  TrialPool pool_state(trials, records, o);
+  bool need_dir = false;
+  for (const TrialSpec& t : trials) need_dir = need_dir || o.write_csv || t.figure;
+  if (need_dir) std::filesystem::create_directories(pool_state.rollout_dir);
+  std::atomic<long>& done = pool_state.done;
+  std::atomic<bool>& failed = pool_state.failed;
+  auto worker = [&]() { pool_state.work(bank, factory); };
 
   const int n_threads =
       std::max(1, std::min<int>(o.threads, int(std::max<std::size_t>(1, trials.size()))));
@@ -213,7 +248,7 @@ std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
   }
   for (std::thread& t : pool) t.join();
   if (progress) progress(done.load(), total, elapsed());
-  if (error) std::rethrow_exception(error);
+  if (pool_state.error) std::rethrow_exception(pool_state.error);
   return records;
 }
 

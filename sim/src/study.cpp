@@ -132,6 +132,24 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
                     std::numeric_limits<std::uint64_t>::max(),
                     "run seed; trial seeds derive from (seed, trial index)");
   add_number_option(app, "--threads", o.threads, 1, 256, "worker threads");
+  // Time only: a trial's numbers do not depend on the batch (batched_rollouts.hpp), so summaries
+  // do not record it.
+  add_number_option(app, "--batch", o.batch, 1, 256,
+                    "rollouts each worker steps in lockstep, its actor as one matrix-matrix "
+                    "product (default " +
+                        std::to_string(kDefaultBatch) + "; changes the time only)");
+  app.add_option(
+      "--actor-precision",
+      [&o](const CLI::results_t& values) {
+        try {
+          o.actor_precision = parse_actor_precision(values.front());
+        } catch (const std::exception& e) {
+          throw CLI::ValidationError("--actor-precision", e.what());
+        }
+        return true;
+      },
+      std::string("the recurrent actor's arithmetic: double or float (default ") +
+          to_string(EvaluationOptions{}.actor_precision) + "; docs/decisions.md)");
   app.add_option("--out", o.out_dir,
                  "output directory; written complete or not at all, refused when it holds an "
                  "earlier run unless --overwrite")
@@ -162,7 +180,8 @@ void TrialStudy::add_options(CLI::App& command) {
 void TrialStudy::run(const StudyContext& context) {
   finish_common_options(options_, shard_text_);
   RunInfo info;
-  run_trial_study(*this, options_, make_policy_factory(options_.policy), context, info);
+  run_trial_study(*this, options_, make_policy_factory(options_.policy, options_.actor_precision),
+                  context, info);
 }
 
 void TrialStudy::write_figures(const FigureInput& in, std::vector<std::string>&) const {
@@ -197,6 +216,7 @@ ConfigList describe_options(const TrialStudy& study, const EvaluationOptions& o)
       o.reconstructor.empty() ? std::string("shipped reconstructor") : o.reconstructor;
   kv.emplace_back("evaluation", study.name());
   kv.emplace_back("policy", o.policy);
+  kv.emplace_back("actor_precision", to_string(o.actor_precision));
   kv.emplace_back("rules", rules);
   kv.emplace_back("kh", config_number(o.gains.kh.value_or(defaults.human_gain)));
   kv.emplace_back("kr", config_number(o.gains.kr.value_or(defaults.robot_gain)));

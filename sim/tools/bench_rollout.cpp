@@ -1,15 +1,20 @@
 // Real-time factor of full closed-loop rollouts (synchronizer + observation + policy + Bullet):
 // the reference feed-through policy and a recurrent actor of the paper's size (70-D -> GRU 256 ->
 // ELU 512-256-128 -> 6, random weights: the cost does not depend on the values), 2 s warm-up +
-// 20 s evaluation, harness mode, one thread. Prints wall and CPU seconds and the real-time factor
-// (simulated seconds per CPU second). Usage: phasesync_sim_bench_rollout [rollouts=5]
+// 20 s evaluation, harness mode, one thread. The actor runs one rollout at a time (run_rollout) and
+// in lockstep batches (batched_rollouts.hpp, issue 17) in double and in float. Prints wall and CPU
+// seconds and the real-time factor (simulated seconds per CPU second).
+// Usage: phasesync_sim_bench_rollout [rollouts=8] [batch=8]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <random>
 #include <string>
+#include <vector>
 
+#include "phasesync_sim/batch_policy.hpp"
+#include "phasesync_sim/batched_rollouts.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/rollout.hpp"
 
@@ -52,35 +57,74 @@ phasesync::RecurrentActor<double> paper_size_actor() {
   return actor;
 }
 
-void run(const char* name, phasesync_sim::Policy& policy,
-         const phasesync::MotionBankView<double>& bank, int rollouts) {
+phasesync_sim::RolloutConfig bench_config(int i) {
   phasesync_sim::RolloutConfig c;
   c.synchronizer.rate.rule = phasesync::RateRule::HumanClockAnchored;
   c.sim.harness.enabled = true;
   c.record = false;
+  c.start_phase_cycles = 0.1 * i;
+  return c;
+}
+
+// Times `body` (which runs `rollouts` rollouts of bench_config) and prints the real-time factors.
+template <typename Body>
+void timed(const char* name, int rollouts, Body body) {
+  const phasesync_sim::RolloutConfig c = bench_config(0);
   const auto w0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
-  for (int i = 0; i < rollouts; ++i) {
-    c.start_phase_cycles = 0.1 * i;
-    phasesync_sim::run_rollout(bank, policy, c);
-  }
+  body();
   const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   const double simulated = rollouts * (c.warmup_s + c.duration_s);
   std::printf(
-      "%-28s %2d rollouts x %.0f s: wall %.2f s, CPU %.2f s, real-time factor %.1f (CPU), "
+      "%-40s %2d rollouts x %.0f s: wall %.2f s, CPU %.2f s, real-time factor %.1f (CPU), "
       "%.1f (wall)\n",
       name, rollouts, c.warmup_s + c.duration_s, wall, cpu, simulated / cpu, simulated / wall);
+}
+
+void run(const char* name, phasesync_sim::Policy& policy,
+         const phasesync::MotionBankView<double>& bank, int rollouts) {
+  timed(name, rollouts, [&] {
+    for (int i = 0; i < rollouts; ++i) phasesync_sim::run_rollout(bank, policy, bench_config(i));
+  });
+}
+
+void run_batched(const char* name, phasesync_sim::BatchPolicy& policy,
+                 const phasesync::MotionBankView<double>& bank, int rollouts) {
+  std::vector<phasesync_sim::RolloutConfig> configs;
+  for (int i = 0; i < rollouts; ++i) configs.push_back(bench_config(i));
+  timed(name, rollouts, [&] {
+    std::size_t next = 0;
+    phasesync_sim::run_batched_rollouts(
+        bank, policy,
+        [&](std::size_t& id) -> const phasesync_sim::RolloutConfig* {
+          id = next;
+          return next < configs.size() ? &configs[next++] : nullptr;
+        },
+        [](std::size_t, phasesync_sim::RolloutResult&&) {});
+  });
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int rollouts = argc > 1 ? std::atoi(argv[1]) : 5;
+  const int rollouts = argc > 1 ? std::atoi(argv[1]) : 8;
+  const int batch = argc > 2 ? std::atoi(argv[2]) : 8;
+  if (rollouts < 1 || batch < 1) {
+    std::fprintf(stderr, "usage: phasesync_sim_bench_rollout [rollouts >= 1] [batch >= 1]\n");
+    return 2;
+  }
   const auto bank = phasesync_sim::build_paper_bank();
   phasesync_sim::FeedThroughPolicy feed;
   run("feed-through", feed, bank->view(), rollouts);
+  using phasesync_sim::ActorPrecision;
   phasesync_sim::ActorPolicy gru(paper_size_actor(), "paper-size GRU actor");
-  run("GRU 256 + 512-256-128 actor", gru, bank->view(), rollouts);
+  run("GRU 256 + 512-256-128 actor, one by one", gru, bank->view(), rollouts);
+  for (const ActorPrecision precision : {ActorPrecision::Double, ActorPrecision::Float}) {
+    phasesync_sim::ActorPolicy actor(paper_size_actor(), "paper-size GRU actor", precision);
+    const std::string name = std::string("same, lockstep batch ") + std::to_string(batch) + ", " +
+                             phasesync_sim::to_string(precision);
+    run_batched(name.c_str(), *actor.make_batch(batch), bank->view(), rollouts);
+  }
   return 0;
 }

@@ -38,6 +38,9 @@ struct GainOverrides {
   std::optional<double> kh, kr, krrc, bound;
 };
 
+// The lockstep batch of a worker when --batch is not given (docs/decisions.md, measured).
+inline constexpr int kDefaultBatch = 8;
+
 // The options every trial study shares (sim/src/study.cpp declares them on the command line); a
 // study's own options are members of its study object (sim/src/studies/<name>.cpp).
 struct EvaluationOptions {
@@ -47,6 +50,11 @@ struct EvaluationOptions {
   bool harness = false;
   std::uint64_t seed = 0;
   int threads = 2;
+  // Rollouts each worker steps in lockstep (batched_rollouts.hpp): time only, never the numbers.
+  int batch = kDefaultBatch;
+  // The recurrent actor's arithmetic (policy.hpp); it changes the numbers within the tolerance of
+  // docs/decisions.md, so summaries record it.
+  ActorPrecision actor_precision = ActorPrecision::Double;
   int shard_index = 1;               // K of --shard K/N (1-based)
   int shard_count = 1;               // N
   long trials_limit = -1;            // keep the first L trials of the list (before sharding)
@@ -123,13 +131,17 @@ std::vector<TrialSpec> select_trials(std::vector<TrialSpec> trials,
 using ProgressFn = std::function<void(long, long, double)>;
 
 // Runs the trials on `options.threads` std::thread workers (each with its own policy from the
-// factory) pulling indices from an atomic counter; writes rollouts/<name>.csv into out_dir when
-// options.write_csv or spec.figure. Returns records in the order of `trials`. Rethrows the first
-// worker exception.
+// factory, in lockstep batches of `options.batch` rollouts) pulling indices from an atomic counter;
+// writes rollouts/<name>.csv into out_dir when options.write_csv or spec.figure. Returns records in
+// the order of `trials`. Rethrows the first worker exception.
 std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
                                     const phasesync::MotionBankView<double>& bank,
                                     const PolicyFactory& factory, const EvaluationOptions& options,
                                     const ProgressFn& progress = {});
+
+// The record of a finished rollout of `spec`; its samples go to samples_out when given.
+TrialRecord record_trial(const TrialSpec& spec, RolloutResult&& result,
+                         std::vector<RolloutSample>* samples_out = nullptr);
 
 // Runs one trial in the calling thread (no CSV).
 TrialRecord run_trial(const TrialSpec& spec, const phasesync::MotionBankView<double>& bank,
