@@ -52,9 +52,10 @@ struct EvaluationOptions {
   int threads = 2;
   // Rollouts each worker steps in lockstep (batched_rollouts.hpp): time only, never the numbers.
   int batch = kDefaultBatch;
-  // The recurrent actor's arithmetic (policy.hpp); it changes the numbers within the tolerance of
-  // docs/decisions.md, so summaries record it.
-  ActorPrecision actor_precision = ActorPrecision::Double;
+  // The recurrent actor's arithmetic (policy.hpp): float, whose tables stay within the tolerance
+  // of docs/decisions.md ("The simulator's actor in float") and which runs the batched actor about
+  // 1.35x faster than double on this SSE2 build; summaries record it.
+  ActorPrecision actor_precision = ActorPrecision::Float;
   int shard_index = 1;               // K of --shard K/N (1-based)
   int shard_count = 1;               // N
   long trials_limit = -1;            // keep the first L trials of the list (before sharding)
