@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run). On a fresh Debian 12 machine, as root:  ./scripts/test.sh
 #  1. build-test:    Debug (-O1), -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
-#                    everything a top-level build enables (the Catch2 suite, the examples, which
-#                    register themselves as tests, the benchmark smoke test) plus the consumer builds.
+#                    everything a top-level build enables but the benchmarks (the Catch2 suite, the
+#                    examples, which register themselves as tests, the simulator's tests) plus the
+#                    consumer builds.
 #  2. build-release: Release, -Werror, no sanitizers, with tests, examples, benchmarks and the
 #                    optional libtorch trainers forced ON; the same tests again at optimized speed,
 #                    except the consumer builds, plus the trainers' smoke trainings (label
@@ -37,8 +38,10 @@ echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
 # -O1 keeps Eigen's assertions (no NDEBUG) and the sanitizers' reports exact, at a fraction of
 # -O0's run time for the property tests. The Cortex-M7 cross build and its QEMU test run once, in
 # build-release: they do not depend on the host's build type.
+# The benchmarks are built and smoke-run once, in build-release, where their figures mean something.
 cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
-  -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined -DPHASESYNC_FIRMWARE_ARM=OFF
+  -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined -DPHASESYNC_FIRMWARE_ARM=OFF \
+  -DPHASESYNC_BUILD_BENCHMARKS=OFF
 cmake --build build-test -j "$jobs"
 stage_done "build-test build"
 PHASESYNC_PROPERTY_CASES="$sanitized_property_cases" \
