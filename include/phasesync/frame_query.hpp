@@ -84,13 +84,6 @@ PHASESYNC_ALWAYS_INLINE Quat<S> shortest_nlerp(const Quat<S>& a, Quat<S> b, S w)
   return r;
 }
 
-template <typename S>
-Quat<S> interpolate_orientation(const Quat<S>& a, const Quat<S>& b, S w,
-                                QuaternionInterpolation mode) noexcept {
-  // Eigen's slerp already takes the shortest path.
-  return mode == QuaternionInterpolation::Slerp ? a.slerp(w, b) : shortest_nlerp(a, b, w);
-}
-
 }  // namespace detail
 
 // Joint-only query at an arbitrary (local, possibly outside [0, N)) frame position: what the
