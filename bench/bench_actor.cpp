@@ -4,6 +4,8 @@
 //                  (kept here only as the reference it was);
 //   Single         recurrent_actor_forward (linear_layer.hpp: register-tiled, in-order sums);
 //   Batch/B        recurrent_actor_forward_batch on B observations at once, per observation;
+//   BatchPacked/B  the same over pack_actor_weights' copy of the weights (same bits; the weights
+//                  stream through memory in the order the kernel reads them);
 //   PeakMulAdd     this core's measured peak of independent multiply-adds in registers (the
 //                  same SIMD width and mul + add instructions the kernels may use), the ceiling
 //                  the fraction-of-peak counter is read against.
@@ -153,17 +155,34 @@ struct BatchBuffers {
 };
 
 template <typename S>
-void BM_Batch(benchmark::State& state) {
+void run_batch(benchmark::State& state, bool packed_weights) {
   const int b = int(state.range(0));
   const RecurrentActor<S> actor = paper_actor<S>();
   const RecurrentActorView<S> view = actor.view();
+  std::vector<S> storage(std::size_t(packed_actor_weights_size(view)));
+  const PackedActorWeights<S> packed = pack_actor_weights(view, storage.data());
   BatchBuffers<S> buf(b);
   for (auto _ : state) {
     recurrent_actor_forward_batch(view, buf.scratch, b, buf.obs.data(), buf.h.data(),
-                                  buf.action.data(), buf.result.data());
+                                  buf.action.data(), buf.result.data(),
+                                  packed_weights ? &packed : nullptr);
     benchmark::DoNotOptimize(buf.action.data());
   }
   set_counters<S>(state, double(b), double(b));
+}
+
+template <typename S>
+void BM_Batch(benchmark::State& state) {
+  run_batch<S>(state, false);
+}
+
+template <typename S>
+void BM_BatchPacked(benchmark::State& state) {
+  run_batch<S>(state, true);
+}
+
+void batch_sizes(benchmark::internal::Benchmark* b) {
+  b->Arg(4)->Arg(8)->Arg(16)->Arg(64)->Repetitions(5)->DisplayAggregatesOnly(true);
 }
 
 // Twelve independent accumulator chains of Eigen packets (12 + 2 constants fit the 16 SIMD
@@ -191,17 +210,9 @@ BENCHMARK_TEMPLATE(BM_EigenGemv, float)->Repetitions(5)->DisplayAggregatesOnly(t
 BENCHMARK_TEMPLATE(BM_EigenGemv, double)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK_TEMPLATE(BM_Single, float)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK_TEMPLATE(BM_Single, double)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK_TEMPLATE(BM_Batch, float)
-    ->Arg(4)
-    ->Arg(16)
-    ->Arg(64)
-    ->Repetitions(5)
-    ->DisplayAggregatesOnly(true);
-BENCHMARK_TEMPLATE(BM_Batch, double)
-    ->Arg(4)
-    ->Arg(16)
-    ->Arg(64)
-    ->Repetitions(5)
-    ->DisplayAggregatesOnly(true);
+BENCHMARK_TEMPLATE(BM_Batch, float)->Apply(batch_sizes);
+BENCHMARK_TEMPLATE(BM_Batch, double)->Apply(batch_sizes);
+BENCHMARK_TEMPLATE(BM_BatchPacked, float)->Apply(batch_sizes);
+BENCHMARK_TEMPLATE(BM_BatchPacked, double)->Apply(batch_sizes);
 
 BENCHMARK_MAIN();

@@ -3,6 +3,7 @@
 // alone whatever the batch size, rejected columns change nothing, and neither allocates.
 #include "support/allocation_guard.hpp"  // first: defines EIGEN_RUNTIME_NO_MALLOC before Eigen
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -52,13 +53,19 @@ TEMPLATE_TEST_CASE("linear layer: every output is the in-order sum, one column o
       const std::vector<S> x =
           random_values<S>(std::size_t(cols) * std::size_t(batch), 7u + unsigned(batch));
       std::vector<S> y_batch(std::size_t(rows) * std::size_t(batch), S(-7));
+      std::vector<S> y_packed(y_batch.size(), S(-7));
       std::vector<S> y_single(std::size_t(rows), S(-7));
+      std::vector<S> packed(w.size(), S(0));
+      pack_linear_weights(w.data(), rows, cols, packed.data());
       {
         NoAllocationScope guard;
         linear_layer_batch(w.data(), rows, cols, x.data(), cols, batch, b.data(), y_batch.data(),
                            rows);
+        linear_layer_batch_packed(packed.data(), rows, cols, x.data(), cols, batch, b.data(),
+                                  y_packed.data(), rows);
         CHECK(guard.allocations() == 0);
       }
+      CHECK(y_packed == y_batch);
       bool all_equal = true;
       for (int j = 0; j < batch; ++j) {
         const S* xj = x.data() + std::size_t(j) * std::size_t(cols);
@@ -96,8 +103,16 @@ TEMPLATE_TEST_CASE("batched actor: each column is the single step, bit for bit, 
   scratch.h_next = h_next.data();
   for (std::size_t l = 0; l < outs.size(); ++l) scratch.layer_out[l] = outs[l].data();
 
-  for (int batch : {1, 4, 5, 13}) {
-    INFO("batch " << batch);
+  std::vector<S> packed_storage(std::size_t(packed_actor_weights_size(view)));
+  const PackedActorWeights<S> packed = pack_actor_weights(view, packed_storage.data());
+  for (const auto& [batch, use_packed] : {std::pair{1, false},
+                                          {4, false},
+                                          {5, false},
+                                          {13, false},
+                                          {1, true},
+                                          {5, true},
+                                          {13, true}}) {
+    INFO("batch " << batch << (use_packed ? ", packed weights" : ""));
     std::vector<S> h(std::size_t(hidden * batch), S(0)), act(std::size_t(actions * batch), S(9));
     std::vector<RecurrentActor<S>> alone(std::size_t(batch), single);
     for (RecurrentActor<S>& a : alone) a.reset();
@@ -115,7 +130,7 @@ TEMPLATE_TEST_CASE("batched actor: each column is the single step, bit for bit, 
       {
         NoAllocationScope guard;
         recurrent_actor_forward_batch(view, scratch, batch, o.data(), h.data(), act.data(),
-                                      result.data());
+                                      result.data(), use_packed ? &packed : nullptr);
         CHECK(guard.allocations() == 0);
       }
       for (int j = 0; j < batch; ++j) {
@@ -139,4 +154,34 @@ TEMPLATE_TEST_CASE("batched actor: each column is the single step, bit for bit, 
     }
     CHECK(equal);
   }
+}
+
+// The float activations (recurrent_actor_view.hpp) are computed in double where the FPU has it:
+// they must round to the nearest float of the true value (within one unit in the last place),
+// keep tanh odd, and carry the limits and NaN through.
+TEST_CASE("actor activations: float expm1 and tanh within one ulp of the true value",
+          "[recurrent_actor]") {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> exponent(-40.0, 4.5);
+  int worst_ulps = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const float x = float(-std::exp2(exponent(rng)));  // negative, 1e-12 ... 22
+    const float e = detail::actor_expm1(x);
+    const float e_true = float(std::expm1(static_cast<long double>(x)));
+    const float t = detail::actor_tanh(-x), t_true = float(std::tanh(static_cast<long double>(-x)));
+    for (const auto& [got, want] : {std::pair{e, e_true}, {t, t_true}}) {
+      int ulps = 0;
+      for (float v = want; v != got && ulps < 4; ++ulps) v = std::nextafter(v, got);
+      worst_ulps = std::max(worst_ulps, ulps);
+    }
+    CHECK(detail::actor_tanh(x) == -t);
+  }
+  CHECK(worst_ulps <= 1);
+  const float inf = std::numeric_limits<float>::infinity();
+  CHECK(detail::actor_expm1(-inf) == -1.0f);
+  CHECK(detail::actor_tanh(inf) == 1.0f);
+  CHECK(detail::actor_tanh(-inf) == -1.0f);
+  CHECK(detail::actor_tanh(0.0f) == 0.0f);
+  CHECK(std::isnan(detail::actor_expm1(std::numeric_limits<float>::quiet_NaN())));
+  CHECK(std::isnan(detail::actor_tanh(std::numeric_limits<float>::quiet_NaN())));
 }

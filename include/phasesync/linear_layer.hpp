@@ -66,15 +66,33 @@ void linear_tile_columns(const S* w, Eigen::Index rows, Eigen::Index cols, const
   }
 }
 
-// The batch: each row tile stays in cache while it meets every column block of the batch.
-template <typename S, int R, int C>
+// The batch: each row tile stays in cache while it meets every column block of the batch. With
+// Packed, w is pack_linear_weights' layout: the tile at `row` starts at row * cols and holds its
+// R rows side by side for each k (column stride R instead of rows).
+template <typename S, int R, int C, bool Packed>
 void linear_rows_batch(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::Index row,
                        const S* x, Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
                        Eigen::Index ldy) noexcept {
   for (; row + R <= rows; row += R) {
-    linear_tile_columns<S, R, C>(w + row, rows, cols, x, ldx, batch, b + row, y + row, ldy);
+    const S* tile = Packed ? w + row * cols : w + row;
+    linear_tile_columns<S, R, C>(tile, Packed ? R : rows, cols, x, ldx, batch, b + row, y + row,
+                                 ldy);
   }
-  if constexpr (R > 1) linear_rows_batch<S, R / 2, C>(w, rows, cols, row, x, ldx, batch, b, y, ldy);
+  if constexpr (R > 1) {
+    linear_rows_batch<S, R / 2, C, Packed>(w, rows, cols, row, x, ldx, batch, b, y, ldy);
+  }
+}
+
+template <typename S, int R>
+void pack_rows(const S* w, Eigen::Index rows, Eigen::Index cols, Eigen::Index row,
+               S* packed) noexcept {
+  for (; row + R <= rows; row += R) {
+    S* tile = packed + row * cols;
+    for (Eigen::Index k = 0; k < cols; ++k) {
+      for (int i = 0; i < R; ++i) tile[k * R + i] = w[k * rows + row + i];
+    }
+  }
+  if constexpr (R > 1) pack_rows<S, R / 2>(w, rows, cols, row, packed);
 }
 
 // One column with SIMD: y += W[:, k] x[k] for four columns k at a time, written so that each
@@ -128,8 +146,28 @@ template <typename S>
 void linear_layer_batch(const S* w, Eigen::Index rows, Eigen::Index cols, const S* x,
                         Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
                         Eigen::Index ldy) noexcept {
-  detail::linear_rows_batch<S, detail::kBatchRowTile<S>, detail::kBatchColumnTile>(
+  detail::linear_rows_batch<S, detail::kBatchRowTile<S>, detail::kBatchColumnTile, false>(
       w, rows, cols, 0, x, ldx, batch, b, y, ldy);
+}
+
+// The weights W [rows x cols] (column-major) re-laid out for linear_layer_batch_packed: the row
+// tiles of the batch kernel one after another, each with its rows side by side for every column
+// k, so that a tile's weights stream through memory in the order the kernel reads them (with the
+// column-major layout each k of a tile is a separate cache line `rows` scalars away, and the
+// paper-size actor's 2.2 MB of float weights come from L3 at every batched step). packed holds
+// rows * cols scalars. Not real-time only in that it runs once, when the weights are loaded.
+template <typename S>
+void pack_linear_weights(const S* w, Eigen::Index rows, Eigen::Index cols, S* packed) noexcept {
+  detail::pack_rows<S, detail::kBatchRowTile<S>>(w, rows, cols, 0, packed);
+}
+
+// linear_layer_batch over packed weights: the same sums in the same order, so the same bits.
+template <typename S>
+void linear_layer_batch_packed(const S* packed, Eigen::Index rows, Eigen::Index cols, const S* x,
+                               Eigen::Index ldx, Eigen::Index batch, const S* b, S* y,
+                               Eigen::Index ldy) noexcept {
+  detail::linear_rows_batch<S, detail::kBatchRowTile<S>, detail::kBatchColumnTile, true>(
+      packed, rows, cols, 0, x, ldx, batch, b, y, ldy);
 }
 
 }  // namespace phasesync

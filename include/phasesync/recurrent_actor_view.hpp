@@ -17,6 +17,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "phasesync/linear_layer.hpp"
 #include "phasesync/paper_defaults.hpp"
@@ -119,16 +120,53 @@ S actor_sigmoid(S v) noexcept {
   return S(1) / (S(1) + std::exp(-v));
 }
 
-// torch's nn.ELU (alpha = 1: x > 0 ? x : expm1(x)), nn.Tanh and nn.ReLU, in place.
+// expm1 of the ELU. glibc's expm1f is its old scalar code, about twice the cost of exp in double
+// (8 % of a batched rollout step, issue 17), and SSE2 has no rounding instruction for a packet exp.
+// Where the FPU has double precision, a float takes exp(double(x)) - 1, within 2.3e-16 of the
+// true value, which rounds to expm1f's result (docs/decisions.md gives the exhaustive check), and
+// x + x^2 / 2 where |x| < 2^-26, where that subtraction would cancel.
+#if defined(__ARM_FP) && !(__ARM_FP & 8)
+inline constexpr bool kDoubleFpu = false;  // a single-precision-only FPU: double is in software
+#else
+inline constexpr bool kDoubleFpu = true;
+#endif
+
+template <typename S>
+S actor_expm1(S x) noexcept {
+  if constexpr (std::is_same_v<S, float> && kDoubleFpu) {
+    constexpr float kTiny = 1.4901161e-8f;  // 2^-26
+    if (x > -kTiny && x < kTiny) return x + 0.5f * x * x;
+    return float(std::exp(double(x)) - 1.0);
+  } else {
+    return std::expm1(x);
+  }
+}
+
+// tanh of the GRU's candidate state, by the same reasoning: glibc's tanhf calls its expm1f. In
+// double, tanh |x| = (1 - t) / (1 + t) with t = exp(-2 |x|), and x itself where |x| < 2^-26.
+template <typename S>
+S actor_tanh(S x) noexcept {
+  if constexpr (std::is_same_v<S, float> && kDoubleFpu) {
+    constexpr float kTiny = 1.4901161e-8f;  // 2^-26
+    if (x > -kTiny && x < kTiny) return x;
+    const double t = std::exp(-2.0 * std::fabs(double(x)));
+    const double r = (1.0 - t) / (1.0 + t);
+    return float(x < 0 ? -r : r);
+  } else {
+    return std::tanh(x);
+  }
+}
+
+// torch's nn.ELU (alpha = 1), nn.Tanh and nn.ReLU, in place.
 template <typename V>
 void actor_activate(Activation a, V& y) noexcept {
   using S = typename V::Scalar;
   switch (a) {
     case Activation::Elu:
-      for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : std::expm1(y[i]);
+      for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : actor_expm1(y[i]);
       break;
     case Activation::Tanh:
-      for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = std::tanh(y[i]);
+      for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = actor_tanh(y[i]);
       break;
     case Activation::Relu:
       for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : S(0);
@@ -161,7 +199,7 @@ void gru_update(Eigen::Index n, const S* gi, const S* gh, const S* h, S* h_next)
   for (Eigen::Index i = 0; i < n; ++i) {
     const S r = actor_sigmoid(gi[i] + gh[i]);
     const S z = actor_sigmoid(gi[n + i] + gh[n + i]);
-    const S c = std::tanh(gi[2 * n + i] + r * gh[2 * n + i]);
+    const S c = actor_tanh(gi[2 * n + i] + r * gh[2 * n + i]);
     h_next[i] = (S(1) - z) * c + z * h[i];
   }
 }
@@ -220,16 +258,58 @@ struct RecurrentActorBatchScratch {
   std::array<S*, kMaxActorLayers> layer_out{};
 };
 
+// The weights of a view re-laid out for the batch kernel (pack_linear_weights), in one caller-owned
+// block of packed_actor_weights_size(view) scalars: the same sums in the same order, so a batch
+// over packed weights gives the same bits as over the view's, and streams its weights through
+// memory in order (issue 17). Packing runs once, when the weights are loaded.
+template <typename S>
+struct PackedActorWeights {
+  const S* weight_ih = nullptr;
+  const S* weight_hh = nullptr;
+  std::array<const S*, kMaxActorLayers> layer_weight{};
+};
+
+template <typename S>
+Eigen::Index packed_actor_weights_size(const RecurrentActorView<S>& w) noexcept {
+  const Eigen::Index n = w.hidden_size;
+  Eigen::Index size = 3 * n * (w.observation_size + n);
+  for (int l = 0; l < w.num_layers; ++l)
+    size += Eigen::Index(w.layer_rows[std::size_t(l)]) * w.layer_cols(l);
+  return size;
+}
+
+// Packs a validated view into storage [packed_actor_weights_size(w)]; the result points into it.
+template <typename S>
+PackedActorWeights<S> pack_actor_weights(const RecurrentActorView<S>& w, S* storage) noexcept {
+  PackedActorWeights<S> p;
+  const Eigen::Index n = w.hidden_size;
+  auto pack = [&storage](const S* src, Eigen::Index rows, Eigen::Index cols) {
+    pack_linear_weights(src, rows, cols, storage);
+    const S* packed = storage;
+    storage += rows * cols;
+    return packed;
+  };
+  p.weight_ih = pack(w.weight_ih, 3 * n, w.observation_size);
+  p.weight_hh = pack(w.weight_hh, 3 * n, n);
+  for (int l = 0; l < w.num_layers; ++l) {
+    const auto li = std::size_t(l);
+    p.layer_weight[li] = pack(w.layer_weight[li], w.layer_rows[li], w.layer_cols(l));
+  }
+  return p;
+}
+
 // `batch` policy steps side by side, as matrix-matrix products (linear_layer_batch): every weight
 // read from memory serves the whole batch instead of one step, which is what makes a batch of
 // rollouts cheaper than the same rollouts one by one (issue 17). Column j of obs [obs x batch],
 // h [H x batch] and action [actions x batch] ends exactly as recurrent_actor_forward leaves it for
 // that column alone, result[j] included: a column with a non-finite observation or result keeps
-// its h and action, and the other columns are not affected. 1 <= batch <= s.capacity.
+// its h and action, and the other columns are not affected. 1 <= batch <= s.capacity. `packed`,
+// when given, is pack_actor_weights of the same view (same results, faster).
 template <typename S>
 void recurrent_actor_forward_batch(const RecurrentActorView<S>& w,
                                    const RecurrentActorBatchScratch<S>& s, int batch, const S* obs,
-                                   S* h, S* action, Result* result) noexcept {
+                                   S* h, S* action, Result* result,
+                                   const PackedActorWeights<S>* packed = nullptr) noexcept {
   using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
   const Eigen::Index n_obs = w.observation_size, n = w.hidden_size, b = batch;
   for (Eigen::Index j = 0; j < b; ++j) {
@@ -242,8 +322,17 @@ void recurrent_actor_forward_batch(const RecurrentActorView<S>& w,
       Eigen::Map<Vec>(s.x + j * n_obs, n_obs).setZero();
     }
   }
-  linear_layer_batch(w.weight_ih, 3 * n, n_obs, s.x, n_obs, b, w.bias_ih, s.gi, 3 * n);
-  linear_layer_batch(w.weight_hh, 3 * n, n, h, n, b, w.bias_hh, s.gh, 3 * n);
+  // Y = W X + bias over the view's weights, or over their packed copy.
+  auto product = [&](const S* weights, const S* packed_weights, Eigen::Index rows,
+                     Eigen::Index cols, const S* x, const S* bias, S* y) {
+    if (packed_weights != nullptr) {
+      linear_layer_batch_packed(packed_weights, rows, cols, x, cols, b, bias, y, rows);
+    } else {
+      linear_layer_batch(weights, rows, cols, x, cols, b, bias, y, rows);
+    }
+  };
+  product(w.weight_ih, packed ? packed->weight_ih : nullptr, 3 * n, n_obs, s.x, w.bias_ih, s.gi);
+  product(w.weight_hh, packed ? packed->weight_hh : nullptr, 3 * n, n, h, w.bias_hh, s.gh);
   for (Eigen::Index j = 0; j < b; ++j) {
     detail::gru_update(n, s.gi + j * 3 * n, s.gh + j * 3 * n, h + j * n, s.h_next + j * n);
   }
@@ -252,8 +341,8 @@ void recurrent_actor_forward_batch(const RecurrentActorView<S>& w,
     const auto li = std::size_t(l);
     const Eigen::Index rows = w.layer_rows[li], cols = w.layer_cols(l);
     const S* in = l == 0 ? s.h_next : s.layer_out[li - 1];
-    linear_layer_batch(w.layer_weight[li], rows, cols, in, cols, b, w.layer_bias[li],
-                       s.layer_out[li], rows);
+    product(w.layer_weight[li], packed ? packed->layer_weight[li] : nullptr, rows, cols, in,
+            w.layer_bias[li], s.layer_out[li]);
     for (Eigen::Index j = 0; l + 1 < layers && j < b; ++j) {
       Eigen::Map<Vec> y(s.layer_out[li] + j * rows, rows);
       detail::actor_activate(w.activation, y);

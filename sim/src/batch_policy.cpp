@@ -53,6 +53,8 @@ ActorBatchPolicy<S>::ActorBatchPolicy(const phasesync::RecurrentActor<double>& a
   scratch_.gh = gh_.data();
   scratch_.h_next = h_next_.data();
   for (std::size_t l = 0; l < layer_out_.size(); ++l) scratch_.layer_out[l] = layer_out_[l].data();
+  packed_storage_.resize(std::size_t(phasesync::packed_actor_weights_size(actor_.view())));
+  packed_ = phasesync::pack_actor_weights(actor_.view(), packed_storage_.data());
 }
 
 template <typename S>
@@ -81,7 +83,7 @@ void ActorBatchPolicy<S>::act(const int* slots, int count, const ObservationBatc
   }
   gather(slots, count, obs);
   phasesync::recurrent_actor_forward_batch(actor_.view(), scratch_, count, obs_.data(), h_.data(),
-                                           action_.data(), result_.data());
+                                           action_.data(), result_.data(), &packed_);
   scatter(slots, count, actions, ok);
 }
 

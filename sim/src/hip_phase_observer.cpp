@@ -1,5 +1,6 @@
 #include "phasesync_sim/hip_phase_observer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -36,30 +37,39 @@ void HipPhaseObserver::push(double left_hip_rad, double right_hip_rad) {
   if (count_ < kHistory) ++count_;
 }
 
-double HipPhaseObserver::cost(double phase_cycles, int window, double step_cycles) const {
+void HipPhaseObserver::cost(const double* phase_cycles, int count, int window, double step_cycles,
+                            double* costs) const {
   // Walk back through the history and the table together: the table position falls by one step
-  // per sample and wraps at the cycle start, so no floor or modulo runs per sample.
+  // per sample and wraps at the cycle start, so no floor or modulo runs per sample. Up to
+  // kLanes phases share the walk: each has its own sum, taken in the same order as alone, and
+  // the independent sums keep the core busy where one sum waits on its previous addition.
   const std::vector<double>& t0 = table_[0];
   const std::vector<double>& t1 = table_[1];
   const int m = int(t0.size());
   const double dx = step_cycles * m;
-  double x = phasesync::wrap_unit_cycles(phase_cycles) * m;
+  double x[kLanes], c[kLanes];
+  for (int p = 0; p < count; ++p) {
+    x[p] = phasesync::wrap_unit_cycles(phase_cycles[p]) * m;
+    c[p] = 0.0;
+  }
   int slot = head_;
-  double c = 0.0;
   for (int k = 0; k < window; ++k) {
-    int i = int(x);
-    if (i >= m) i = m - 1;  // x rounds up to m only for a phase a hair below 1
-    const double w = x - i;
-    const int j = i + 1 == m ? 0 : i + 1;
-    const std::size_t si = std::size_t(i), sj = std::size_t(j), ss = std::size_t(slot);
-    const double e0 = history_[0][ss] - ((1.0 - w) * t0[si] + w * t0[sj]);
-    const double e1 = history_[1][ss] - ((1.0 - w) * t1[si] + w * t1[sj]);
-    c += e0 * e0 + e1 * e1;
-    x -= dx;
-    if (x < 0.0) x += m;
+    const double h0 = history_[0][std::size_t(slot)], h1 = history_[1][std::size_t(slot)];
+    for (int p = 0; p < count; ++p) {
+      int i = int(x[p]);
+      if (i >= m) i = m - 1;  // x rounds up to m only for a phase a hair below 1
+      const double w = x[p] - i;
+      const int j = i + 1 == m ? 0 : i + 1;
+      const std::size_t si = std::size_t(i), sj = std::size_t(j);
+      const double e0 = h0 - ((1.0 - w) * t0[si] + w * t0[sj]);
+      const double e1 = h1 - ((1.0 - w) * t1[si] + w * t1[sj]);
+      c[p] += e0 * e0 + e1 * e1;
+      x[p] -= dx;
+      if (x[p] < 0.0) x[p] += m;
+    }
     slot = slot == 0 ? kHistory - 1 : slot - 1;
   }
-  return c;
+  for (int p = 0; p < count; ++p) costs[p] = c[p];
 }
 
 bool HipPhaseObserver::estimate(double cycle_frequency_hz, double dt_s, double& phase_cycles,
@@ -70,15 +80,20 @@ bool HipPhaseObserver::estimate(double cycle_frequency_hz, double dt_s, double& 
   if (window > kHistory || count_ < window) return false;
   double best = std::numeric_limits<double>::infinity();
   double best_phase = 0.0;
+  // The grid's points in order, kLanes at a time; the first strictly lowest cost wins.
   auto scan = [&](double first, int count, double spacing) {
     int best_i = -1;
-    for (int i = 0; i < count; ++i) {
-      const double phi = first + i * spacing;
-      const double c = cost(phi, window, step_cycles);
-      if (c < best) {
-        best = c;
-        best_phase = phi;
-        best_i = i;
+    for (int i0 = 0; i0 < count; i0 += kLanes) {
+      const int lanes = std::min(kLanes, count - i0);
+      double phi[kLanes], c[kLanes];
+      for (int p = 0; p < lanes; ++p) phi[p] = first + (i0 + p) * spacing;
+      cost(phi, lanes, window, step_cycles, c);
+      for (int p = 0; p < lanes; ++p) {
+        if (c[p] < best) {
+          best = c[p];
+          best_phase = phi[p];
+          best_i = i0 + p;
+        }
       }
     }
     return best_i;

@@ -2,15 +2,25 @@
 // the reference feed-through policy and a recurrent actor of the paper's size (70-D -> GRU 256 ->
 // ELU 512-256-128 -> 6, random weights: the cost does not depend on the values), 2 s warm-up +
 // 20 s evaluation, harness mode, one thread. The actor runs one rollout at a time (run_rollout) and
-// in lockstep batches (batched_rollouts.hpp, issue 17) in double and in float. Prints wall and CPU
-// seconds and the real-time factor (simulated seconds per CPU second).
-// Usage: phasesync_sim_bench_rollout [rollouts=8] [batch=8]
+// in lockstep batches (batched_rollouts.hpp, issue 17) in double and in float. Two more rows
+// separate the actor's arithmetic from what its actions do to the physics: random weights make
+// actions that drive the harnessed robot into more contacts, and Bullet's contact solver then costs
+// more than the actor (docs/results.md):
+//   compute: the same float batch, computed every step, with its actions replaced by the
+//            feed-through's, so the physics is the feed-through's and the difference is the
+//            actor's cost alone;
+//   shipped: the shipped WFC policy (trained, the same sizes) in a float batch.
+// Prints wall and CPU seconds and the real-time factor (simulated seconds per CPU second).
+// Usage: phasesync_sim_bench_rollout [rollouts=8] [batch=8] [only]
+//   only: all (default), feed, single, double, float, compute or shipped: one row, for a profiler.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "phasesync_sim/batch_policy.hpp"
@@ -105,26 +115,70 @@ void run_batched(const char* name, phasesync_sim::BatchPolicy& policy,
   });
 }
 
+// A batch policy that runs `inner` and then applies the feed-through's action instead of its
+// own: the actor's cost, the feed-through's physics.
+class FeedThroughPhysicsBatch final : public phasesync_sim::BatchPolicy {
+ public:
+  explicit FeedThroughPhysicsBatch(std::unique_ptr<phasesync_sim::BatchPolicy> inner)
+      : inner_(std::move(inner)) {}
+  int capacity() const override { return inner_->capacity(); }
+  double action_clip() const override { return inner_->action_clip(); }
+  void reset(int slot) override { inner_->reset(slot); }
+  void act(const int* slots, int count, const phasesync_sim::ObservationBatch& obs,
+           phasesync_sim::ActionBatch& actions, bool* ok) override {
+    inner_->act(slots, count, obs, actions, ok);
+    for (int j = 0; j < count; ++j) {
+      phasesync_sim::JointVector a;
+      ok[j] = feed_.act(obs.col(j), a);
+      actions.col(j) = a;
+    }
+  }
+
+ private:
+  std::unique_ptr<phasesync_sim::BatchPolicy> inner_;
+  phasesync_sim::FeedThroughPolicy feed_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int rollouts = argc > 1 ? std::atoi(argv[1]) : 8;
   const int batch = argc > 2 ? std::atoi(argv[2]) : 8;
-  if (rollouts < 1 || batch < 1) {
-    std::fprintf(stderr, "usage: phasesync_sim_bench_rollout [rollouts >= 1] [batch >= 1]\n");
+  const std::string only = argc > 3 ? argv[3] : "all";
+  const bool known = only == "all" || only == "feed" || only == "single" || only == "double" ||
+                     only == "float" || only == "compute" || only == "shipped";
+  if (rollouts < 1 || batch < 1 || !known) {
+    std::fprintf(stderr,
+                 "usage: phasesync_sim_bench_rollout [rollouts >= 1] [batch >= 1] "
+                 "[all|feed|single|double|float|compute|shipped]\n");
     return 2;
   }
+  auto wanted = [&](const char* row) { return only == "all" || only == row; };
   const auto bank = phasesync_sim::build_paper_bank();
   phasesync_sim::FeedThroughPolicy feed;
-  run("feed-through", feed, bank->view(), rollouts);
+  if (wanted("feed")) run("feed-through", feed, bank->view(), rollouts);
   using phasesync_sim::ActorPrecision;
   phasesync_sim::ActorPolicy gru(paper_size_actor(), "paper-size GRU actor");
-  run("GRU 256 + 512-256-128 actor, one by one", gru, bank->view(), rollouts);
+  if (wanted("single")) run("GRU 256 + 512-256-128 actor, one by one", gru, bank->view(), rollouts);
   for (const ActorPrecision precision : {ActorPrecision::Double, ActorPrecision::Float}) {
+    if (!wanted(phasesync_sim::to_string(precision))) continue;
     phasesync_sim::ActorPolicy actor(paper_size_actor(), "paper-size GRU actor", precision);
     const std::string name = std::string("same, lockstep batch ") + std::to_string(batch) + ", " +
                              phasesync_sim::to_string(precision);
     run_batched(name.c_str(), *actor.make_batch(batch), bank->view(), rollouts);
+  }
+  const std::string batch_text = std::to_string(batch);
+  if (wanted("compute")) {
+    phasesync_sim::ActorPolicy actor(paper_size_actor(), "paper-size GRU actor",
+                                     ActorPrecision::Float);
+    FeedThroughPhysicsBatch compute_only(actor.make_batch(batch));
+    run_batched(("same, batch " + batch_text + ", float, feed-through's a applied").c_str(),
+                compute_only, bank->view(), rollouts);
+  }
+  if (wanted("shipped")) {
+    phasesync_sim::ActorPolicy shipped(phasesync_sim::shipped_policy_path(), ActorPrecision::Float);
+    run_batched(("shipped WFC policy, batch " + batch_text + ", float").c_str(),
+                *shipped.make_batch(batch), bank->view(), rollouts);
   }
   return 0;
 }

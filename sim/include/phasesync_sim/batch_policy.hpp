@@ -69,6 +69,9 @@ class ActorBatchPolicy final : public BatchPolicy {
   std::vector<Matrix> layer_out_;
   std::vector<phasesync::Result> result_;
   phasesync::RecurrentActorBatchScratch<S> scratch_;
+  // The actor's weights in the batch kernel's order (pack_actor_weights: the same bits, faster).
+  std::vector<S> packed_storage_;
+  phasesync::PackedActorWeights<S> packed_;
 };
 
 class IndependentBatchPolicy final : public BatchPolicy {

@@ -35,7 +35,10 @@ class HipPhaseObserver {
                 const double* hint_cycles = nullptr) const;
 
  private:
-  double cost(double phase_cycles, int window, double step_cycles) const;
+  static constexpr int kLanes = 4;  // phases whose costs one walk through the history takes
+  // The least-squares cost of each of `count` <= kLanes phases into costs[0, count).
+  void cost(const double* phase_cycles, int count, int window, double step_cycles,
+            double* costs) const;
 
   std::vector<double> table_[2];
   std::vector<double> history_[2];  // ring buffer, newest at head_
