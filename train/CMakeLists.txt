@@ -32,6 +32,11 @@ add_test(NAME trainer_smoke
     --derating-prob 1 --high-cadence-prob 0.5)
 set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
+# The GRU sequence's hand-written backward against stepping torch::nn::GRU under autograd, in
+# double (outputs and all gradients to a relative 1e-10).
+add_test(NAME trainer_gru_backward COMMAND phasesync-train --check-gru)
+set_tests_properties(trainer_gru_backward PROPERTIES LABELS trainer TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "check-gru: OK")
 # An inverted jump range is refused before anything runs (perturbation_config_error).
 add_test(NAME trainer_rejects_inverted_shift_range
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh

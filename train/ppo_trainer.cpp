@@ -69,6 +69,7 @@ struct Options {
   bool resume = false;
   bool smoke = false;
   bool selfcheck = false;
+  bool check_gru = false;
   bool quiet = false;
   int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
   std::string rule = "FC";
@@ -124,6 +125,99 @@ torch::nn::Sequential make_mlp(int in, const std::vector<int>& widths, int out) 
   return s;
 }
 
+// The GRU over a whole sequence with its backward written out (issue 17, item 3). The cell is
+// torch::nn::GRU's (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, and the
+// forward computes it with the same operations as stepping it. What it saves over autograd:
+//   - the input projection of all T steps is one product, and so are the weight gradients: the
+//     gradients of W_ih and W_hh are one [3H, T*B] x [T*B, in] product each, where autograd
+//     formed and summed T products with an inner dimension of B;
+//   - each step's gate arithmetic writes into preallocated [T, ...] buffers (no temporaries, no
+//     graph nodes, no zero-filled chunk gradients), and the backward's per-element factors of all
+//     steps are computed in a few whole-sequence operations before the reverse loop.
+// masks[t] [B, 1] multiplies the state before step t (episode ends).
+struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
+  // x [T, B, in], h0 [B, H], masks [T, B, 1] -> outputs [T, B, H].
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& h0, const torch::Tensor& masks,
+                               const torch::Tensor& w_ih, const torch::Tensor& w_hh,
+                               const torch::Tensor& b_ih, const torch::Tensor& b_hh) {
+    const std::int64_t T = x.size(0), B = x.size(1), H = w_hh.size(1);
+    const torch::Tensor x2 = x.reshape({T * B, x.size(2)});
+    const torch::Tensor gi = torch::addmm(b_ih, x2, w_ih.t()).view({T, B, 3 * H});
+    const torch::TensorOptions f = x.options();
+    torch::Tensor hin = torch::empty({T, B, H}, f);     // the (masked) state entering step t
+    torch::Tensor gh = torch::empty({T, B, 3 * H}, f);  // its projection h W_hh^T + b_hh
+    torch::Tensor rz = torch::empty({T, B, 2 * H}, f);  // the gates r and z
+    torch::Tensor n = torch::empty({T, B, H}, f);       // the candidate n
+    torch::Tensor diff = torch::empty({T, B, H}, f);    // h - n
+    torch::Tensor y = torch::empty({T, B, H}, f);
+    const torch::Tensor w_hh_t = w_hh.t();
+    torch::Tensor state = h0;
+    for (std::int64_t t = 0; t < T; ++t) {
+      torch::Tensor hin_t = hin[t], gh_t = gh[t], rz_t = rz[t], n_t = n[t], diff_t = diff[t],
+                    y_t = y[t];
+      const torch::Tensor gi_t = gi[t];
+      torch::mul_out(hin_t, state, masks[t]);
+      torch::addmm_out(gh_t, b_hh, hin_t, w_hh_t);
+      torch::add_out(rz_t, gi_t.narrow(1, 0, 2 * H), gh_t.narrow(1, 0, 2 * H));
+      rz_t.sigmoid_();
+      torch::addcmul_out(n_t, gi_t.narrow(1, 2 * H, H), rz_t.narrow(1, 0, H),
+                         gh_t.narrow(1, 2 * H, H));
+      n_t.tanh_();
+      torch::sub_out(diff_t, hin_t, n_t);
+      torch::addcmul_out(y_t, n_t, rz_t.narrow(1, H, H), diff_t);
+      state = y_t;
+    }
+    ctx->save_for_backward({x2, masks, w_ih, w_hh, hin, gh, rz, n, diff});
+    return y;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_outputs) {
+    const torch::autograd::variable_list s = ctx->get_saved_variables();
+    const torch::Tensor &x2 = s[0], &masks = s[1], &w_ih = s[2], &w_hh = s[3], &hin = s[4],
+                        &gh = s[5], &rz = s[6], &n = s[7], &diff = s[8];
+    const std::int64_t T = hin.size(0), B = hin.size(1), H = hin.size(2);
+    const torch::Tensor dy = grad_outputs[0].contiguous();
+    const torch::Tensor r = rz.narrow(2, 0, H), z = rz.narrow(2, H, H);
+    // Per element, with g the total gradient of h' at step t:
+    //   d pre_n = g (1 - z) (1 - n^2),  d pre_z = g (h - n) z (1 - z),
+    //   d pre_r = d pre_n  gh_n r (1 - r),  d gh_n = d pre_n r,  d h = g z + d gh W_hh.
+    const torch::Tensor a_n = (1 - z) * (1 - n * n);
+    const torch::Tensor a_z = diff * z * (1 - z);
+    const torch::Tensor a_r = gh.narrow(2, 2 * H, H) * r * (1 - r);
+    torch::Tensor dgh = torch::empty({T, B, 3 * H}, hin.options());  // d gh (and d gi for r, z)
+    torch::Tensor dpn = torch::empty({T, B, H}, hin.options());      // d pre_n = d gi_n
+    torch::Tensor g = torch::empty({B, H}, hin.options());
+    torch::Tensor dh = torch::empty({B, H}, hin.options());
+    torch::Tensor carry = torch::zeros({B, H}, hin.options());  // d h' from step t + 1
+    for (std::int64_t t = T - 1; t >= 0; --t) {
+      torch::Tensor dgh_t = dgh[t], dpn_t = dpn[t];
+      torch::add_out(g, dy[t], carry);
+      torch::mul_out(dpn_t, g, a_n[t]);
+      torch::Tensor dr = dgh_t.narrow(1, 0, H), dz = dgh_t.narrow(1, H, H),
+                    dn = dgh_t.narrow(1, 2 * H, H);
+      torch::mul_out(dr, dpn_t, a_r[t]);
+      torch::mul_out(dz, g, a_z[t]);
+      torch::mul_out(dn, dpn_t, r[t]);
+      torch::mul_out(dh, g, z[t]);
+      dh.addmm_(dgh_t, w_hh);
+      torch::mul_out(carry, dh, masks[t]);
+    }
+    const torch::Tensor dgh2 = dgh.view({T * B, 3 * H});
+    const torch::Tensor dgi2 = torch::cat({dgh.narrow(2, 0, 2 * H), dpn}, 2).view({T * B, 3 * H});
+    const torch::Tensor dx =
+        ctx->needs_input_grad(0) ? dgi2.mm(w_ih).view({T, B, x2.size(1)}) : torch::Tensor();
+    return {dx,
+            carry,
+            torch::Tensor(),
+            dgi2.t().mm(x2),
+            dgh2.t().mm(hin.view({T * B, H})),
+            dgi2.sum(0),
+            dgh2.sum(0)};
+  }
+};
+
 struct ActorCriticImpl : torch::nn::Module {
   ActorCriticImpl(int actor_in, int critic_in, int actions, int hidden, const std::vector<int>& mlp,
                   double init_std)
@@ -151,36 +245,14 @@ struct ActorCriticImpl : torch::nn::Module {
     return {y.squeeze(0), hn};
   }
   // The GRU over a whole sequence x [T, B, in] from h [1, B, H], the state multiplied by
-  // masks[t] [B, 1] before step t (episode ends); returns the outputs [T, B, H]. The same cell as
-  // torch::nn::GRU (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, but the
-  // input projection of all T steps is one matrix product: stepping the module computes it T times
-  // with an inner dimension of only 70 or 139, and its weight gradient T times too.
-  static torch::Tensor gru_sequence(torch::nn::GRU& rnn, const torch::Tensor& x, torch::Tensor h,
-                                    const torch::Tensor& masks) {
+  // masks[t] [B, 1] before step t (episode ends); returns the outputs [T, B, H]
+  // (GruSequenceFunction).
+  static torch::Tensor gru_sequence(torch::nn::GRU& rnn, const torch::Tensor& x,
+                                    const torch::Tensor& h, const torch::Tensor& masks) {
     const auto params = rnn->named_parameters();
-    const torch::Tensor& w_hh = params["weight_hh_l0"];
-    const torch::Tensor& b_hh = params["bias_hh_l0"];
-    const std::int64_t T = x.size(0), B = x.size(1);
-    // unbind, not gi[t]: the backward of gi[t] fills a zero tensor of all of gi per step.
-    const std::vector<torch::Tensor> gi =
-        torch::addmm(params["bias_ih_l0"], x.reshape({T * B, x.size(2)}),
-                     params["weight_ih_l0"].t())
-            .view({T, B, -1})
-            .unbind(0);
-    const torch::Tensor w_hh_t = w_hh.t();
-    torch::Tensor state = h.squeeze(0);
-    std::vector<torch::Tensor> ys(static_cast<std::size_t>(T));
-    for (std::int64_t t = 0; t < T; ++t) {
-      state = state * masks[t];
-      const std::vector<torch::Tensor> i = gi[static_cast<std::size_t>(t)].chunk(3, 1);
-      const std::vector<torch::Tensor> g = torch::addmm(b_hh, state, w_hh_t).chunk(3, 1);
-      const torch::Tensor r = torch::sigmoid(i[0] + g[0]);
-      const torch::Tensor z = torch::sigmoid(i[1] + g[1]);
-      const torch::Tensor n = torch::tanh(i[2] + r * g[2]);
-      state = n + z * (state - n);
-      ys[static_cast<std::size_t>(t)] = state;
-    }
-    return torch::stack(ys);
+    return GruSequenceFunction::apply(x, h.squeeze(0), masks, params["weight_ih_l0"],
+                                      params["weight_hh_l0"], params["bias_ih_l0"],
+                                      params["bias_hh_l0"]);
   }
   torch::Tensor std() const { return torch::exp(log_std).clamp_min(1e-3); }
 
@@ -192,6 +264,56 @@ struct ActorCriticImpl : torch::nn::Module {
   torch::Tensor log_std;
 };
 TORCH_MODULE(ActorCritic);
+
+// --check-gru: GruSequenceFunction against stepping torch::nn::GRU under autograd, in double, on
+// a sequence with episode ends: the outputs and the gradients of the four parameters, the
+// initial state and the input must agree to rounding. Prints the largest relative differences;
+// false when one exceeds 1e-10.
+bool check_gru_sequence() {
+  torch::manual_seed(3);
+  const std::int64_t T = 7, B = 5, I = 4, H = 6;
+  const torch::TensorOptions d = torch::TensorOptions().dtype(torch::kFloat64);
+  torch::nn::GRU rnn(torch::nn::GRUOptions(I, H));
+  rnn->to(torch::kFloat64);
+  const torch::Tensor x0 = torch::randn({T, B, I}, d);
+  const torch::Tensor h00 = torch::randn({B, H}, d);
+  const torch::Tensor masks = (torch::rand({T, B, 1}, d) > 0.25).to(torch::kFloat64);
+  const torch::Tensor w = torch::randn({T, B, H}, d);  // loss = sum(w * y)
+  auto grads = [&](bool fused) {
+    const torch::Tensor x = x0.clone().requires_grad_(true);
+    const torch::Tensor h0 = h00.clone().requires_grad_(true);
+    rnn->zero_grad();
+    torch::Tensor y;
+    if (fused) {
+      y = ActorCriticImpl::gru_sequence(rnn, x, h0.unsqueeze(0), masks);
+    } else {
+      std::vector<torch::Tensor> ys;
+      torch::Tensor h = h0.unsqueeze(0);
+      for (std::int64_t t = 0; t < T; ++t) {
+        auto [yt, hn] = ActorCriticImpl::gru_step(rnn, x[t], h * masks[t].unsqueeze(0));
+        ys.push_back(yt);
+        h = hn;
+      }
+      y = torch::stack(ys);
+    }
+    (w * y).sum().backward();
+    std::vector<torch::Tensor> out{y.detach(), x.grad(), h0.grad()};
+    for (const auto& p : rnn->named_parameters()) out.push_back(p.value().grad().clone());
+    return out;
+  };
+  const std::vector<torch::Tensor> a = grads(true), b = grads(false);
+  const char* names[] = {"output",      "d input",   "d h0",     "d weight_ih",
+                         "d weight_hh", "d bias_ih", "d bias_hh"};
+  bool ok = a.size() == b.size() && a.size() == 7;
+  for (std::size_t i = 0; ok && i < a.size(); ++i) {
+    const double rel =
+        ((a[i] - b[i]).abs().max() / b[i].abs().max().clamp_min(1e-300)).item<double>();
+    std::cout << "check-gru: " << names[i] << " max relative difference " << rel << "\n";
+    ok = ok && rel < 1e-10;
+  }
+  std::cout << "check-gru: " << (ok ? "OK" : "FAILED") << "\n";
+  return ok;
+}
 
 torch::Tensor gaussian_log_prob(const torch::Tensor& a, const torch::Tensor& mu,
                                 const torch::Tensor& sigma) {
@@ -807,12 +929,24 @@ void plot(const fs::path& out) {
   if (std::system(cmd.c_str()) != 0) std::cerr << "note: plotting failed (" << cmd << ")\n";
 }
 
+// OpenBLAS (Debian's 0.3.21) picks its kernels from the CPU model, and it does not know AMD's
+// Zen 4 and Zen 5: there it runs the AVX2 Haswell kernels although the CPU has AVX-512. Its
+// SkylakeX kernels need AVX-512 F, DQ, BW and VL; measured 1.6-1.9x faster sgemm on the trainer's
+// shapes on this Zen 5 (docs/training.md, "Threads, BLAS kernels and malloc").
+bool cpu_has_skylakex_isa() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+}
+
 // OpenMP's default active wait makes libtorch's two threads spin against the simulator threads
 // (and anything else on the machine): measured 5-10x slower learning on 2 cores. The policy is
-// read when libgomp loads, so set it (unless the caller chose) and re-execute once.
+// read when libgomp loads, and OpenBLAS reads OPENBLAS_CORETYPE when it loads, so set them (each
+// unless the caller chose) and re-execute once.
 void reexec_with_passive_openmp(char** argv) {
   if (std::getenv("PHASESYNC_TRAIN_REEXEC") != nullptr) return;
   setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
+  if (cpu_has_skylakex_isa()) setenv("OPENBLAS_CORETYPE", "SkylakeX", 0);
   setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
   setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
   setenv("MALLOC_TOP_PAD_", "268435456", 0);
@@ -900,6 +1034,8 @@ void add_options(CLI::App& app, Options& o) {
   app.add_flag("--smoke", o.smoke, "CI smoke: 8 envs, GRU 32 / 64-32, 3 iterations, checks");
   app.add_flag("--selfcheck", o.selfcheck,
                "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
+  app.add_flag("--check-gru", o.check_gru,
+               "Compare the trainer's GRU sequence and its backward with torch::nn::GRU and exit");
   app.add_flag("--quiet", o.quiet);
 }
 
@@ -1133,6 +1269,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   apply_defaults(o);
   torch::set_num_threads(std::max(1, o.torch_threads));
+  if (o.check_gru) return check_gru_sequence() ? 0 : 1;
   torch::manual_seed(o.seed);
   phasesync_sim::WalkEnvConfig ec;
   // Before --fresh deletes anything.
