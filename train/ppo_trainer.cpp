@@ -929,24 +929,27 @@ void plot(const fs::path& out) {
   if (std::system(cmd.c_str()) != 0) std::cerr << "note: plotting failed (" << cmd << ")\n";
 }
 
-// OpenBLAS (Debian's 0.3.21) picks its kernels from the CPU model, and it does not know AMD's
-// Zen 4 and Zen 5: there it runs the AVX2 Haswell kernels although the CPU has AVX-512. Its
-// SkylakeX kernels need AVX-512 F, DQ, BW and VL; measured 1.6-1.9x faster sgemm on the trainer's
-// shapes on this Zen 5 (docs/training.md, "Threads, BLAS kernels and malloc").
-bool cpu_has_skylakex_isa() {
+// libtorch 1.13 has AVX-512 builds of its element-wise kernels but runs the AVX2 ones unless
+// ATEN_CPU_CAPABILITY=avx512 asks for them, and it does not check that the CPU has AVX-512 when
+// asked. Its AVX-512 kernels need F, BW, DQ and VL.
+bool cpu_has_torch_avx512() {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-         __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
 }
 
-// OpenMP's default active wait makes libtorch's two threads spin against the simulator threads
-// (and anything else on the machine): measured 5-10x slower learning on 2 cores. The policy is
-// read when libgomp loads, and OpenBLAS reads OPENBLAS_CORETYPE when it loads, so set them (each
-// unless the caller chose) and re-execute once.
+// Settings read when the libraries load, so the trainer sets them (each unless the caller chose)
+// and re-executes once (docs/training.md, "Threads, kernels and malloc"):
+//   - OMP_WAIT_POLICY=PASSIVE: libgomp's default active wait makes libtorch's two threads spin
+//     against the simulator threads (and anything else on the machine): measured 5-10x slower
+//     learning on 2 cores;
+//   - ATEN_CPU_CAPABILITY=avx512 where the CPU has it: sigmoid, tanh and ELU about 2x faster;
+//   - glibc's malloc thresholds (tune_malloc).
+// OPENBLAS_CORETYPE is left as it is found.
 void reexec_with_passive_openmp(char** argv) {
   if (std::getenv("PHASESYNC_TRAIN_REEXEC") != nullptr) return;
   setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
-  if (cpu_has_skylakex_isa()) setenv("OPENBLAS_CORETYPE", "SkylakeX", 0);
+  if (cpu_has_torch_avx512()) setenv("ATEN_CPU_CAPABILITY", "avx512", 0);
   setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
   setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
   setenv("MALLOC_TOP_PAD_", "268435456", 0);
