@@ -17,7 +17,7 @@ if(PHASESYNC_TORCH_INCLUDES)
 endif()
 
 add_executable(phasesync-train ppo_trainer.cpp)
-target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads
+target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads ${CMAKE_DL_LIBS}
   phasesync_project_options)
 target_compile_definitions(phasesync-train PRIVATE
   PHASESYNC_TRAIN_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -8,6 +8,7 @@
 // at its start and reset on episode ends; E epochs x M minibatches split by environments; clipped
 // surrogate, clipped value loss, entropy bonus, global grad-norm clip. The actor exports as
 // safetensors in the rsl_rl layout that phasesync::RecurrentActor loads.
+#include <dlfcn.h>
 #include <malloc.h>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -70,6 +71,7 @@ struct Options {
   bool smoke = false;
   bool selfcheck = false;
   bool check_gru = false;
+  std::string gemm = "dnnl";  // or "torch"
   bool quiet = false;
   int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
   std::string rule = "FC";
@@ -125,6 +127,90 @@ torch::nn::Sequential make_mlp(int in, const std::vector<int>& widths, int out) 
   return s;
 }
 
+// ------------------------------------------------------------------------------------------------
+// Matrix products. The trainer's products (the GRUs' and the MLPs', forward and backward) go
+// through gemm(): oneDNN's sgemm where the process has it, else torch's (OpenBLAS). libtorch links
+// oneDNN (libdnnl) itself, so the symbol is looked up at run time and nothing is added to the
+// build. oneDNN picks its kernels from the CPU's instruction sets (AVX-512 on this Zen 5); OpenBLAS
+// runs the kernels OPENBLAS_CORETYPE names when it is set (docs/training.md, "Threads, kernels and
+// malloc"). --gemm torch keeps torch's own products; ONEDNN_MAX_CPU_ISA limits oneDNN's kernels.
+
+using SgemmFn = int (*)(char transa, char transb, std::int64_t m, std::int64_t n, std::int64_t k,
+                        float alpha, const float* a, std::int64_t lda, const float* b,
+                        std::int64_t ldb, float beta, float* c, std::int64_t ldc);
+SgemmFn g_sgemm = nullptr;  // dnnl_sgemm, when selected and found
+
+// c [M, N] = op(a) op(b) + beta c, all float and contiguous (row-major); op(a) = a^T when ta, a
+// then being [K, M], and likewise for b.
+void gemm(const torch::Tensor& a, bool ta, const torch::Tensor& b, bool tb, torch::Tensor& c,
+          float beta) {
+  const std::int64_t m = c.size(0), n = c.size(1), k = ta ? a.size(0) : a.size(1);
+  if (g_sgemm != nullptr && m > 0 && n > 0 && k > 0 && c.scalar_type() == torch::kFloat32) {
+    const int status =
+        g_sgemm(ta ? 'T' : 'N', tb ? 'T' : 'N', m, n, k, 1.0f, a.data_ptr<float>(), a.size(1),
+                b.data_ptr<float>(), b.size(1), beta, c.data_ptr<float>(), n);
+    if (status != 0) throw std::runtime_error("dnnl_sgemm failed: " + std::to_string(status));
+    return;
+  }
+  const torch::Tensor op_a = ta ? a.t() : a, op_b = tb ? b.t() : b;
+  if (beta == 0.0f) {
+    torch::mm_out(c, op_a, op_b);
+  } else {
+    c.addmm_(op_a, op_b, beta, 1.0);
+  }
+}
+
+// x [M, K] w^T + bias (w [N, K]): the bias rows first, then the product added onto them.
+torch::Tensor linear_rows(const torch::Tensor& x, const torch::Tensor& w,
+                          const torch::Tensor& bias) {
+  torch::Tensor out = bias.expand({x.size(0), w.size(0)}).contiguous();
+  gemm(x, false, w, true, out, 1.0f);
+  return out;
+}
+
+// torch::nn::Linear's function on its own parameters, with gemm() for the three products.
+struct LinearFunction : torch::autograd::Function<LinearFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& w, const torch::Tensor& bias) {
+    const torch::Tensor x2 = x.reshape({-1, x.size(-1)}).contiguous();
+    const torch::Tensor w_c = w.contiguous();
+    ctx->save_for_backward({x2, w_c});
+    std::vector<std::int64_t> shape(x.sizes().begin(), x.sizes().end());
+    shape.back() = w.size(0);
+    return linear_rows(x2, w_c, bias).view(shape);
+  }
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_outputs) {
+    const torch::autograd::variable_list s = ctx->get_saved_variables();
+    const torch::Tensor &x2 = s[0], &w = s[1];
+    const torch::Tensor g = grad_outputs[0].reshape({-1, w.size(0)}).contiguous();
+    torch::Tensor dx;
+    if (ctx->needs_input_grad(0)) {
+      std::vector<std::int64_t> shape(grad_outputs[0].sizes().begin(),
+                                      grad_outputs[0].sizes().end());
+      shape.back() = w.size(1);
+      dx = torch::empty({g.size(0), w.size(1)}, g.options());
+      gemm(g, false, w, false, dx, 0.0f);
+      dx = dx.view(shape);
+    }
+    torch::Tensor dw = torch::empty_like(w);
+    gemm(g, true, x2, false, dw, 0.0f);
+    return {dx, dw, g.sum(0)};
+  }
+};
+
+// The MLP of make_mlp, its Linear layers through LinearFunction.
+torch::Tensor mlp_forward(torch::nn::Sequential& mlp, torch::Tensor x) {
+  for (std::size_t i = 0; i < mlp->size(); ++i) {
+    if (auto* lin = mlp->ptr(i)->as<torch::nn::Linear>()) {
+      x = LinearFunction::apply(x, lin->weight, lin->bias);
+    } else {
+      x = mlp->ptr(i)->as<torch::nn::ELU>()->forward(x);
+    }
+  }
+  return x;
+}
+
 // The GRU over a whole sequence with its backward written out (issue 17, item 3). The cell is
 // torch::nn::GRU's (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, and the
 // forward computes it with the same operations as stepping it. What it saves over autograd:
@@ -142,8 +228,8 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
                                const torch::Tensor& w_ih, const torch::Tensor& w_hh,
                                const torch::Tensor& b_ih, const torch::Tensor& b_hh) {
     const std::int64_t T = x.size(0), B = x.size(1), H = w_hh.size(1);
-    const torch::Tensor x2 = x.reshape({T * B, x.size(2)});
-    const torch::Tensor gi = torch::addmm(b_ih, x2, w_ih.t()).view({T, B, 3 * H});
+    const torch::Tensor x2 = x.reshape({T * B, x.size(2)}).contiguous();
+    const torch::Tensor gi = linear_rows(x2, w_ih, b_ih).view({T, B, 3 * H});
     const torch::TensorOptions f = x.options();
     torch::Tensor hin = torch::empty({T, B, H}, f);     // the (masked) state entering step t
     torch::Tensor gh = torch::empty({T, B, 3 * H}, f);  // its projection h W_hh^T + b_hh
@@ -151,14 +237,15 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
     torch::Tensor n = torch::empty({T, B, H}, f);       // the candidate n
     torch::Tensor diff = torch::empty({T, B, H}, f);    // h - n
     torch::Tensor y = torch::empty({T, B, H}, f);
-    const torch::Tensor w_hh_t = w_hh.t();
+    const torch::Tensor b_hh_rows = b_hh.expand({B, 3 * H});
     torch::Tensor state = h0;
     for (std::int64_t t = 0; t < T; ++t) {
       torch::Tensor hin_t = hin[t], gh_t = gh[t], rz_t = rz[t], n_t = n[t], diff_t = diff[t],
                     y_t = y[t];
       const torch::Tensor gi_t = gi[t];
       torch::mul_out(hin_t, state, masks[t]);
-      torch::addmm_out(gh_t, b_hh, hin_t, w_hh_t);
+      gh_t.copy_(b_hh_rows);
+      gemm(hin_t, false, w_hh, true, gh_t, 1.0f);
       torch::add_out(rz_t, gi_t.narrow(1, 0, 2 * H), gh_t.narrow(1, 0, 2 * H));
       rz_t.sigmoid_();
       torch::addcmul_out(n_t, gi_t.narrow(1, 2 * H, H), rz_t.narrow(1, 0, H),
@@ -201,20 +288,21 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
       torch::mul_out(dz, g, a_z[t]);
       torch::mul_out(dn, dpn_t, r[t]);
       torch::mul_out(dh, g, z[t]);
-      dh.addmm_(dgh_t, w_hh);
+      gemm(dgh_t, false, w_hh, false, dh, 1.0f);
       torch::mul_out(carry, dh, masks[t]);
     }
     const torch::Tensor dgh2 = dgh.view({T * B, 3 * H});
     const torch::Tensor dgi2 = torch::cat({dgh.narrow(2, 0, 2 * H), dpn}, 2).view({T * B, 3 * H});
-    const torch::Tensor dx =
-        ctx->needs_input_grad(0) ? dgi2.mm(w_ih).view({T, B, x2.size(1)}) : torch::Tensor();
-    return {dx,
-            carry,
-            torch::Tensor(),
-            dgi2.t().mm(x2),
-            dgh2.t().mm(hin.view({T * B, H})),
-            dgi2.sum(0),
-            dgh2.sum(0)};
+    torch::Tensor dx;
+    if (ctx->needs_input_grad(0)) {
+      dx = torch::empty({T * B, x2.size(1)}, x2.options());
+      gemm(dgi2, false, w_ih, false, dx, 0.0f);
+      dx = dx.view({T, B, x2.size(1)});
+    }
+    torch::Tensor dw_ih = torch::empty_like(w_ih), dw_hh = torch::empty_like(w_hh);
+    gemm(dgi2, true, x2, false, dw_ih, 0.0f);
+    gemm(dgh2, true, hin.view({T * B, H}), false, dw_hh, 0.0f);
+    return {dx, carry, torch::Tensor(), dw_ih, dw_hh, dgi2.sum(0), dgh2.sum(0)};
   }
 };
 
@@ -250,9 +338,19 @@ struct ActorCriticImpl : torch::nn::Module {
   static torch::Tensor gru_sequence(torch::nn::GRU& rnn, const torch::Tensor& x,
                                     const torch::Tensor& h, const torch::Tensor& masks) {
     const auto params = rnn->named_parameters();
-    return GruSequenceFunction::apply(x, h.squeeze(0), masks, params["weight_ih_l0"],
-                                      params["weight_hh_l0"], params["bias_ih_l0"],
+    return GruSequenceFunction::apply(x, h.squeeze(0), masks, params["weight_ih_l0"].contiguous(),
+                                      params["weight_hh_l0"].contiguous(), params["bias_ih_l0"],
                                       params["bias_hh_l0"]);
+  }
+  // One step of the GRU for the rollout, x [B, in] and h [1, B, H] -> (output [B, H], new h):
+  // the same cell and products as gru_sequence (no episode mask; the caller applies it).
+  static std::pair<torch::Tensor, torch::Tensor> gru_rollout_step(torch::nn::GRU& rnn,
+                                                                  const torch::Tensor& x,
+                                                                  const torch::Tensor& h) {
+    const torch::Tensor y =
+        gru_sequence(rnn, x.unsqueeze(0), h, torch::ones({1, x.size(0), 1}, x.options()))
+            .squeeze(0);
+    return {y, y.unsqueeze(0)};
   }
   torch::Tensor std() const { return torch::exp(log_std).clamp_min(1e-3); }
 
@@ -265,19 +363,27 @@ struct ActorCriticImpl : torch::nn::Module {
 };
 TORCH_MODULE(ActorCritic);
 
-// --check-gru: GruSequenceFunction against stepping torch::nn::GRU under autograd, in double, on
-// a sequence with episode ends: the outputs and the gradients of the four parameters, the
-// initial state and the input must agree to rounding. Prints the largest relative differences;
-// false when one exceeds 1e-10.
-bool check_gru_sequence() {
+// Largest |a - b| over the largest |b|, printed under `name`; false when above tol.
+bool close_enough(const std::string& name, const torch::Tensor& a, const torch::Tensor& b,
+                  double tol) {
+  const double rel = ((a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max() /
+                      b.to(torch::kFloat64).abs().max().clamp_min(1e-300))
+                         .item<double>();
+  std::cout << "check-gru: " << name << " max relative difference " << rel << "\n";
+  return rel <= tol;
+}
+
+// GruSequenceFunction against stepping torch::nn::GRU under autograd on a sequence with episode
+// ends: the outputs and the gradients of the four parameters, the initial state and the input.
+bool check_gru_sequence(torch::Dtype dtype, double tol) {
   torch::manual_seed(3);
-  const std::int64_t T = 7, B = 5, I = 4, H = 6;
-  const torch::TensorOptions d = torch::TensorOptions().dtype(torch::kFloat64);
+  const std::int64_t T = 7, B = 33, I = 19, H = 40;
+  const torch::TensorOptions d = torch::TensorOptions().dtype(dtype);
   torch::nn::GRU rnn(torch::nn::GRUOptions(I, H));
-  rnn->to(torch::kFloat64);
+  rnn->to(dtype);
   const torch::Tensor x0 = torch::randn({T, B, I}, d);
   const torch::Tensor h00 = torch::randn({B, H}, d);
-  const torch::Tensor masks = (torch::rand({T, B, 1}, d) > 0.25).to(torch::kFloat64);
+  const torch::Tensor masks = (torch::rand({T, B, 1}, d) > 0.25).to(dtype);
   const torch::Tensor w = torch::randn({T, B, H}, d);  // loss = sum(w * y)
   auto grads = [&](bool fused) {
     const torch::Tensor x = x0.clone().requires_grad_(true);
@@ -305,13 +411,49 @@ bool check_gru_sequence() {
   const char* names[] = {"output",      "d input",   "d h0",     "d weight_ih",
                          "d weight_hh", "d bias_ih", "d bias_hh"};
   bool ok = a.size() == b.size() && a.size() == 7;
+  const std::string prefix = dtype == torch::kFloat64 ? "double GRU " : "float GRU ";
   for (std::size_t i = 0; ok && i < a.size(); ++i) {
-    const double rel =
-        ((a[i] - b[i]).abs().max() / b[i].abs().max().clamp_min(1e-300)).item<double>();
-    std::cout << "check-gru: " << names[i] << " max relative difference " << rel << "\n";
-    ok = ok && rel < 1e-10;
+    ok = close_enough(prefix + names[i], a[i], b[i], tol) && ok;
   }
-  std::cout << "check-gru: " << (ok ? "OK" : "FAILED") << "\n";
+  return ok;
+}
+
+// mlp_forward (LinearFunction, gemm()) against the Sequential's own forward, in float: the
+// output and the gradients of the input and of every parameter.
+bool check_mlp(double tol) {
+  torch::manual_seed(5);
+  torch::nn::Sequential mlp = make_mlp(40, {64, 32}, 6);
+  const torch::Tensor x0 = torch::randn({7, 33, 40});
+  const torch::Tensor w = torch::randn({7, 33, 6});
+  auto grads = [&](bool ours) {
+    const torch::Tensor x = x0.clone().requires_grad_(true);
+    mlp->zero_grad();
+    const torch::Tensor y = ours ? mlp_forward(mlp, x) : mlp->forward(x);
+    (w * y).sum().backward();
+    std::vector<torch::Tensor> out{y.detach(), x.grad()};
+    for (const auto& p : mlp->parameters()) out.push_back(p.grad().clone());
+    return out;
+  };
+  const std::vector<torch::Tensor> a = grads(true), b = grads(false);
+  bool ok = a.size() == b.size();
+  for (std::size_t i = 0; ok && i < a.size(); ++i) {
+    ok = close_enough("float MLP " + std::string(i == 0 ? "output" : "gradient ") +
+                          (i == 0 ? "" : std::to_string(i)),
+                      a[i], b[i], tol) &&
+         ok;
+  }
+  return ok;
+}
+
+// --check-gru: the GRU sequence and the MLP with their hand-written backwards against torch's
+// modules under autograd: in double to 1e-10 (torch's products), in float to 1e-4 (the products
+// --gemm selects, oneDNN's by default).
+bool check_products() {
+  bool ok = check_gru_sequence(torch::kFloat64, 1e-10);
+  ok = check_gru_sequence(torch::kFloat32, 1e-4) && ok;
+  ok = check_mlp(1e-4) && ok;
+  std::cout << "check-gru: " << (ok ? "OK" : "FAILED")
+            << " (products: " << (g_sgemm != nullptr ? "oneDNN sgemm" : "torch") << ")\n";
   return ok;
 }
 
@@ -610,12 +752,12 @@ class Trainer {
       net_->critic_norm->update(xc_raw);
       const torch::Tensor xa = net_->actor_norm->normalize(xa_raw);
       const torch::Tensor xc = net_->critic_norm->normalize(xc_raw);
-      auto [ya, ha] = ActorCriticImpl::gru_step(net_->actor_rnn, xa, h_actor_);
-      auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
+      auto [ya, ha] = ActorCriticImpl::gru_rollout_step(net_->actor_rnn, xa, h_actor_);
+      auto [yc, hc] = ActorCriticImpl::gru_rollout_step(net_->critic_rnn, xc, h_critic_);
       h_actor_ = ha;
       h_critic_ = hc;
-      const torch::Tensor mu = net_->actor->forward(ya);
-      const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+      const torch::Tensor mu = mlp_forward(net_->actor, ya);
+      const torch::Tensor v = mlp_forward(net_->critic, yc).squeeze(-1);
       torch::Tensor a = mu + sigma_old * torch::randn_like(mu);
       // Behaviour cloning target: the reference feed-through action (q_ref - q0) / 0.5, i.e.
       // the first six raw observation entries divided by the action scale, within the bound.
@@ -656,8 +798,8 @@ class Trainer {
     {
       torch::NoGradGuard ng;
       const torch::Tensor xc = net_->critic_norm->normalize(to_tensor(env_.critic_obs()));
-      auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
-      last_value = net_->critic->forward(yc).squeeze(-1);
+      auto [yc, hc] = ActorCriticImpl::gru_rollout_step(net_->critic_rnn, xc, h_critic_);
+      last_value = mlp_forward(net_->critic, yc).squeeze(-1);
     }
     r.values = torch::stack(r.val);  // [T, N]
     const torch::Tensor rewards = torch::stack(r.rew);
@@ -719,7 +861,7 @@ class Trainer {
     const torch::Tensor mk = r.masks.index_select(1, idx);
     const torch::Tensor ya = ActorCriticImpl::gru_sequence(
         net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
-    const torch::Tensor mu = net_->actor->forward(ya);
+    const torch::Tensor mu = mlp_forward(net_->actor, ya);
     if (bc) return {mu, torch::Tensor()};
     return {mu, ActorCriticImpl::gru_sequence(net_->critic_rnn, r.OC.index_select(1, idx),
                                               r.h_c0.index_select(1, idx), mk)};
@@ -737,7 +879,7 @@ class Trainer {
   torch::Tensor ppo_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
                          const torch::Tensor& yc, IterationLog& log) {
     const torch::Tensor sigma = net_->std();
-    const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+    const torch::Tensor v = mlp_forward(net_->critic, yc).squeeze(-1);
     const torch::Tensor a_mb = r.ACT.index_select(1, idx);
     const torch::Tensor lp = gaussian_log_prob(a_mb, mu, sigma);
     const torch::Tensor ratio = torch::exp(lp - r.LOGP.index_select(1, idx));
@@ -1037,6 +1179,9 @@ void add_options(CLI::App& app, Options& o) {
   app.add_flag("--smoke", o.smoke, "CI smoke: 8 envs, GRU 32 / 64-32, 3 iterations, checks");
   app.add_flag("--selfcheck", o.selfcheck,
                "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
+  app.add_option("--gemm", o.gemm,
+                 "Matrix products: dnnl (oneDNN's sgemm, from libtorch's own oneDNN) or torch")
+      ->check(CLI::IsMember({"dnnl", "torch"}));
   app.add_flag("--check-gru", o.check_gru,
                "Compare the trainer's GRU sequence and its backward with torch::nn::GRU and exit");
   app.add_flag("--quiet", o.quiet);
@@ -1272,7 +1417,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   apply_defaults(o);
   torch::set_num_threads(std::max(1, o.torch_threads));
-  if (o.check_gru) return check_gru_sequence() ? 0 : 1;
+  if (o.gemm == "dnnl") {
+    g_sgemm = reinterpret_cast<SgemmFn>(dlsym(RTLD_DEFAULT, "dnnl_sgemm"));
+    if (g_sgemm == nullptr) std::cerr << "note: dnnl_sgemm not found, --gemm torch\n";
+  }
+  if (o.check_gru) return check_products() ? 0 : 1;
   torch::manual_seed(o.seed);
   phasesync_sim::WalkEnvConfig ec;
   // Before --fresh deletes anything.
