@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -657,6 +658,14 @@ void set_lr(torch::optim::Adam& opt, double lr) {
 // ------------------------------------------------------------------------------------------------
 // The trainer
 
+// CPU time of the process, all threads (on a shared machine the wall time of a phase says more
+// about the other jobs than about the trainer).
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 struct IterationLog {
   double mean_reward = 0;
   std::array<double, phasesync_sim::kNumRewardTerms> terms{};
@@ -664,6 +673,8 @@ struct IterationLog {
   long episodes = 0;
   double policy_loss = 0, value_loss = 0, entropy = 0, kl = 0, bc_loss = 0;
   double collect_s = 0, learn_s = 0, env_s = 0, gae_s = 0;
+  // CPU seconds of the whole process (every thread): rollout, of it the environment, and update.
+  double rollout_cpu_s = 0, env_cpu_s = 0, learn_cpu_s = 0;
 };
 
 class Trainer {
@@ -702,14 +713,19 @@ class Trainer {
   IterationLog iterate(bool bc) {
     IterationLog log;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = process_cpu_s();
     env_.set_curriculum_progress(progress());
     net_->train();
     Rollout r = collect(bc, log);
     const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = process_cpu_s();
     advantages(r);
     const auto t2 = std::chrono::steady_clock::now();
+    const double c2 = process_cpu_s();
     learn(r, bc, log);
     const auto t3 = std::chrono::steady_clock::now();
+    log.rollout_cpu_s = c1 - c0;
+    log.learn_cpu_s = process_cpu_s() - c2;
     // collect_s (log.csv) keeps its meaning, rollout and GAE; the printed line splits them.
     log.collect_s = std::chrono::duration<double>(t2 - t0).count();
     log.gae_s = std::chrono::duration<double>(t2 - t1).count();
@@ -773,9 +789,11 @@ class Trainer {
       r.logp[i] = gaussian_log_prob(a, mu, sigma_old);
       r.val[i] = v;
       const auto te0 = std::chrono::steady_clock::now();
+      const double ce0 = process_cpu_s();
       to_eigen(a, actions_);
       env_.step(actions_);
       log.env_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - te0).count();
+      log.env_cpu_s += process_cpu_s() - ce0;
       torch::Tensor rw = to_tensor(env_.rewards());
       const torch::Tensor d = to_tensor(env_.dones());
       const torch::Tensor tr = to_tensor(env_.truncated());
@@ -1282,7 +1300,8 @@ void print_iteration(const Trainer& trainer, const Options& o, const IterationLo
             << l.bc_loss << " std " << std_mean << " prog " << trainer.progress() << " "
             << std::setprecision(0) << double(o.steps) * o.envs / (l.collect_s + l.learn_s)
             << " steps/s (rollout " << std::setprecision(2) << l.collect_s - l.gae_s << " s (env "
-            << l.env_s << " s) + GAE " << l.gae_s << " s + update " << l.learn_s << " s)\n"
+            << l.env_s << " s) + GAE " << l.gae_s << " s + update " << l.learn_s << " s; CPU "
+            << l.rollout_cpu_s << " s (env " << l.env_cpu_s << " s) + " << l.learn_cpu_s << " s)\n"
             << std::defaultfloat << std::flush;
 }
 
