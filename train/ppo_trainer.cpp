@@ -147,6 +147,8 @@ void gemm(const torch::Tensor& a, bool ta, const torch::Tensor& b, bool tb, torc
           float beta) {
   const std::int64_t m = c.size(0), n = c.size(1), k = ta ? a.size(0) : a.size(1);
   if (g_sgemm != nullptr && m > 0 && n > 0 && k > 0 && c.scalar_type() == torch::kFloat32) {
+    TORCH_CHECK(a.is_contiguous() && b.is_contiguous() && c.is_contiguous(),
+                "gemm: operands must be contiguous");
     const int status =
         g_sgemm(ta ? 'T' : 'N', tb ? 'T' : 'N', m, n, k, 1.0f, a.data_ptr<float>(), a.size(1),
                 b.data_ptr<float>(), b.size(1), beta, c.data_ptr<float>(), n);
@@ -1201,7 +1203,8 @@ void add_options(CLI::App& app, Options& o) {
                  "Matrix products: dnnl (oneDNN's sgemm, from libtorch's own oneDNN) or torch")
       ->check(CLI::IsMember({"dnnl", "torch"}));
   app.add_flag("--check-gru", o.check_gru,
-               "Compare the trainer's GRU sequence and its backward with torch::nn::GRU and exit");
+               "Compare the trainer's GRU sequence and MLP, forward and backward, in double and "
+               "float, with torch's own modules and exit");
   app.add_flag("--quiet", o.quiet);
 }
 
