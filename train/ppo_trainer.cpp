@@ -8,6 +8,7 @@
 // at its start and reset on episode ends; E epochs x M minibatches split by environments; clipped
 // surrogate, clipped value loss, entropy bonus, global grad-norm clip. The actor exports as
 // safetensors in the rsl_rl layout that phasesync::RecurrentActor loads.
+#include <dlfcn.h>
 #include <malloc.h>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -69,6 +71,8 @@ struct Options {
   bool resume = false;
   bool smoke = false;
   bool selfcheck = false;
+  bool check_gru = false;
+  std::string gemm = "dnnl";  // or "torch"
   bool quiet = false;
   int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
   std::string rule = "FC";
@@ -124,6 +128,187 @@ torch::nn::Sequential make_mlp(int in, const std::vector<int>& widths, int out) 
   return s;
 }
 
+// ------------------------------------------------------------------------------------------------
+// Matrix products. The trainer's products (the GRUs' and the MLPs', forward and backward) go
+// through gemm(): oneDNN's sgemm where the process has it, else torch's (OpenBLAS). libtorch links
+// oneDNN (libdnnl) itself, so the symbol is looked up at run time and nothing is added to the
+// build. oneDNN picks its kernels from the CPU's instruction sets (AVX-512 on this Zen 5); OpenBLAS
+// runs the kernels OPENBLAS_CORETYPE names when it is set (docs/training.md, "Threads, kernels and
+// malloc"). --gemm torch keeps torch's own products; ONEDNN_MAX_CPU_ISA limits oneDNN's kernels.
+
+using SgemmFn = int (*)(char transa, char transb, std::int64_t m, std::int64_t n, std::int64_t k,
+                        float alpha, const float* a, std::int64_t lda, const float* b,
+                        std::int64_t ldb, float beta, float* c, std::int64_t ldc);
+SgemmFn g_sgemm = nullptr;  // dnnl_sgemm, when selected and found
+
+// c [M, N] = op(a) op(b) + beta c, all float and contiguous (row-major); op(a) = a^T when ta, a
+// then being [K, M], and likewise for b.
+void gemm(const torch::Tensor& a, bool ta, const torch::Tensor& b, bool tb, torch::Tensor& c,
+          float beta) {
+  const std::int64_t m = c.size(0), n = c.size(1), k = ta ? a.size(0) : a.size(1);
+  if (g_sgemm != nullptr && m > 0 && n > 0 && k > 0 && c.scalar_type() == torch::kFloat32) {
+    TORCH_CHECK(a.is_contiguous() && b.is_contiguous() && c.is_contiguous(),
+                "gemm: operands must be contiguous");
+    const int status =
+        g_sgemm(ta ? 'T' : 'N', tb ? 'T' : 'N', m, n, k, 1.0f, a.data_ptr<float>(), a.size(1),
+                b.data_ptr<float>(), b.size(1), beta, c.data_ptr<float>(), n);
+    if (status != 0) throw std::runtime_error("dnnl_sgemm failed: " + std::to_string(status));
+    return;
+  }
+  const torch::Tensor op_a = ta ? a.t() : a, op_b = tb ? b.t() : b;
+  if (beta == 0.0f) {
+    torch::mm_out(c, op_a, op_b);
+  } else {
+    c.addmm_(op_a, op_b, beta, 1.0);
+  }
+}
+
+// x [M, K] w^T + bias (w [N, K]): the bias rows first, then the product added onto them.
+torch::Tensor linear_rows(const torch::Tensor& x, const torch::Tensor& w,
+                          const torch::Tensor& bias) {
+  torch::Tensor out = bias.expand({x.size(0), w.size(0)}).contiguous();
+  gemm(x, false, w, true, out, 1.0f);
+  return out;
+}
+
+// torch::nn::Linear's function on its own parameters, with gemm() for the three products.
+struct LinearFunction : torch::autograd::Function<LinearFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& w, const torch::Tensor& bias) {
+    const torch::Tensor x2 = x.reshape({-1, x.size(-1)}).contiguous();
+    const torch::Tensor w_c = w.contiguous();
+    ctx->save_for_backward({x2, w_c});
+    std::vector<std::int64_t> shape(x.sizes().begin(), x.sizes().end());
+    shape.back() = w.size(0);
+    return linear_rows(x2, w_c, bias).view(shape);
+  }
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_outputs) {
+    const torch::autograd::variable_list s = ctx->get_saved_variables();
+    const torch::Tensor &x2 = s[0], &w = s[1];
+    const torch::Tensor g = grad_outputs[0].reshape({-1, w.size(0)}).contiguous();
+    torch::Tensor dx;
+    if (ctx->needs_input_grad(0)) {
+      std::vector<std::int64_t> shape(grad_outputs[0].sizes().begin(),
+                                      grad_outputs[0].sizes().end());
+      shape.back() = w.size(1);
+      dx = torch::empty({g.size(0), w.size(1)}, g.options());
+      gemm(g, false, w, false, dx, 0.0f);
+      dx = dx.view(shape);
+    }
+    torch::Tensor dw = torch::empty_like(w);
+    gemm(g, true, x2, false, dw, 0.0f);
+    return {dx, dw, g.sum(0)};
+  }
+};
+
+// The MLP of make_mlp, its Linear layers through LinearFunction.
+torch::Tensor mlp_forward(torch::nn::Sequential& mlp, torch::Tensor x) {
+  for (std::size_t i = 0; i < mlp->size(); ++i) {
+    if (auto* lin = mlp->ptr(i)->as<torch::nn::Linear>()) {
+      x = LinearFunction::apply(x, lin->weight, lin->bias);
+    } else {
+      x = mlp->ptr(i)->as<torch::nn::ELU>()->forward(x);
+    }
+  }
+  return x;
+}
+
+// The GRU over a whole sequence with its backward written out (issue 17, item 3). The cell is
+// torch::nn::GRU's (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, and the
+// forward computes it with the same operations as stepping it. What it saves over autograd:
+//   - the input projection of all T steps is one product, and so are the weight gradients: the
+//     gradients of W_ih and W_hh are one [3H, T*B] x [T*B, in] product each, where autograd
+//     formed and summed T products with an inner dimension of B;
+//   - each step's gate arithmetic writes into preallocated [T, ...] buffers (no temporaries, no
+//     graph nodes, no zero-filled chunk gradients), and the backward's per-element factors of all
+//     steps are computed in a few whole-sequence operations before the reverse loop.
+// masks[t] [B, 1] multiplies the state before step t (episode ends).
+struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
+  // x [T, B, in], h0 [B, H], masks [T, B, 1] -> outputs [T, B, H].
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               const torch::Tensor& h0, const torch::Tensor& masks,
+                               const torch::Tensor& w_ih, const torch::Tensor& w_hh,
+                               const torch::Tensor& b_ih, const torch::Tensor& b_hh) {
+    const std::int64_t T = x.size(0), B = x.size(1), H = w_hh.size(1);
+    const torch::Tensor x2 = x.reshape({T * B, x.size(2)}).contiguous();
+    const torch::Tensor gi = linear_rows(x2, w_ih, b_ih).view({T, B, 3 * H});
+    const torch::TensorOptions f = x.options();
+    torch::Tensor hin = torch::empty({T, B, H}, f);     // the (masked) state entering step t
+    torch::Tensor gh = torch::empty({T, B, 3 * H}, f);  // its projection h W_hh^T + b_hh
+    torch::Tensor rz = torch::empty({T, B, 2 * H}, f);  // the gates r and z
+    torch::Tensor n = torch::empty({T, B, H}, f);       // the candidate n
+    torch::Tensor diff = torch::empty({T, B, H}, f);    // h - n
+    torch::Tensor y = torch::empty({T, B, H}, f);
+    const torch::Tensor b_hh_rows = b_hh.expand({B, 3 * H});
+    torch::Tensor state = h0;
+    for (std::int64_t t = 0; t < T; ++t) {
+      torch::Tensor hin_t = hin[t], gh_t = gh[t], rz_t = rz[t], n_t = n[t], diff_t = diff[t],
+                    y_t = y[t];
+      const torch::Tensor gi_t = gi[t];
+      torch::mul_out(hin_t, state, masks[t]);
+      gh_t.copy_(b_hh_rows);
+      gemm(hin_t, false, w_hh, true, gh_t, 1.0f);
+      torch::add_out(rz_t, gi_t.narrow(1, 0, 2 * H), gh_t.narrow(1, 0, 2 * H));
+      rz_t.sigmoid_();
+      torch::addcmul_out(n_t, gi_t.narrow(1, 2 * H, H), rz_t.narrow(1, 0, H),
+                         gh_t.narrow(1, 2 * H, H));
+      n_t.tanh_();
+      torch::sub_out(diff_t, hin_t, n_t);
+      torch::addcmul_out(y_t, n_t, rz_t.narrow(1, H, H), diff_t);
+      state = y_t;
+    }
+    ctx->save_for_backward({x2, masks, w_ih, w_hh, hin, gh, rz, n, diff});
+    return y;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_outputs) {
+    const torch::autograd::variable_list s = ctx->get_saved_variables();
+    const torch::Tensor &x2 = s[0], &masks = s[1], &w_ih = s[2], &w_hh = s[3], &hin = s[4],
+                        &gh = s[5], &rz = s[6], &n = s[7], &diff = s[8];
+    const std::int64_t T = hin.size(0), B = hin.size(1), H = hin.size(2);
+    const torch::Tensor dy = grad_outputs[0].contiguous();
+    const torch::Tensor r = rz.narrow(2, 0, H), z = rz.narrow(2, H, H);
+    // Per element, with g the total gradient of h' at step t:
+    //   d pre_n = g (1 - z) (1 - n^2),  d pre_z = g (h - n) z (1 - z),
+    //   d pre_r = d pre_n  gh_n r (1 - r),  d gh_n = d pre_n r,  d h = g z + d gh W_hh.
+    const torch::Tensor a_n = (1 - z) * (1 - n * n);
+    const torch::Tensor a_z = diff * z * (1 - z);
+    const torch::Tensor a_r = gh.narrow(2, 2 * H, H) * r * (1 - r);
+    torch::Tensor dgh = torch::empty({T, B, 3 * H}, hin.options());  // d gh (and d gi for r, z)
+    torch::Tensor dpn = torch::empty({T, B, H}, hin.options());      // d pre_n = d gi_n
+    torch::Tensor g = torch::empty({B, H}, hin.options());
+    torch::Tensor dh = torch::empty({B, H}, hin.options());
+    torch::Tensor carry = torch::zeros({B, H}, hin.options());  // d h' from step t + 1
+    for (std::int64_t t = T - 1; t >= 0; --t) {
+      torch::Tensor dgh_t = dgh[t], dpn_t = dpn[t];
+      torch::add_out(g, dy[t], carry);
+      torch::mul_out(dpn_t, g, a_n[t]);
+      torch::Tensor dr = dgh_t.narrow(1, 0, H), dz = dgh_t.narrow(1, H, H),
+                    dn = dgh_t.narrow(1, 2 * H, H);
+      torch::mul_out(dr, dpn_t, a_r[t]);
+      torch::mul_out(dz, g, a_z[t]);
+      torch::mul_out(dn, dpn_t, r[t]);
+      torch::mul_out(dh, g, z[t]);
+      gemm(dgh_t, false, w_hh, false, dh, 1.0f);
+      torch::mul_out(carry, dh, masks[t]);
+    }
+    const torch::Tensor dgh2 = dgh.view({T * B, 3 * H});
+    const torch::Tensor dgi2 = torch::cat({dgh.narrow(2, 0, 2 * H), dpn}, 2).view({T * B, 3 * H});
+    torch::Tensor dx;
+    if (ctx->needs_input_grad(0)) {
+      dx = torch::empty({T * B, x2.size(1)}, x2.options());
+      gemm(dgi2, false, w_ih, false, dx, 0.0f);
+      dx = dx.view({T, B, x2.size(1)});
+    }
+    torch::Tensor dw_ih = torch::empty_like(w_ih), dw_hh = torch::empty_like(w_hh);
+    gemm(dgi2, true, x2, false, dw_ih, 0.0f);
+    gemm(dgh2, true, hin.view({T * B, H}), false, dw_hh, 0.0f);
+    return {dx, carry, torch::Tensor(), dw_ih, dw_hh, dgi2.sum(0), dgh2.sum(0)};
+  }
+};
+
 struct ActorCriticImpl : torch::nn::Module {
   ActorCriticImpl(int actor_in, int critic_in, int actions, int hidden, const std::vector<int>& mlp,
                   double init_std)
@@ -151,36 +336,24 @@ struct ActorCriticImpl : torch::nn::Module {
     return {y.squeeze(0), hn};
   }
   // The GRU over a whole sequence x [T, B, in] from h [1, B, H], the state multiplied by
-  // masks[t] [B, 1] before step t (episode ends); returns the outputs [T, B, H]. The same cell as
-  // torch::nn::GRU (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, but the
-  // input projection of all T steps is one matrix product: stepping the module computes it T times
-  // with an inner dimension of only 70 or 139, and its weight gradient T times too.
-  static torch::Tensor gru_sequence(torch::nn::GRU& rnn, const torch::Tensor& x, torch::Tensor h,
-                                    const torch::Tensor& masks) {
+  // masks[t] [B, 1] before step t (episode ends); returns the outputs [T, B, H]
+  // (GruSequenceFunction).
+  static torch::Tensor gru_sequence(torch::nn::GRU& rnn, const torch::Tensor& x,
+                                    const torch::Tensor& h, const torch::Tensor& masks) {
     const auto params = rnn->named_parameters();
-    const torch::Tensor& w_hh = params["weight_hh_l0"];
-    const torch::Tensor& b_hh = params["bias_hh_l0"];
-    const std::int64_t T = x.size(0), B = x.size(1);
-    // unbind, not gi[t]: the backward of gi[t] fills a zero tensor of all of gi per step.
-    const std::vector<torch::Tensor> gi =
-        torch::addmm(params["bias_ih_l0"], x.reshape({T * B, x.size(2)}),
-                     params["weight_ih_l0"].t())
-            .view({T, B, -1})
-            .unbind(0);
-    const torch::Tensor w_hh_t = w_hh.t();
-    torch::Tensor state = h.squeeze(0);
-    std::vector<torch::Tensor> ys(static_cast<std::size_t>(T));
-    for (std::int64_t t = 0; t < T; ++t) {
-      state = state * masks[t];
-      const std::vector<torch::Tensor> i = gi[static_cast<std::size_t>(t)].chunk(3, 1);
-      const std::vector<torch::Tensor> g = torch::addmm(b_hh, state, w_hh_t).chunk(3, 1);
-      const torch::Tensor r = torch::sigmoid(i[0] + g[0]);
-      const torch::Tensor z = torch::sigmoid(i[1] + g[1]);
-      const torch::Tensor n = torch::tanh(i[2] + r * g[2]);
-      state = n + z * (state - n);
-      ys[static_cast<std::size_t>(t)] = state;
-    }
-    return torch::stack(ys);
+    return GruSequenceFunction::apply(x, h.squeeze(0), masks, params["weight_ih_l0"].contiguous(),
+                                      params["weight_hh_l0"].contiguous(), params["bias_ih_l0"],
+                                      params["bias_hh_l0"]);
+  }
+  // One step of the GRU for the rollout, x [B, in] and h [1, B, H] -> (output [B, H], new h):
+  // the same cell and products as gru_sequence (no episode mask; the caller applies it).
+  static std::pair<torch::Tensor, torch::Tensor> gru_rollout_step(torch::nn::GRU& rnn,
+                                                                  const torch::Tensor& x,
+                                                                  const torch::Tensor& h) {
+    const torch::Tensor y =
+        gru_sequence(rnn, x.unsqueeze(0), h, torch::ones({1, x.size(0), 1}, x.options()))
+            .squeeze(0);
+    return {y, y.unsqueeze(0)};
   }
   torch::Tensor std() const { return torch::exp(log_std).clamp_min(1e-3); }
 
@@ -192,6 +365,100 @@ struct ActorCriticImpl : torch::nn::Module {
   torch::Tensor log_std;
 };
 TORCH_MODULE(ActorCritic);
+
+// Largest |a - b| over the largest |b|, printed under `name`; false when above tol.
+bool close_enough(const std::string& name, const torch::Tensor& a, const torch::Tensor& b,
+                  double tol) {
+  const double rel = ((a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max() /
+                      b.to(torch::kFloat64).abs().max().clamp_min(1e-300))
+                         .item<double>();
+  std::cout << "check-gru: " << name << " max relative difference " << rel << "\n";
+  return rel <= tol;
+}
+
+// GruSequenceFunction against stepping torch::nn::GRU under autograd on a sequence with episode
+// ends: the outputs and the gradients of the four parameters, the initial state and the input.
+bool check_gru_sequence(torch::Dtype dtype, double tol) {
+  torch::manual_seed(3);
+  const std::int64_t T = 7, B = 33, I = 19, H = 40;
+  const torch::TensorOptions d = torch::TensorOptions().dtype(dtype);
+  torch::nn::GRU rnn(torch::nn::GRUOptions(I, H));
+  rnn->to(dtype);
+  const torch::Tensor x0 = torch::randn({T, B, I}, d);
+  const torch::Tensor h00 = torch::randn({B, H}, d);
+  const torch::Tensor masks = (torch::rand({T, B, 1}, d) > 0.25).to(dtype);
+  const torch::Tensor w = torch::randn({T, B, H}, d);  // loss = sum(w * y)
+  auto grads = [&](bool fused) {
+    const torch::Tensor x = x0.clone().requires_grad_(true);
+    const torch::Tensor h0 = h00.clone().requires_grad_(true);
+    rnn->zero_grad();
+    torch::Tensor y;
+    if (fused) {
+      y = ActorCriticImpl::gru_sequence(rnn, x, h0.unsqueeze(0), masks);
+    } else {
+      std::vector<torch::Tensor> ys;
+      torch::Tensor h = h0.unsqueeze(0);
+      for (std::int64_t t = 0; t < T; ++t) {
+        auto [yt, hn] = ActorCriticImpl::gru_step(rnn, x[t], h * masks[t].unsqueeze(0));
+        ys.push_back(yt);
+        h = hn;
+      }
+      y = torch::stack(ys);
+    }
+    (w * y).sum().backward();
+    std::vector<torch::Tensor> out{y.detach(), x.grad(), h0.grad()};
+    for (const auto& p : rnn->named_parameters()) out.push_back(p.value().grad().clone());
+    return out;
+  };
+  const std::vector<torch::Tensor> a = grads(true), b = grads(false);
+  const char* names[] = {"output",      "d input",   "d h0",     "d weight_ih",
+                         "d weight_hh", "d bias_ih", "d bias_hh"};
+  bool ok = a.size() == b.size() && a.size() == 7;
+  const std::string prefix = dtype == torch::kFloat64 ? "double GRU " : "float GRU ";
+  for (std::size_t i = 0; ok && i < a.size(); ++i) {
+    ok = close_enough(prefix + names[i], a[i], b[i], tol) && ok;
+  }
+  return ok;
+}
+
+// mlp_forward (LinearFunction, gemm()) against the Sequential's own forward, in float: the
+// output and the gradients of the input and of every parameter.
+bool check_mlp(double tol) {
+  torch::manual_seed(5);
+  torch::nn::Sequential mlp = make_mlp(40, {64, 32}, 6);
+  const torch::Tensor x0 = torch::randn({7, 33, 40});
+  const torch::Tensor w = torch::randn({7, 33, 6});
+  auto grads = [&](bool ours) {
+    const torch::Tensor x = x0.clone().requires_grad_(true);
+    mlp->zero_grad();
+    const torch::Tensor y = ours ? mlp_forward(mlp, x) : mlp->forward(x);
+    (w * y).sum().backward();
+    std::vector<torch::Tensor> out{y.detach(), x.grad()};
+    for (const auto& p : mlp->parameters()) out.push_back(p.grad().clone());
+    return out;
+  };
+  const std::vector<torch::Tensor> a = grads(true), b = grads(false);
+  bool ok = a.size() == b.size();
+  for (std::size_t i = 0; ok && i < a.size(); ++i) {
+    ok = close_enough("float MLP " + std::string(i == 0 ? "output" : "gradient ") +
+                          (i == 0 ? "" : std::to_string(i)),
+                      a[i], b[i], tol) &&
+         ok;
+  }
+  return ok;
+}
+
+// --check-gru: the GRU sequence and the MLP with their hand-written backwards against torch's
+// modules under autograd: in double to 1e-10 (torch's products), in float to 1e-4 (the products
+// --gemm selects, oneDNN's by default).
+bool check_products() {
+  bool ok = check_gru_sequence(torch::kFloat64, 1e-10);
+  ok = check_gru_sequence(torch::kFloat32, 1e-4) && ok;
+  ok = check_mlp(1e-4) && ok;
+  std::cout << "check-gru: " << (ok ? "OK" : "FAILED")
+            << " (products: " << (g_sgemm != nullptr ? "oneDNN sgemm" : "torch") << ")\n";
+  return ok;
+}
 
 torch::Tensor gaussian_log_prob(const torch::Tensor& a, const torch::Tensor& mu,
                                 const torch::Tensor& sigma) {
@@ -393,6 +660,14 @@ void set_lr(torch::optim::Adam& opt, double lr) {
 // ------------------------------------------------------------------------------------------------
 // The trainer
 
+// CPU time of the process, all threads (on a shared machine the wall time of a phase says more
+// about the other jobs than about the trainer).
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 struct IterationLog {
   double mean_reward = 0;
   std::array<double, phasesync_sim::kNumRewardTerms> terms{};
@@ -400,6 +675,8 @@ struct IterationLog {
   long episodes = 0;
   double policy_loss = 0, value_loss = 0, entropy = 0, kl = 0, bc_loss = 0;
   double collect_s = 0, learn_s = 0, env_s = 0, gae_s = 0;
+  // CPU seconds of the whole process (every thread): rollout, of it the environment, and update.
+  double rollout_cpu_s = 0, env_cpu_s = 0, learn_cpu_s = 0;
 };
 
 class Trainer {
@@ -438,14 +715,19 @@ class Trainer {
   IterationLog iterate(bool bc) {
     IterationLog log;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = process_cpu_s();
     env_.set_curriculum_progress(progress());
     net_->train();
     Rollout r = collect(bc, log);
     const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = process_cpu_s();
     advantages(r);
     const auto t2 = std::chrono::steady_clock::now();
+    const double c2 = process_cpu_s();
     learn(r, bc, log);
     const auto t3 = std::chrono::steady_clock::now();
+    log.rollout_cpu_s = c1 - c0;
+    log.learn_cpu_s = process_cpu_s() - c2;
     // collect_s (log.csv) keeps its meaning, rollout and GAE; the printed line splits them.
     log.collect_s = std::chrono::duration<double>(t2 - t0).count();
     log.gae_s = std::chrono::duration<double>(t2 - t1).count();
@@ -488,12 +770,12 @@ class Trainer {
       net_->critic_norm->update(xc_raw);
       const torch::Tensor xa = net_->actor_norm->normalize(xa_raw);
       const torch::Tensor xc = net_->critic_norm->normalize(xc_raw);
-      auto [ya, ha] = ActorCriticImpl::gru_step(net_->actor_rnn, xa, h_actor_);
-      auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
+      auto [ya, ha] = ActorCriticImpl::gru_rollout_step(net_->actor_rnn, xa, h_actor_);
+      auto [yc, hc] = ActorCriticImpl::gru_rollout_step(net_->critic_rnn, xc, h_critic_);
       h_actor_ = ha;
       h_critic_ = hc;
-      const torch::Tensor mu = net_->actor->forward(ya);
-      const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+      const torch::Tensor mu = mlp_forward(net_->actor, ya);
+      const torch::Tensor v = mlp_forward(net_->critic, yc).squeeze(-1);
       torch::Tensor a = mu + sigma_old * torch::randn_like(mu);
       // Behaviour cloning target: the reference feed-through action (q_ref - q0) / 0.5, i.e.
       // the first six raw observation entries divided by the action scale, within the bound.
@@ -509,9 +791,11 @@ class Trainer {
       r.logp[i] = gaussian_log_prob(a, mu, sigma_old);
       r.val[i] = v;
       const auto te0 = std::chrono::steady_clock::now();
+      const double ce0 = process_cpu_s();
       to_eigen(a, actions_);
       env_.step(actions_);
       log.env_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - te0).count();
+      log.env_cpu_s += process_cpu_s() - ce0;
       torch::Tensor rw = to_tensor(env_.rewards());
       const torch::Tensor d = to_tensor(env_.dones());
       const torch::Tensor tr = to_tensor(env_.truncated());
@@ -534,8 +818,8 @@ class Trainer {
     {
       torch::NoGradGuard ng;
       const torch::Tensor xc = net_->critic_norm->normalize(to_tensor(env_.critic_obs()));
-      auto [yc, hc] = ActorCriticImpl::gru_step(net_->critic_rnn, xc, h_critic_);
-      last_value = net_->critic->forward(yc).squeeze(-1);
+      auto [yc, hc] = ActorCriticImpl::gru_rollout_step(net_->critic_rnn, xc, h_critic_);
+      last_value = mlp_forward(net_->critic, yc).squeeze(-1);
     }
     r.values = torch::stack(r.val);  // [T, N]
     const torch::Tensor rewards = torch::stack(r.rew);
@@ -597,7 +881,7 @@ class Trainer {
     const torch::Tensor mk = r.masks.index_select(1, idx);
     const torch::Tensor ya = ActorCriticImpl::gru_sequence(
         net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
-    const torch::Tensor mu = net_->actor->forward(ya);
+    const torch::Tensor mu = mlp_forward(net_->actor, ya);
     if (bc) return {mu, torch::Tensor()};
     return {mu, ActorCriticImpl::gru_sequence(net_->critic_rnn, r.OC.index_select(1, idx),
                                               r.h_c0.index_select(1, idx), mk)};
@@ -615,7 +899,7 @@ class Trainer {
   torch::Tensor ppo_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
                          const torch::Tensor& yc, IterationLog& log) {
     const torch::Tensor sigma = net_->std();
-    const torch::Tensor v = net_->critic->forward(yc).squeeze(-1);
+    const torch::Tensor v = mlp_forward(net_->critic, yc).squeeze(-1);
     const torch::Tensor a_mb = r.ACT.index_select(1, idx);
     const torch::Tensor lp = gaussian_log_prob(a_mb, mu, sigma);
     const torch::Tensor ratio = torch::exp(lp - r.LOGP.index_select(1, idx));
@@ -807,12 +1091,27 @@ void plot(const fs::path& out) {
   if (std::system(cmd.c_str()) != 0) std::cerr << "note: plotting failed (" << cmd << ")\n";
 }
 
-// OpenMP's default active wait makes libtorch's two threads spin against the simulator threads
-// (and anything else on the machine): measured 5-10x slower learning on 2 cores. The policy is
-// read when libgomp loads, so set it (unless the caller chose) and re-execute once.
+// libtorch 1.13 has AVX-512 builds of its element-wise kernels but runs the AVX2 ones unless
+// ATEN_CPU_CAPABILITY=avx512 asks for them, and it does not check that the CPU has AVX-512 when
+// asked. Its AVX-512 kernels need F, BW, DQ and VL.
+bool cpu_has_torch_avx512() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+}
+
+// Settings read when the libraries load, so the trainer sets them (each unless the caller chose)
+// and re-executes once (docs/training.md, "Threads, kernels and malloc"):
+//   - OMP_WAIT_POLICY=PASSIVE: libgomp's default active wait makes libtorch's two threads spin
+//     against the simulator threads (and anything else on the machine): measured 5-10x slower
+//     learning on 2 cores;
+//   - ATEN_CPU_CAPABILITY=avx512 where the CPU has it: sigmoid, tanh and ELU about 2x faster;
+//   - glibc's malloc thresholds (tune_malloc).
+// OPENBLAS_CORETYPE is left as it is found.
 void reexec_with_passive_openmp(char** argv) {
   if (std::getenv("PHASESYNC_TRAIN_REEXEC") != nullptr) return;
   setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
+  if (cpu_has_torch_avx512()) setenv("ATEN_CPU_CAPABILITY", "avx512", 0);
   setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
   setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
   setenv("MALLOC_TOP_PAD_", "268435456", 0);
@@ -900,6 +1199,12 @@ void add_options(CLI::App& app, Options& o) {
   app.add_flag("--smoke", o.smoke, "CI smoke: 8 envs, GRU 32 / 64-32, 3 iterations, checks");
   app.add_flag("--selfcheck", o.selfcheck,
                "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
+  app.add_option("--gemm", o.gemm,
+                 "Matrix products: dnnl (oneDNN's sgemm, from libtorch's own oneDNN) or torch")
+      ->check(CLI::IsMember({"dnnl", "torch"}));
+  app.add_flag("--check-gru", o.check_gru,
+               "Compare the trainer's GRU sequence and MLP, forward and backward, in double and "
+               "float, with torch's own modules and exit");
   app.add_flag("--quiet", o.quiet);
 }
 
@@ -998,7 +1303,8 @@ void print_iteration(const Trainer& trainer, const Options& o, const IterationLo
             << l.bc_loss << " std " << std_mean << " prog " << trainer.progress() << " "
             << std::setprecision(0) << double(o.steps) * o.envs / (l.collect_s + l.learn_s)
             << " steps/s (rollout " << std::setprecision(2) << l.collect_s - l.gae_s << " s (env "
-            << l.env_s << " s) + GAE " << l.gae_s << " s + update " << l.learn_s << " s)\n"
+            << l.env_s << " s) + GAE " << l.gae_s << " s + update " << l.learn_s << " s; CPU "
+            << l.rollout_cpu_s << " s (env " << l.env_cpu_s << " s) + " << l.learn_cpu_s << " s)\n"
             << std::defaultfloat << std::flush;
 }
 
@@ -1133,6 +1439,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   apply_defaults(o);
   torch::set_num_threads(std::max(1, o.torch_threads));
+  if (o.gemm == "dnnl") {
+    g_sgemm = reinterpret_cast<SgemmFn>(dlsym(RTLD_DEFAULT, "dnnl_sgemm"));
+    if (g_sgemm == nullptr) std::cerr << "note: dnnl_sgemm not found, --gemm torch\n";
+  }
+  if (o.check_gru) return check_products() ? 0 : 1;
   torch::manual_seed(o.seed);
   phasesync_sim::WalkEnvConfig ec;
   // Before --fresh deletes anything.
