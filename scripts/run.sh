@@ -23,6 +23,11 @@
 # Extra options go to every phasesync-sim run (e.g. --threads 2, --seed 1, --policy file.safetensors,
 # or --harness for the test rig with the feed-through policy; see
 # ./build/sim/phasesync-sim consistency --help).
+# PHASESYNC_NATIVE=ON builds the simulator for this machine's instruction set (-march=native:
+# AVX2/FMA or AVX-512 here), which makes the recurrent actor several times cheaper. Results then
+# differ from the default portable build by rounding (fused multiply-adds), so the figures in
+# docs/results.md, which are the portable build's, match within the stated tolerance rather than
+# bit for bit (docs/building.md).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -30,7 +35,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_SIM=ON \
   -DPHASESYNC_BUILD_EXAMPLES=ON -DPHASESYNC_BUILD_TESTS=OFF -DPHASESYNC_BUILD_BENCHMARKS=OFF \
-  -DPHASESYNC_BUILD_FIRMWARE=OFF
+  -DPHASESYNC_BUILD_FIRMWARE=OFF "-DPHASESYNC_NATIVE=${PHASESYNC_NATIVE:-OFF}"
 cmake --build build -j "${PHASESYNC_JOBS:-2}"
 
 sim=./build/sim/phasesync-sim

@@ -157,16 +157,60 @@ S actor_tanh(S x) noexcept {
   }
 }
 
+// With SSE4.1 or later (a PHASESYNC_NATIVE build on x86) Eigen's packet exp, expm1 and tanh have a
+// packet floor to work with and cost 0.2-1.5 ns an element against 3-5 ns for the scalar
+// functions (issue 17); SSE2 emulates the floor and its packet expm1 is slower than scalar.
+#if defined(EIGEN_VECTORIZE_SSE4_1)
+inline constexpr bool kPacketMath = true;
+#else
+inline constexpr bool kPacketMath = false;
+#endif
+
+// f(chunk) on y[0, n) one SIMD packet at a time. The last partial packet is zero-padded, so every
+// element takes the same packet code whatever its position, and a column of a batch stays
+// bit-identical to the same column alone.
+template <typename S, typename F>
+void for_each_packet(S* y, Eigen::Index n, F f) noexcept {
+  constexpr int P = kPacket<S>;
+  using Chunk = Eigen::Array<S, P, 1>;
+  for (Eigen::Index i = 0; i < n; i += P) {
+    const int m = int(n - i < P ? n - i : P);
+    Chunk v = Chunk::Zero();
+    for (int k = 0; k < m; ++k) v[k] = y[i + k];
+    f(v);
+    for (int k = 0; k < m; ++k) y[i + k] = v[k];
+  }
+}
+
+// The ELU with packet math: expm1 on the whole packet, then the select (which Eigen 3.4 would
+// evaluate coefficient by coefficient, expm1 included, inside one expression).
+template <typename S>
+void elu_packets(S* y, Eigen::Index n) noexcept {
+  for_each_packet(y, n, [](auto& v) {
+    using Chunk = std::decay_t<decltype(v)>;
+    const Chunk e = v.expm1();
+    for (int k = 0; k < Chunk::SizeAtCompileTime; ++k) v[k] = v[k] > 0 ? v[k] : e[k];
+  });
+}
+
 // torch's nn.ELU (alpha = 1), nn.Tanh and nn.ReLU, in place.
 template <typename V>
 void actor_activate(Activation a, V& y) noexcept {
   using S = typename V::Scalar;
   switch (a) {
     case Activation::Elu:
-      for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : actor_expm1(y[i]);
+      if constexpr (kPacketMath) {
+        elu_packets(y.data(), y.size());
+      } else {
+        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : actor_expm1(y[i]);
+      }
       break;
     case Activation::Tanh:
-      for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = actor_tanh(y[i]);
+      if constexpr (kPacketMath) {
+        for_each_packet(y.data(), y.size(), [](auto& v) { v = v.tanh(); });
+      } else {
+        for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = actor_tanh(y[i]);
+      }
       break;
     case Activation::Relu:
       for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = y[i] > S(0) ? y[i] : S(0);
@@ -192,10 +236,33 @@ void actor_normalize(const RecurrentActorView<S>& w, const S* obs, S* x) noexcep
   }
 }
 
+// gru_update below with packet math, one packet of the n hidden units at a time (zero-padded).
+template <typename S>
+void gru_update_packets(Eigen::Index n, const S* gi, const S* gh, const S* h, S* h_next) noexcept {
+  constexpr int P = kPacket<S>;
+  using Chunk = Eigen::Array<S, P, 1>;
+  auto load = [n](const S* p, Eigen::Index i) {
+    Chunk v = Chunk::Zero();
+    for (int k = 0; k < P && i + k < n; ++k) v[k] = p[i + k];
+    return v;
+  };
+  for (Eigen::Index i = 0; i < n; i += P) {
+    const Chunk r = S(1) / (S(1) + (-(load(gi, i) + load(gh, i))).exp());
+    const Chunk z = S(1) / (S(1) + (-(load(gi + n, i) + load(gh + n, i))).exp());
+    const Chunk c = (load(gi + 2 * n, i) + r * load(gh + 2 * n, i)).tanh();
+    const Chunk out = (S(1) - z) * c + z * load(h, i);
+    for (int k = 0; k < P && i + k < n; ++k) h_next[i + k] = out[k];
+  }
+}
+
 // torch's GRU cell from its gate pre-activations gi = W_ih x + b_ih, gh = W_hh h + b_hh (gate
 // order r, z, n): h' = (1 - z) n + z h.
 template <typename S>
 void gru_update(Eigen::Index n, const S* gi, const S* gh, const S* h, S* h_next) noexcept {
+  if constexpr (kPacketMath) {
+    gru_update_packets(n, gi, gh, h, h_next);
+    return;
+  }
   for (Eigen::Index i = 0; i < n; ++i) {
     const S r = actor_sigmoid(gi[i] + gh[i]);
     const S z = actor_sigmoid(gi[n + i] + gh[n + i]);

@@ -122,7 +122,7 @@ class FeedThroughPhysicsBatch final : public phasesync_sim::BatchPolicy {
   explicit FeedThroughPhysicsBatch(std::unique_ptr<phasesync_sim::BatchPolicy> inner)
       : inner_(std::move(inner)) {}
   int capacity() const override { return inner_->capacity(); }
-  double action_clip() const override { return inner_->action_clip(); }
+  double action_clip() const override { return feed_.action_clip(); }  // the feed-through's bound
   void reset(int slot) override { inner_->reset(slot); }
   void act(const int* slots, int count, const phasesync_sim::ObservationBatch& obs,
            phasesync_sim::ActionBatch& actions, bool* ok) override {
