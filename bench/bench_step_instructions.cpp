@@ -4,11 +4,12 @@
 //   valgrind --tool=callgrind build/bench/bench_step_instructions 4096
 //   callgrind_annotate --inclusive=yes callgrind.out.<pid> | grep run_steps
 // gives instructions per step (inclusive count / steps) that do not depend on the machine's load.
-// The last outputs of the two paths are compared (bit-identical expected); the program fails if
-// they differ, so the counts are of two computations of the same thing.
+// The last outputs of the two paths are compared (see same()); the program fails if they differ,
+// so the counts are of two computations of the same thing.
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 
 #include "pre_issue17_reference.hpp"
 #include "step_inputs.hpp"
@@ -39,13 +40,20 @@ __attribute__((noinline)) void run_steps_pre_issue17(int steps, SynchronizerOutp
   run_steps(sync, steps, outs);
 }
 
-// A spot check of the last outputs (tests/test_step_equivalence.cpp compares every field).
+// A spot check of the last outputs (tests/test_step_equivalence.cpp compares every field): the
+// state and the joints bit-identical, an orientation within the tolerance of the one-division
+// nlerp (1e-12 in double, 4 float epsilons in float).
 template <typename S>
 bool same(const SynchronizerOutput<S>& a, const SynchronizerOutput<S>& b) {
+  const double tolerance =
+      sizeof(S) == sizeof(double) ? 1e-12 : 4.0 * double(std::numeric_limits<float>::epsilon());
+  const auto orientation_difference =
+      (a.previews[1].bodies[6].orientation.coeffs() - b.previews[1].bodies[6].orientation.coeffs())
+          .cwiseAbs()
+          .maxCoeff();
   return a.current.joint_position_rad == b.current.joint_position_rad &&
-         a.previews[1].bodies[6].orientation.coeffs() ==
-             b.previews[1].bodies[6].orientation.coeffs() &&
-         a.next_cursor.frame == b.next_cursor.frame && a.estimator_cost == b.estimator_cost &&
+         double(orientation_difference) <= tolerance && a.next_cursor.frame == b.next_cursor.frame &&
+         a.estimator_cost == b.estimator_cost &&
          a.filtered_robot_error_cycles == b.filtered_robot_error_cycles;
 }
 

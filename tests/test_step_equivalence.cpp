@@ -6,8 +6,12 @@
 // state the two synchronizers report.
 //
 // Required: |new - old| <= 1e-12 in double and within float rounding in float on every field. In
-// a build without FMA (the project's default: no -march) the two are also required to be
-// bit-identical, which is what the change is meant to keep: the same operations in the same order.
+// a build without FMA (the project's default: no -march) every field but the orientations is also
+// required to be bit-identical, which is what the change is meant to keep: the same operations in
+// the same order. The orientations are nlerps normalized as q * (1 / |q|) instead of q / |q|
+// (frame_query.hpp): two roundings instead of one, so each coefficient (|c| <= 1) may move by up to
+// 1.5 ulp of 1; required within 2 epsilons of the scalar (4.4e-16 in double, 2.4e-7 in float).
+// They are outputs only: no state depends on them, so the runs stay in lockstep.
 #include "support/allocation_guard.hpp"  // first: defines EIGEN_RUNTIME_NO_MALLOC before Eigen
 
 #include <catch2/catch.hpp>
@@ -104,8 +108,13 @@ struct Comparison {
   std::map<std::string, double> max_scaled_diff;  // |new - old| / max(1, |old|)
   long steps = 0;
   long refused = 0;
-  long fields_not_bit_identical = 0;
+  long fields_not_bit_identical = 0;  // orientations left out (see the top of the file)
+  long orientations_not_bit_identical = 0;
 };
+
+bool is_orientation(const std::string& name) {
+  return name.find("orientation") != std::string::npos;
+}
 
 // One long run of one configuration. The human walks at a cadence that changes every few hundred
 // steps, is lost for a while (flag or age), and sometimes jumps; the robot follows the delivered
@@ -197,7 +206,10 @@ void run_side_by_side(const SynchronizerConfig<S>& cfg, unsigned long long seed,
       double& s = cmp.max_scaled_diff[name];
       const double scaled = d / std::fmax(1.0, std::fabs(b));
       if (scaled > s) s = scaled;
-      if (!(a == b)) ++cmp.fields_not_bit_identical;
+      if (!(a == b)) {
+        ++(is_orientation(name) ? cmp.orientations_not_bit_identical
+                                : cmp.fields_not_bit_identical);
+      }
     });
     if (lost_left > 0) --lost_left;
     human_phase += dt * cadence * double(view.nominal_cycle_frequency_hz());
@@ -246,9 +258,9 @@ void report(const char* scalar, const Comparison& cmp) {
   }
   std::printf(
       "step equivalence, %s: %ld steps (%ld refused), %zu field groups, largest |new - old| "
-      "%.3g (%s), %ld field values not bit-identical\n",
+      "%.3g (%s), %ld field values not bit-identical besides %ld orientation coefficients\n",
       scalar, cmp.steps, cmp.refused, cmp.max_abs_diff.size(), worst, worst_field.c_str(),
-      cmp.fields_not_bit_identical);
+      cmp.fields_not_bit_identical, cmp.orientations_not_bit_identical);
 }
 
 }  // namespace
@@ -262,6 +274,7 @@ TEST_CASE("issue 17: step() equals the pre-issue-17 step in double",
   for (const auto& [name, d] : cmp.max_abs_diff) {
     INFO(name);
     CHECK(d <= 1e-12);
+    if (is_orientation(name)) CHECK(d <= 2.0 * std::numeric_limits<double>::epsilon());
   }
 #if !defined(__FMA__)
   CHECK(cmp.fields_not_bit_identical == 0);
@@ -278,6 +291,7 @@ TEST_CASE("issue 17: step() equals the pre-issue-17 step in float",
     // Within float rounding (a few ulp of the value, or of 1 near 0), were the operations to
     // differ at all.
     CHECK(d <= 8.0 * double(std::numeric_limits<float>::epsilon()));
+    if (is_orientation(name)) CHECK(d <= 2.0 * double(std::numeric_limits<float>::epsilon()));
   }
 #if !defined(__FMA__)
   CHECK(cmp.fields_not_bit_identical == 0);

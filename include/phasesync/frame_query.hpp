@@ -9,6 +9,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <type_traits>
 
 #include "phasesync/detail/inline.hpp"
 #include "phasesync/motion_bank.hpp"
@@ -60,12 +62,10 @@ PHASESYNC_ALWAYS_INLINE FramePair<S> frame_pair(S frame, int n) noexcept {
 // frame_pair() for the estimator's local positions, a fraction of a cycle around a normalized
 // cursor (in [-n, 2n)): the same split without a branch, so that the 29 candidates of a step
 // overlap in the core (issue 17). floor() is the truncation minus one where that rounded up, exact
-// for |frame| < 2^30; one turn added or taken back wraps the index as i % n did. Anything else
-// (never from the estimator) takes frame_pair().
+// for |frame| < 2^30; one turn added or taken back wraps the index as i % n did. The caller
+// guarantees the range (the estimator checks its first and last candidate).
 template <typename S>
 PHASESYNC_ALWAYS_INLINE FramePair<S> local_frame_pair(S frame, int n) noexcept {
-  const S limit = static_cast<S>(n);
-  if (!(frame >= -limit && frame < S(2) * limit)) return frame_pair(frame, n);
   int i = static_cast<int>(frame);
   i -= static_cast<int>(static_cast<S>(i) > frame);
   const S w = frame - static_cast<S>(i);
@@ -73,15 +73,6 @@ PHASESYNC_ALWAYS_INLINE FramePair<S> local_frame_pair(S frame, int n) noexcept {
   i -= i >= n ? n : 0;
   const int j = i + 1 == n ? 0 : i + 1;
   return {i, j, w, j == 0};
-}
-
-template <typename S>
-PHASESYNC_ALWAYS_INLINE Quat<S> shortest_nlerp(const Quat<S>& a, Quat<S> b, S w) noexcept {
-  if (a.coeffs().dot(b.coeffs()) < S(0)) b.coeffs() = -b.coeffs();
-  Quat<S> r;
-  r.coeffs() = (S(1) - w) * a.coeffs() + w * b.coeffs();
-  r.normalize();
-  return r;
 }
 
 }  // namespace detail
@@ -103,18 +94,65 @@ void interpolate_joints(const MotionBankView<S>& bank, int variant, S frame_posi
 
 namespace detail {
 
+// frame_pair() of a normalized cursor (frame in [0, n)): floor is the truncation there, so the
+// split needs no libm call and no wrap (issue 17). Same values as frame_pair().
+template <typename S>
+PHASESYNC_ALWAYS_INLINE FramePair<S> cursor_frame_pair(S frame, int n) noexcept {
+  const int i = static_cast<int>(frame);
+  const int j = i + 1 == n ? 0 : i + 1;
+  return {i, j, frame - static_cast<S>(i), j == 0};
+}
+
+// A frame's joint row q* then q*_dot, and a body's velocity row v then omega: contiguous members
+// (offsetof checked below), read and written as one 12- or 6-vector so that float fills whole
+// packets (issue 17). The operations on each scalar are those of the separate expressions.
+template <typename S>
+using Row12 = Eigen::Matrix<S, 2 * kNumJoints, 1>;
+template <typename S>
+using Row6 = Eigen::Matrix<S, 6, 1>;
+
+template <typename S>
+PHASESYNC_ALWAYS_INLINE Eigen::Map<const Row6<S>> velocity_row(const BodyState<S>& b) noexcept {
+  static_assert(offsetof(BodyState<S>, angular_velocity_radps) ==
+                    offsetof(BodyState<S>, linear_velocity_mps) + 3 * sizeof(S),
+                "v and omega are contiguous");
+  return Eigen::Map<const Row6<S>>(b.linear_velocity_mps.data());
+}
+template <typename S>
+PHASESYNC_ALWAYS_INLINE Eigen::Map<Row6<S>> velocity_row(BodyState<S>& b) noexcept {
+  return Eigen::Map<Row6<S>>(b.linear_velocity_mps.data());
+}
+// Aligned loads where the frame type is packet-aligned and the row starts on a packet boundary
+// (MotionFrame: always; ReferenceFrame<float>: not).
+template <typename S, typename Frame>
+PHASESYNC_ALWAYS_INLINE auto joint_row(Frame& f) noexcept {
+  using F = std::remove_const_t<Frame>;
+  static_assert(offsetof(F, joint_velocity_radps) ==
+                    offsetof(F, joint_position_rad) + kNumJoints * sizeof(S),
+                "q and q_dot are contiguous");
+  constexpr int kAlignment = alignof(F) >= 16 && offsetof(F, joint_position_rad) % 16 == 0
+                                 ? Eigen::Aligned16
+                                 : Eigen::Unaligned;
+  using Row = std::conditional_t<std::is_const_v<Frame>, const Row12<S>, Row12<S>>;
+  return Eigen::Map<Row, kAlignment>(f.joint_position_rad.data());
+}
+
 // The body of query_frame() without its checks, for callers that have validated the variant, the
 // cursor (normalized, finite) and the playback scale: the synchronizer queries three frames per
-// step (Eq. 6) after one validation of its input. `Interpolate` is the quaternion interpolation,
-// chosen once per frame instead of per quaternion (8 per frame), so that the nlerp is inlined
-// into the body loop (issue 17: it was an out-of-line call, 16 % of a step).
-template <typename S, typename Interpolate>
-PHASESYNC_ALWAYS_INLINE void interpolate_frame(const MotionBankView<S>& bank, int variant,
-                                               const PhaseCursor<S>& cursor, S playback_scale,
-                                               ReferenceFrame<S>& out,
-                                               Interpolate interpolate) noexcept {
+// step (Eq. 6) after one validation of its input.
+//
+// Nlerp (issue 17): the eight quaternions (seven bodies, torso) are blended first, then normalized
+// together with one square root and one division each, as packets, instead of a square root and
+// four divisions per quaternion, which queued on the one divider. q * (1 / |q|) differs from
+// q / |q| by at most an ulp or so of each coefficient (the tolerance of
+// tests/test_step_equivalence.cpp); every other output is the same operations as before. The
+// shortest path flips the weight of b instead of b: w (-b) and (-w) b are the same number.
+template <typename S>
+void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
+                       S playback_scale, ReferenceFrame<S>& out,
+                       QuaternionInterpolation mode) noexcept {
   const int n = bank.frames_per_cycle();
-  const auto p = frame_pair(cursor.frame, n);
+  const auto p = cursor_frame_pair(cursor.frame, n);
   const MotionFrame<S>& a = bank.frame(variant, p.lower);
   const MotionFrame<S>& b = bank.frame(variant, p.upper);
   const S w1 = p.weight;
@@ -128,9 +166,11 @@ PHASESYNC_ALWAYS_INLINE void interpolate_frame(const MotionBankView<S>& bank, in
   out.cursor = cursor;
   out.phase_cycles = cursor.phase_cycles(n);
   out.playback_scale = playback_scale;
-  out.joint_position_rad = w0 * a.joint_position_rad + w1 * b.joint_position_rad;
-  out.joint_velocity_radps =
-      playback_scale * (w0 * a.joint_velocity_radps + w1 * b.joint_velocity_radps);
+  // Velocities scaled by s_omega (1 + delta) (Eq. 6); positions by 1, which is exact.
+  Row12<S> joint_scale;
+  joint_scale << JointVector<S>::Ones(), JointVector<S>::Constant(playback_scale);
+  joint_row<S>(out) =
+      joint_scale.cwiseProduct(w0 * joint_row<S>(a) + w1 * joint_row<S>(b));
   for (int k = 0; k < kNumBodies; ++k) {
     const auto i = static_cast<std::size_t>(k);
     const BodyState<S>& ba = a.bodies[i];
@@ -138,27 +178,36 @@ PHASESYNC_ALWAYS_INLINE void interpolate_frame(const MotionBankView<S>& bank, in
     BodyState<S>& o = out.bodies[i];
     o.position_m = w0 * ba.position_m + w1 * bb.position_m;
     o.position_m.x() += x_offset;
-    o.orientation = interpolate(ba.orientation, bb.orientation, w1);
-    o.linear_velocity_mps =
-        playback_scale * (w0 * ba.linear_velocity_mps + w1 * bb.linear_velocity_mps);
-    o.angular_velocity_radps =
-        playback_scale * (w0 * ba.angular_velocity_radps + w1 * bb.angular_velocity_radps);
+    velocity_row(o) = playback_scale * (w0 * velocity_row(ba) + w1 * velocity_row(bb));
   }
-  out.torso_orientation = interpolate(a.torso_orientation, b.torso_orientation, w1);
-}
 
-template <typename S>
-void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
-                       S playback_scale, ReferenceFrame<S>& out,
-                       QuaternionInterpolation mode) noexcept {
+  auto quat = [](const MotionFrame<S>& f, int k) -> const Quat<S>& {
+    return k < kNumBodies ? f.bodies[static_cast<std::size_t>(k)].orientation
+                          : f.torso_orientation;
+  };
+  auto target = [&out](int k) -> Quat<S>& {
+    return k < kNumBodies ? out.bodies[static_cast<std::size_t>(k)].orientation
+                          : out.torso_orientation;
+  };
+  constexpr int kQuats = kNumBodies + 1;
   if (mode == QuaternionInterpolation::Slerp) {
     // Eigen's slerp already takes the shortest path.
-    interpolate_frame(bank, variant, cursor, playback_scale, out,
-                      [](const Quat<S>& a, const Quat<S>& b, S w) { return a.slerp(w, b); });
-  } else {
-    interpolate_frame(
-        bank, variant, cursor, playback_scale, out,
-        [](const Quat<S>& a, const Quat<S>& b, S w) { return shortest_nlerp(a, b, w); });
+    for (int k = 0; k < kQuats; ++k) target(k) = quat(a, k).slerp(w1, quat(b, k));
+    return;
+  }
+  Eigen::Matrix<S, 4, kQuats> blend;
+  for (int k = 0; k < kQuats; ++k) {
+    const auto& qa = quat(a, k).coeffs();
+    const auto& qb = quat(b, k).coeffs();
+    const S wb = qa.dot(qb) < S(0) ? -w1 : w1;
+    blend.col(k) = w0 * qa + wb * qb;
+  }
+  Eigen::Array<S, kQuats, 1> norm2;
+  for (int k = 0; k < kQuats; ++k) norm2(k) = blend.col(k).squaredNorm();
+  const Eigen::Array<S, kQuats, 1> inv = norm2.sqrt().inverse();  // packets
+  for (int k = 0; k < kQuats; ++k) {
+    // Quat::normalize() leaves a zero blend as it is; so does a factor of 1.
+    target(k).coeffs() = blend.col(k) * (norm2(k) > S(0) ? inv(k) : S(1));
   }
 }
 

@@ -136,8 +136,8 @@ class ProprioceptiveRobotPhaseEstimator {
     centre_index_ = S(0.5) * static_cast<S>(config_.num_candidates - 1);
     for (int j = 0; j < kNumJoints; ++j) {
       const S w = config_.joint_weight(j);
-      position_weight_[j] = w / (config_.position_scale_rad * config_.position_scale_rad);
-      velocity_weight_[j] = w / (config_.velocity_scale_radps * config_.velocity_scale_radps);
+      weight_[j] = w / (config_.position_scale_rad * config_.position_scale_rad);
+      weight_[kNumJoints + j] = w / (config_.velocity_scale_radps * config_.velocity_scale_radps);
     }
     reset();
     return Result::Ok;
@@ -170,21 +170,23 @@ class ProprioceptiveRobotPhaseEstimator {
   // Pure part of the estimate: the winning offset for one measurement; no state is touched.
   // Input must be valid (finite, variant in range): the caller validates.
   //
-  // The running minimum is kept with selects rather than a branch (issue 17): whether a candidate
-  // wins cannot be predicted, and a mispredicted branch stalled the next candidates' loads. The
-  // candidates are visited in the same order with the same rule, so the winner is the same.
+  // Two passes (issue 17): first every candidate's cost, each the same operations in the same
+  // order as the per-candidate query it replaces (so every cost is bit-identical), into a table;
+  // then the running minimum over the table in candidate order with the same rule, so the winner is
+  // the same. The parabolic refinement reads its two neighbours from the table.
   void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
              S& cost, int& best) const noexcept {
-    const CandidateQuery q = query(bank, in);
     const int count = config_.num_candidates;
+    std::array<S, MaxCandidates> costs;
+    candidate_costs(bank, in, costs.data());
     int best_k = 0;
-    S best_cost = cost_at(q, candidate_offset_cycles(0));
+    S best_cost = costs[0];
     S best_abs_offset = std::fabs(candidate_offset_cycles(0));
     for (int k = 1; k < count; ++k) {
-      const S o = candidate_offset_cycles(k);
-      const S c = cost_at(q, o);
-      const S abs_offset = std::fabs(o);
+      const S c = costs[static_cast<std::size_t>(k)];
+      const S abs_offset = std::fabs(candidate_offset_cycles(k));
       // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
+      // Selects, not a branch: whether a candidate wins cannot be predicted.
       const bool wins = c < best_cost || (c == best_cost && abs_offset < best_abs_offset);
       best_k = wins ? k : best_k;
       best_cost = wins ? c : best_cost;
@@ -194,8 +196,8 @@ class ProprioceptiveRobotPhaseEstimator {
     cost = best_cost;
     offset = candidate_offset_cycles(best);
     if (config_.refine_parabolic && best > 0 && best + 1 < count) {
-      const S cm = cost_at(q, candidate_offset_cycles(best - 1));
-      const S cp = cost_at(q, candidate_offset_cycles(best + 1));
+      const S cm = costs[static_cast<std::size_t>(best - 1)];
+      const S cp = costs[static_cast<std::size_t>(best + 1)];
       const S denom = cm - S(2) * cost + cp;
       if (denom > S(0)) {
         const S shift = S(0.5) * (cm - cp) / denom;  // in candidate spacings, |shift| <= 0.5
@@ -207,7 +209,9 @@ class ProprioceptiveRobotPhaseEstimator {
   // Weighted, normalized squared error of candidate k (Section VI-B).
   S candidate_cost(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
                    int k) const noexcept {
-    return cost_at(query(bank, in), candidate_offset_cycles(k));
+    std::array<S, MaxCandidates> costs;
+    candidate_costs(bank, in, costs.data());
+    return costs[static_cast<std::size_t>(k)];
   }
 
   // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
@@ -252,51 +256,69 @@ class ProprioceptiveRobotPhaseEstimator {
   ProprioceptiveRobotPhaseEstimator() noexcept { configure(RobotPhaseEstimatorConfig<S>{}); }
 
  private:
-  // What every candidate of one match shares, taken out of the candidate loop (issue 17): the
-  // variant's first frame, the frame count, the velocity scale and the measurement.
-  struct CandidateQuery {
-    const MotionFrame<S>* frames;  // frame 0 of the variant; frames[i] for i in [0, n)
-    int n;
-    S n_frames;
-    S cursor_frame;
-    S velocity_scale;
-    const JointVector<S>* q_rad;
-    const JointVector<S>* qd_radps;
-  };
-
-  CandidateQuery query(const MotionBankView<S>& bank,
-                       const RobotPhaseEstimatorInput<S>& in) const noexcept {
+  // The weighted, normalized squared error of Section VI-B for every candidate, into costs[k].
+  // Candidate k sits at the local frame position cursor + offset_k N (delivered cursor + offset),
+  // between frames lower and upper with weight w; its cost is, per joint j,
+  //   pw_j (q_j - ((1 - w) a_j + w b_j))^2 + vw_j (qd_j - s ((1 - w) c_j + w d_j))^2,
+  // summed over the joints by JointVector::sum(). The q part is scaled by 1 (exact), so one
+  // 12-vector expression computes both parts with the same operations, in the same order, as the
+  // two 6-vector expressions of interpolate_joints() and the old cost: every cost is bit-identical.
+  void candidate_costs(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
+                       S* costs) const noexcept {
     const int n = bank.frames_per_cycle();
-    return {&bank.frame(in.variant, 0),
-            n,
-            static_cast<S>(n),
-            in.delivered_cursor.frame,
-            config_.scale_reference_velocity ? in.playback_scale : S(1),
-            &in.joint_position_rad,
-            &in.joint_velocity_radps};
-  }
-
-  // The cost of Section VI-B at a local frame position (delivered cursor + offset): the same
-  // operations, in the same order, as interpolate_joints() followed by the weighted sum, so every
-  // candidate's cost is bit-identical to the per-candidate query it replaces.
-  PHASESYNC_ALWAYS_INLINE S cost_at(const CandidateQuery& q, S offset_cycles) const noexcept {
-    const auto p = detail::local_frame_pair(q.cursor_frame + offset_cycles * q.n_frames, q.n);
-    const MotionFrame<S>& a = q.frames[p.lower];
-    const MotionFrame<S>& b = q.frames[p.upper];
-    const S w0 = S(1) - p.weight;
-    const JointVector<S> q_ref = w0 * a.joint_position_rad + p.weight * b.joint_position_rad;
-    const JointVector<S> qd_ref =
-        q.velocity_scale * (w0 * a.joint_velocity_radps + p.weight * b.joint_velocity_radps);
-    return (position_weight_.array() * (*q.q_rad - q_ref).array().square() +
-            velocity_weight_.array() * (*q.qd_radps - qd_ref).array().square())
-        .sum();
+    const int count = config_.num_candidates;
+    const MotionFrame<S>* frames = &bank.frame(in.variant, 0);
+    const S n_frames = static_cast<S>(n);
+    const S cursor = in.delivered_cursor.frame;
+    const S vs = config_.scale_reference_velocity ? in.playback_scale : S(1);
+    using JointRow = detail::Row12<S>;
+    JointRow measured, scale;
+    measured << in.joint_position_rad, in.joint_velocity_radps;
+    scale << JointVector<S>::Ones(), JointVector<S>::Constant(vs);
+    // The positions grow with k, so the first and the last bound them all: inside [-n, 2n) (always,
+    // for a normalized cursor and a half-width under half a cycle) every split takes the
+    // branch-free local_frame_pair(); anything else (never from a normalized cursor) takes
+    // frame_pair().
+    const S first = cursor + candidate_offset_cycles(0) * n_frames;
+    const S last = cursor + candidate_offset_cycles(count - 1) * n_frames;
+    const bool local = first >= -n_frames && last < S(2) * n_frames;
+    // First pass: the frame pairs and weights, apart from the arithmetic that uses them, so that
+    // the cost pass is loads and packet arithmetic only.
+    std::array<int, MaxCandidates> lower, upper;
+    std::array<S, MaxCandidates> weight;
+    auto split = [&](int k, const detail::FramePair<S>& p) {
+      lower[static_cast<std::size_t>(k)] = p.lower;
+      upper[static_cast<std::size_t>(k)] = p.upper;
+      weight[static_cast<std::size_t>(k)] = p.weight;
+    };
+    if (local) {  // a loop without control flow, which the compiler vectorizes
+      for (int k = 0; k < count; ++k) {
+        split(k, detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
+      }
+    } else {
+      for (int k = 0; k < count; ++k) {
+        split(k, detail::frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
+      }
+    }
+    int k = 0;
+    do {  // count >= 1 (validate()): costs[0] is always written
+      const auto i = static_cast<std::size_t>(k);
+      const auto a = detail::joint_row<S>(frames[lower[i]]);
+      const auto b = detail::joint_row<S>(frames[upper[i]]);
+      const S w1 = weight[i];
+      const S w0 = S(1) - w1;
+      const JointRow ref = scale.cwiseProduct(w0 * a + w1 * b);
+      const JointRow e = weight_.cwiseProduct((measured - ref).cwiseAbs2());
+      const JointVector<S> t = e.template head<kNumJoints>() + e.template tail<kNumJoints>();
+      costs[k] = t.sum();
+    } while (++k < count);
   }
 
   RobotPhaseEstimatorConfig<S> config_{};
   S spacing_cycles_ = S(0);  // candidate spacing (cycles)
   S centre_index_ = S(0);    // (num_candidates - 1) / 2: the index of offset 0
-  JointVector<S> position_weight_ = JointVector<S>::Zero();
-  JointVector<S> velocity_weight_ = JointVector<S>::Zero();
+  // [pw; vw]: joint weight over the squared normalisation scale, positions then velocities.
+  detail::Row12<S> weight_ = detail::Row12<S>::Zero();
   S filtered_offset_cycles_ = S(0);
   bool initialized_ = false;
 };
