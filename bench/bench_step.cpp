@@ -175,11 +175,11 @@ void BM_Latency(benchmark::State& state) {
 //     q_ref 6 x 3, qd_ref 6 x 4, cost 6 x 7 (2 differences, 2 squares, 2 weights, 1 add) + 5 for
 //     the sum = 95;
 //   frame query, per frame: weights and stride offset 6, phase 2, joints 6 x 3 + 6 x 4 = 42,
-//     per body position 3 x 3 + 1, velocities 2 x 3 x 4, nlerp 31 (dot 7, lerp 4 x 3, norm 7,
-//     sqrt 1, 4 divisions) = 65 x 7 bodies, torso nlerp 31: 536;
+//     per body position 3 x 3 + 1, velocities 2 x 3 x 4, nlerp 32 (dot 7, lerp 4 x 3, norm 7,
+//     sqrt 1, one division 1 / |q|, 4 products) = 66 x 7 bodies, torso nlerp 32: 544;
 //   the rest (EMA, Eq. 3 wrap, Eq. 5, Eq. 2 and four cursor advances): about 40.
 constexpr long kEstimatorFlopsPerCandidate = 4 + 2 + 6 * 3 + 6 * 4 + 6 * 7 + 5;
-constexpr long kFrameFlops = 6 + 2 + 42 + 7 * (3 * 3 + 1 + 2 * 3 * 4 + 31) + 31;
+constexpr long kFrameFlops = 6 + 2 + 42 + 7 * (3 * 3 + 1 + 2 * 3 * 4 + 32) + 32;
 constexpr long kStepFlops = paper::kEstimatorCandidates * kEstimatorFlopsPerCandidate +
                             (1 + kNumPreviews) * kFrameFlops + 40;
 

@@ -52,8 +52,8 @@ bool same(const SynchronizerOutput<S>& a, const SynchronizerOutput<S>& b) {
           .cwiseAbs()
           .maxCoeff();
   return a.current.joint_position_rad == b.current.joint_position_rad &&
-         double(orientation_difference) <= tolerance && a.next_cursor.frame == b.next_cursor.frame &&
-         a.estimator_cost == b.estimator_cost &&
+         double(orientation_difference) <= tolerance &&
+         a.next_cursor.frame == b.next_cursor.frame && a.estimator_cost == b.estimator_cost &&
          a.filtered_robot_error_cycles == b.filtered_robot_error_cycles;
 }
 

@@ -95,7 +95,7 @@ void interpolate_joints(const MotionBankView<S>& bank, int variant, S frame_posi
 namespace detail {
 
 // frame_pair() of a normalized cursor (frame in [0, n)): floor is the truncation there, so the
-// split needs no libm call and no wrap (issue 17). Same values as frame_pair().
+// split needs no floor and no wrap (issue 17). The same split as frame_pair().
 template <typename S>
 PHASESYNC_ALWAYS_INLINE FramePair<S> cursor_frame_pair(S frame, int n) noexcept {
   const int i = static_cast<int>(frame);
@@ -127,9 +127,9 @@ PHASESYNC_ALWAYS_INLINE Eigen::Map<Row6<S>> velocity_row(BodyState<S>& b) noexce
 template <typename S, typename Frame>
 PHASESYNC_ALWAYS_INLINE auto joint_row(Frame& f) noexcept {
   using F = std::remove_const_t<Frame>;
-  static_assert(offsetof(F, joint_velocity_radps) ==
-                    offsetof(F, joint_position_rad) + kNumJoints * sizeof(S),
-                "q and q_dot are contiguous");
+  static_assert(
+      offsetof(F, joint_velocity_radps) == offsetof(F, joint_position_rad) + kNumJoints * sizeof(S),
+      "q and q_dot are contiguous");
   constexpr int kAlignment = alignof(F) >= 16 && offsetof(F, joint_position_rad) % 16 == 0
                                  ? Eigen::Aligned16
                                  : Eigen::Unaligned;
@@ -169,8 +169,7 @@ void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCu
   // Velocities scaled by s_omega (1 + delta) (Eq. 6); positions by 1, which is exact.
   Row12<S> joint_scale;
   joint_scale << JointVector<S>::Ones(), JointVector<S>::Constant(playback_scale);
-  joint_row<S>(out) =
-      joint_scale.cwiseProduct(w0 * joint_row<S>(a) + w1 * joint_row<S>(b));
+  joint_row<S>(out) = joint_scale.cwiseProduct(w0 * joint_row<S>(a) + w1 * joint_row<S>(b));
   for (int k = 0; k < kNumBodies; ++k) {
     const auto i = static_cast<std::size_t>(k);
     const BodyState<S>& ba = a.bodies[i];
@@ -182,8 +181,7 @@ void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCu
   }
 
   auto quat = [](const MotionFrame<S>& f, int k) -> const Quat<S>& {
-    return k < kNumBodies ? f.bodies[static_cast<std::size_t>(k)].orientation
-                          : f.torso_orientation;
+    return k < kNumBodies ? f.bodies[static_cast<std::size_t>(k)].orientation : f.torso_orientation;
   };
   auto target = [&out](int k) -> Quat<S>& {
     return k < kNumBodies ? out.bodies[static_cast<std::size_t>(k)].orientation
@@ -202,9 +200,14 @@ void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCu
     const S wb = qa.dot(qb) < S(0) ? -w1 : w1;
     blend.col(k) = w0 * qa + wb * qb;
   }
-  Eigen::Array<S, kQuats, 1> norm2;
-  for (int k = 0; k < kQuats; ++k) norm2(k) = blend.col(k).squaredNorm();
-  const Eigen::Array<S, kQuats, 1> inv = norm2.sqrt().inverse();  // packets
+  Eigen::Array<S, kQuats, 1> norm2, norm;
+  for (int k = 0; k < kQuats; ++k) {
+    norm2(k) = blend.col(k).squaredNorm();
+    // std::sqrt, correctly rounded: Eigen's packet sqrt is an approximation under its default
+    // EIGEN_FAST_MATH (rsqrt and one Newton step in float, on SSE and AVX-512).
+    norm(k) = std::sqrt(norm2(k));
+  }
+  const Eigen::Array<S, kQuats, 1> inv = norm.inverse();  // 1 / |q|, divisions in packets
   for (int k = 0; k < kQuats; ++k) {
     // Quat::normalize() leaves a zero blend as it is; so does a factor of 1.
     target(k).coeffs() = blend.col(k) * (norm2(k) > S(0) ? inv(k) : S(1));

@@ -257,6 +257,8 @@ class ProprioceptiveRobotPhaseEstimator {
 
  private:
   // The weighted, normalized squared error of Section VI-B for every candidate, into costs[k].
+  // The joint row of a frame, q* then q*_dot (detail::joint_row), is read as one 12-vector, so that
+  // float fills three whole packets where two 6-vectors left half of one empty twice (issue 17).
   // Candidate k sits at the local frame position cursor + offset_k N (delivered cursor + offset),
   // between frames lower and upper with weight w; its cost is, per joint j,
   //   pw_j (q_j - ((1 - w) a_j + w b_j))^2 + vw_j (qd_j - s ((1 - w) c_j + w d_j))^2,
@@ -291,7 +293,8 @@ class ProprioceptiveRobotPhaseEstimator {
       upper[static_cast<std::size_t>(k)] = p.upper;
       weight[static_cast<std::size_t>(k)] = p.weight;
     };
-    if (local) {  // a loop without control flow, which the compiler vectorizes
+    if (local) {  // no control flow: GCC vectorizes it in float (in double the int conversions stay
+                  // scalar)
       for (int k = 0; k < count; ++k) {
         split(k, detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
       }
@@ -308,8 +311,14 @@ class ProprioceptiveRobotPhaseEstimator {
       const S w1 = weight[i];
       const S w0 = S(1) - w1;
       const JointRow ref = scale.cwiseProduct(w0 * a + w1 * b);
-      const JointRow e = weight_.cwiseProduct((measured - ref).cwiseAbs2());
-      const JointVector<S> t = e.template head<kNumJoints>() + e.template tail<kNumJoints>();
+      // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
+      // spares SSE2 a register copy per packet.
+      const JointRow e = weight_.cwiseProduct((ref - measured).cwiseAbs2());
+      // Joint j's position and velocity terms, added per scalar: the compiler pairs them with a
+      // shuffle, where head<6>() + tail<6>() of a float row went through memory and stalled on
+      // store forwarding (the float estimator took 2x the time).
+      JointVector<S> t;
+      for (int j = 0; j < kNumJoints; ++j) t[j] = e[j] + e[j + kNumJoints];
       costs[k] = t.sum();
     } while (++k < count);
   }
