@@ -182,3 +182,37 @@ TEMPLATE_TEST_CASE("estimator recovers offsets on every variant of the paper ban
     REQUIRE(std::fabs(double(offset) - truth) <= spacing);
   }
 }
+
+// candidate_cost(k) is the value match() compares for candidate k (issue 17: match() fills a
+// table in two passes; candidate_cost() takes the general frame split): the winner's cost to the
+// bit, and no candidate below it, across the cycle boundary too.
+TEMPLATE_TEST_CASE("candidate_cost equals the costs match compares", "[robot_phase_estimator]",
+                   float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  const auto view = bank->view();
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  const int count = est.config().num_candidates;
+  auto rng = seeded_rng(43);
+  for (int k = 0; k < 500; ++k) {
+    PhaseCursor<S> cursor;
+    cursor.frame =
+        k % 5 == 0 ? uniform<S>(rng, S(61), S(61.999)) : uniform<S>(rng, S(0), S(61.999));
+    MotionFrame<S> robot;
+    SyntheticGait<S>().state(double(cursor.frame) / 62.0 + uniform<double>(rng, -0.2, 0.2), 60.0,
+                             robot);
+    RobotPhaseEstimatorInput<S> in;
+    in.variant = k % 3;
+    in.delivered_cursor = cursor;
+    in.playback_scale = uniform<S>(rng, S(0.6), S(1.5));
+    in.joint_position_rad = robot.joint_position_rad;
+    in.joint_velocity_radps = robot.joint_velocity_radps;
+    S offset, cost;
+    int best;
+    est.match(view, in, offset, cost, best);
+    REQUIRE(best >= 0);
+    REQUIRE(best < count);
+    CHECK(est.candidate_cost(view, in, best) == cost);
+    for (int c = 0; c < count; ++c) CHECK(est.candidate_cost(view, in, c) >= cost);
+  }
+}

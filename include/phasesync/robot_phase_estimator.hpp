@@ -207,12 +207,17 @@ class ProprioceptiveRobotPhaseEstimator {
     }
   }
 
-  // Weighted, normalized squared error of candidate k (Section VI-B).
+  // Weighted, normalized squared error of candidate k (Section VI-B): the value match() compares
+  // (frame_pair() splits as local_frame_pair() does in range).
   S candidate_cost(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
                    int k) const noexcept {
-    std::array<S, MaxCandidates> costs;
-    candidate_costs(bank, in, costs.data());
-    return costs[static_cast<std::size_t>(k)];
+    detail::Row12<S> measured, scale;
+    measurement_rows(in, measured, scale);
+    const int n = bank.frames_per_cycle();
+    const auto p = detail::frame_pair(
+        in.delivered_cursor.frame + candidate_offset_cycles(k) * static_cast<S>(n), n);
+    return cost_at(measured, scale, bank.frame(in.variant, p.lower),
+                   bank.frame(in.variant, p.upper), p.weight);
   }
 
   // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
@@ -273,11 +278,8 @@ class ProprioceptiveRobotPhaseEstimator {
     const MotionFrame<S>* frames = &bank.frame(in.variant, 0);
     const S n_frames = static_cast<S>(n);
     const S cursor = in.delivered_cursor.frame;
-    const S vs = config_.scale_reference_velocity ? in.playback_scale : S(1);
-    using JointRow = detail::Row12<S>;
-    JointRow measured, scale;
-    measured << in.joint_position_rad, in.joint_velocity_radps;
-    scale << JointVector<S>::Ones(), JointVector<S>::Constant(vs);
+    detail::Row12<S> measured, scale;
+    measurement_rows(in, measured, scale);
     // The positions grow with k, so the first and the last bound them all: inside [-n, 2n) (always,
     // for a normalized cursor and a half-width under half a cycle) every split takes the
     // branch-free local_frame_pair(); anything else (never from a normalized cursor) takes
@@ -294,8 +296,9 @@ class ProprioceptiveRobotPhaseEstimator {
       upper[static_cast<std::size_t>(k)] = p.upper;
       weight[static_cast<std::size_t>(k)] = p.weight;
     };
-    if (local) {  // no control flow: GCC vectorizes it in float (in double the int conversions stay
-                  // scalar)
+    // No control flow in the first loop: GCC vectorizes it in float (in double the conversions to
+    // int stay scalar).
+    if (local) {
       for (int k = 0; k < count; ++k) {
         split(k, detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
       }
@@ -307,21 +310,36 @@ class ProprioceptiveRobotPhaseEstimator {
     int k = 0;
     do {  // count >= 1 (validate()): costs[0] is always written
       const auto i = static_cast<std::size_t>(k);
-      const auto a = detail::joint_row<S>(frames[lower[i]]);
-      const auto b = detail::joint_row<S>(frames[upper[i]]);
-      const S w1 = weight[i];
-      const S w0 = S(1) - w1;
-      const JointRow ref = scale.cwiseProduct(w0 * a + w1 * b);
-      // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
-      // spares SSE2 a register copy per packet.
-      const JointRow e = weight_.cwiseProduct((ref - measured).cwiseAbs2());
-      // Joint j's position and velocity terms, added per scalar: the compiler pairs them with a
-      // shuffle, where head<6>() + tail<6>() of a float row went through memory and stalled on
-      // store forwarding (the float estimator took 2x the time).
-      JointVector<S> t;
-      for (int j = 0; j < kNumJoints; ++j) t[j] = e[j] + e[j + kNumJoints];
-      costs[k] = t.sum();
+      costs[k] = cost_at(measured, scale, frames[lower[i]], frames[upper[i]], weight[i]);
     } while (++k < count);
+  }
+
+  // The measurement [q; q_dot] and the reference's scale [1; s] as 12-vectors (s the playback
+  // scale, or 1 without scale_reference_velocity).
+  void measurement_rows(const RobotPhaseEstimatorInput<S>& in, detail::Row12<S>& measured,
+                        detail::Row12<S>& scale) const noexcept {
+    const S vs = config_.scale_reference_velocity ? in.playback_scale : S(1);
+    measured << in.joint_position_rad, in.joint_velocity_radps;
+    scale << JointVector<S>::Ones(), JointVector<S>::Constant(vs);
+  }
+
+  // One candidate's cost between frames a and b, weight w1 of b (see candidate_costs()).
+  PHASESYNC_ALWAYS_INLINE S cost_at(const detail::Row12<S>& measured, const detail::Row12<S>& scale,
+                                    const MotionFrame<S>& fa, const MotionFrame<S>& fb,
+                                    S w1) const noexcept {
+    const auto a = detail::joint_row<S>(fa);
+    const auto b = detail::joint_row<S>(fb);
+    const S w0 = S(1) - w1;
+    const detail::Row12<S> ref = scale.cwiseProduct(w0 * a + w1 * b);
+    // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
+    // spares SSE2 a register copy per packet.
+    const detail::Row12<S> e = weight_.cwiseProduct((ref - measured).cwiseAbs2());
+    // Joint j's position and velocity terms, added per scalar: the compiler pairs them with a
+    // shuffle, where head<6>() + tail<6>() of a float row went through memory and stalled on
+    // store forwarding (the float estimator took 2x the time).
+    JointVector<S> t;
+    for (int j = 0; j < kNumJoints; ++j) t[j] = e[j] + e[j + kNumJoints];
+    return t.sum();
   }
 
   RobotPhaseEstimatorConfig<S> config_{};
