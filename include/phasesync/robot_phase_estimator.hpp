@@ -170,35 +170,45 @@ class ProprioceptiveRobotPhaseEstimator {
   // Pure part of the estimate: the winning offset for one measurement; no state is touched.
   // Input must be valid (finite, variant in range): the caller validates.
   //
-  // Two passes (issue 17): first every candidate's cost, each the same operations in the same
-  // order as the per-candidate query it replaces (so every cost is bit-identical), into a table;
-  // then the running minimum over the table in candidate order with the same rule, so the winner is
-  // the same. The parabolic refinement reads its two neighbours from the table.
+  // The candidates in order (issue 17): each cost is the same operations in the same order as the
+  // per-candidate query it replaces (so every cost is bit-identical), and the running minimum keeps
+  // the same rule, so the winner is the same. With SIMD (SSE2, NEON) in two passes: the frame
+  // splits of all candidates first, then the costs into a table, then the minimum; on this VM the
+  // estimator took 234 / 166 ns (double / float) against 357 / 305 ns in one pass, where the
+  // splits' conversions and branches sat between the packet arithmetic. Without SIMD (the
+  // Cortex-M7) in one pass: the tables are 1 kB of stack in float, over the firmware's 2 KiB
+  // budget, and there is no packet arithmetic to keep apart.
   void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
              S& cost, int& best) const noexcept {
     const int count = config_.num_candidates;
-    std::array<S, MaxCandidates> costs;
-    candidate_costs(bank, in, costs.data());
-    int best_k = 0;
-    S best_cost = costs[0];
-    S best_abs_offset = std::fabs(candidate_offset_cycles(0));
-    for (int k = 1; k < count; ++k) {
-      const S c = costs[static_cast<std::size_t>(k)];
-      const S abs_offset = std::fabs(candidate_offset_cycles(k));
-      // Ties go to the candidate nearest the delivered cursor, so the result is deterministic.
-      // GCC compiles this to branches; a branch-free form (the costs' bits compared as integers,
-      // selected with masks) ran 45 ns slower a step: one dependency chain through 29 candidates.
-      const bool wins = c < best_cost || (c == best_cost && abs_offset < best_abs_offset);
-      best_k = wins ? k : best_k;
-      best_cost = wins ? c : best_cost;
-      best_abs_offset = wins ? abs_offset : best_abs_offset;
+    Winner w;
+    if constexpr (kTwoPasses) {
+      std::array<S, MaxCandidates> costs;
+      candidate_costs(bank, in, costs.data());
+      for (int k = 0; k < count; ++k) {
+        w.offer(k, costs[static_cast<std::size_t>(k)], std::fabs(candidate_offset_cycles(k)));
+      }
+    } else {
+      const int n = bank.frames_per_cycle();
+      const MotionFrame<S>* frames = &bank.frame(in.variant, 0);
+      const S n_frames = static_cast<S>(n);
+      const S cursor = in.delivered_cursor.frame;
+      detail::Row12<S> measured, scale;
+      measurement_rows(in, measured, scale);
+      const bool local = splits_are_local(cursor, n_frames);
+      for (int k = 0; k < count; ++k) {
+        const S frame = cursor + candidate_offset_cycles(k) * n_frames;
+        const auto p = local ? detail::local_frame_pair(frame, n) : detail::frame_pair(frame, n);
+        w.offer(k, cost_at(measured, scale, frames[p.lower], frames[p.upper], p.weight),
+                std::fabs(candidate_offset_cycles(k)));
+      }
     }
-    best = best_k;
-    cost = best_cost;
+    best = w.k;
+    cost = w.cost;
     offset = candidate_offset_cycles(best);
     if (config_.refine_parabolic && best > 0 && best + 1 < count) {
-      const S cm = costs[static_cast<std::size_t>(best - 1)];
-      const S cp = costs[static_cast<std::size_t>(best + 1)];
+      const S cm = candidate_cost(bank, in, best - 1);
+      const S cp = candidate_cost(bank, in, best + 1);
       const S denom = cm - S(2) * cost + cp;
       if (denom > S(0)) {
         const S shift = S(0.5) * (cm - cp) / denom;  // in candidate spacings, |shift| <= 0.5
@@ -262,15 +272,36 @@ class ProprioceptiveRobotPhaseEstimator {
   ProprioceptiveRobotPhaseEstimator() noexcept { configure(RobotPhaseEstimatorConfig<S>{}); }
 
  private:
-  // The weighted, normalized squared error of Section VI-B for every candidate, into costs[k].
-  // The joint row of a frame, q* then q*_dot (detail::joint_row), is read as one 12-vector, so that
-  // float fills three whole packets where two 6-vectors left half of one empty twice (issue 17).
-  // Candidate k sits at the local frame position cursor + offset_k N (delivered cursor + offset),
-  // between frames lower and upper with weight w; its cost is, per joint j,
-  //   pw_j (q_j - ((1 - w) a_j + w b_j))^2 + vw_j (qd_j - s ((1 - w) c_j + w d_j))^2,
-  // summed over the joints by JointVector::sum(). The q part is scaled by 1 (exact), so one
-  // 12-vector expression computes both parts with the same operations, in the same order, as the
-  // two 6-vector expressions of interpolate_joints() and the old cost: every cost is bit-identical.
+  static constexpr bool kTwoPasses = Eigen::internal::packet_traits<S>::Vectorizable;
+
+  // The running minimum over the candidates in order. Ties go to the candidate nearest the
+  // delivered cursor, so the result is deterministic. GCC compiles the rule to branches; a
+  // branch-free form (the costs' bits compared as integers, selected with masks) ran 45 ns slower a
+  // step: one dependency chain through 29 candidates.
+  struct Winner {
+    int k = 0;
+    S cost = S(0);
+    S abs_offset = S(0);
+    void offer(int candidate, S c, S abs_o) noexcept {
+      const bool wins = candidate == 0 || c < cost || (c == cost && abs_o < abs_offset);
+      k = wins ? candidate : k;
+      cost = wins ? c : cost;
+      abs_offset = wins ? abs_o : abs_offset;
+    }
+  };
+
+  // The positions grow with k, so the first and the last bound them all: inside [-n, 2n) (always,
+  // for a normalized cursor and a half-width under half a cycle) every split takes the
+  // branch-free local_frame_pair(); anything else (never from a normalized cursor) takes
+  // frame_pair().
+  bool splits_are_local(S cursor, S n_frames) const noexcept {
+    return cursor + candidate_offset_cycles(0) * n_frames >= -n_frames &&
+           cursor + candidate_offset_cycles(config_.num_candidates - 1) * n_frames <
+               S(2) * n_frames;
+  }
+
+  // Both passes of match() with SIMD: the splits of all candidates, then their costs, into
+  // costs[k].
   void candidate_costs(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
                        S* costs) const noexcept {
     const int n = bank.frames_per_cycle();
@@ -280,15 +311,6 @@ class ProprioceptiveRobotPhaseEstimator {
     const S cursor = in.delivered_cursor.frame;
     detail::Row12<S> measured, scale;
     measurement_rows(in, measured, scale);
-    // The positions grow with k, so the first and the last bound them all: inside [-n, 2n) (always,
-    // for a normalized cursor and a half-width under half a cycle) every split takes the
-    // branch-free local_frame_pair(); anything else (never from a normalized cursor) takes
-    // frame_pair().
-    const S first = cursor + candidate_offset_cycles(0) * n_frames;
-    const S last = cursor + candidate_offset_cycles(count - 1) * n_frames;
-    const bool local = first >= -n_frames && last < S(2) * n_frames;
-    // First pass: the frame pairs and weights, apart from the arithmetic that uses them, so that
-    // the cost pass is loads and packet arithmetic only.
     std::array<int, MaxCandidates> lower, upper;
     std::array<S, MaxCandidates> weight;
     auto split = [&](int k, const detail::FramePair<S>& p) {
@@ -298,7 +320,7 @@ class ProprioceptiveRobotPhaseEstimator {
     };
     // No control flow in the first loop: GCC vectorizes it in float (in double the conversions to
     // int stay scalar).
-    if (local) {
+    if (splits_are_local(cursor, n_frames)) {
       for (int k = 0; k < count; ++k) {
         split(k, detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
       }
@@ -307,11 +329,10 @@ class ProprioceptiveRobotPhaseEstimator {
         split(k, detail::frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
       }
     }
-    int k = 0;
-    do {  // count >= 1 (validate()): costs[0] is always written
+    for (int k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      costs[k] = cost_at(measured, scale, frames[lower[i]], frames[upper[i]], weight[i]);
-    } while (++k < count);
+      costs[i] = cost_at(measured, scale, frames[lower[i]], frames[upper[i]], weight[i]);
+    }
   }
 
   // The measurement [q; q_dot] and the reference's scale [1; s] as 12-vectors (s the playback
@@ -323,23 +344,45 @@ class ProprioceptiveRobotPhaseEstimator {
     scale << JointVector<S>::Ones(), JointVector<S>::Constant(vs);
   }
 
-  // One candidate's cost between frames a and b, weight w1 of b (see candidate_costs()).
+  // The weighted, normalized squared error of Section VI-B of one candidate. The joint row of a
+  // frame, q* then q*_dot (detail::joint_row), is read as one 12-vector, so that float fills three
+  // whole packets where two 6-vectors left half of one empty twice (issue 17). Candidate k sits at
+  // the local frame position cursor + offset_k N (delivered cursor + offset), between frames a and
+  // b with weight w of b; its cost is, per joint j,
+  //   pw_j (q_j - ((1 - w) a_j + w b_j))^2 + vw_j (qd_j - s ((1 - w) c_j + w d_j))^2,
+  // summed over the joints by JointVector::sum(). The q part is scaled by 1 (exact), so one
+  // 12-vector expression computes both parts with the same operations, in the same order, as the
+  // two 6-vector expressions of interpolate_joints() and the old cost: every cost is bit-identical.
   PHASESYNC_ALWAYS_INLINE S cost_at(const detail::Row12<S>& measured, const detail::Row12<S>& scale,
                                     const MotionFrame<S>& fa, const MotionFrame<S>& fb,
                                     S w1) const noexcept {
-    const auto a = detail::joint_row<S>(fa);
-    const auto b = detail::joint_row<S>(fb);
     const S w0 = S(1) - w1;
-    const detail::Row12<S> ref = scale.cwiseProduct(w0 * a + w1 * b);
-    // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
-    // spares SSE2 a register copy per packet.
-    const detail::Row12<S> e = weight_.cwiseProduct((ref - measured).cwiseAbs2());
-    // Joint j's position and velocity terms, added per scalar: the compiler pairs them with a
-    // shuffle, where head<6>() + tail<6>() of a float row went through memory and stalled on
-    // store forwarding (the float estimator took 2x the time).
-    JointVector<S> t;
-    for (int j = 0; j < kNumJoints; ++j) t[j] = e[j] + e[j + kNumJoints];
-    return t.sum();
+    if constexpr (Eigen::internal::packet_traits<S>::Vectorizable) {
+      const auto a = detail::joint_row<S>(fa);
+      const auto b = detail::joint_row<S>(fb);
+      const detail::Row12<S> ref = scale.cwiseProduct(w0 * a + w1 * b);
+      // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
+      // spares SSE2 a register copy per packet.
+      const detail::Row12<S> e = weight_.cwiseProduct((ref - measured).cwiseAbs2());
+      // Joint j's position and velocity terms, added per scalar: the compiler pairs them with a
+      // shuffle, where head<6>() + tail<6>() of a float row went through memory and stalled on
+      // store forwarding (the float estimator took 2x the time).
+      JointVector<S> t;
+      for (int j = 0; j < kNumJoints; ++j) t[j] = e[j] + e[j + kNumJoints];
+      return t.sum();
+    } else {
+      // Without SIMD (the Cortex-M7) Eigen would not unroll the 12-vector expression: the two
+      // 6-vector ones, unrolled, as before issue 17 (the same operations, so the same bits).
+      const S vs = scale[kNumJoints];
+      const JointVector<S> q_ref = w0 * fa.joint_position_rad + w1 * fb.joint_position_rad;
+      const JointVector<S> qd_ref =
+          vs * (w0 * fa.joint_velocity_radps + w1 * fb.joint_velocity_radps);
+      return (weight_.template head<kNumJoints>().array() *
+                  (q_ref - measured.template head<kNumJoints>()).array().square() +
+              weight_.template tail<kNumJoints>().array() *
+                  (qd_ref - measured.template tail<kNumJoints>()).array().square())
+          .sum();
+    }
   }
 
   RobotPhaseEstimatorConfig<S> config_{};
