@@ -134,7 +134,14 @@ PHASESYNC_ALWAYS_INLINE auto joint_row(Frame& f) noexcept {
                                  ? Eigen::Aligned16
                                  : Eigen::Unaligned;
   using Row = std::conditional_t<std::is_const_v<Frame>, const Row12<S>, Row12<S>>;
-  return Eigen::Map<Row, kAlignment>(f.joint_position_rad.data());
+  // The address from the whole frame, not from q*'s own data(): a pointer into q*'s array may not
+  // reach q_dot*, and GCC with -march=native exploited that in some inlining contexts (a
+  // -march=native build of tests/ failed 12 synchronizer cases).
+  using Byte = std::conditional_t<std::is_const_v<Frame>, const unsigned char, unsigned char>;
+  using Scalar = std::conditional_t<std::is_const_v<Frame>, const S, S>;
+  Scalar* row =
+      reinterpret_cast<Scalar*>(reinterpret_cast<Byte*>(&f) + offsetof(F, joint_position_rad));
+  return Eigen::Map<Row, kAlignment>(row);
 }
 
 // The body of query_frame() without its checks, for callers that have validated the variant, the

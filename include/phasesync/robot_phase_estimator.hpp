@@ -358,12 +358,8 @@ class ProprioceptiveRobotPhaseEstimator {
                                     S w1) const noexcept {
     const S w0 = S(1) - w1;
     if constexpr (Eigen::internal::packet_traits<S>::Vectorizable) {
-      // Copied member by member: a 12-vector map from q*'s data over q_dot* reads past the end of
-      // q*'s array, which GCC with -march=native exploited in some inlining contexts (the
-      // synchronizer then failed its tests in a -march=native build of tests/).
-      detail::Row12<S> a, b;
-      a << fa.joint_position_rad, fa.joint_velocity_radps;
-      b << fb.joint_position_rad, fb.joint_velocity_radps;
+      const auto a = detail::joint_row<S>(fa);
+      const auto b = detail::joint_row<S>(fb);
       const detail::Row12<S> ref = scale.cwiseProduct(w0 * a + w1 * b);
       // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
       // spares SSE2 a register copy per packet.
