@@ -111,19 +111,29 @@ using Row12 = Eigen::Matrix<S, 2 * kNumJoints, 1>;
 template <typename S>
 using Row6 = Eigen::Matrix<S, 6, 1>;
 
-template <typename S>
-PHASESYNC_ALWAYS_INLINE Eigen::Map<const Row6<S>> velocity_row(const BodyState<S>& b) noexcept {
-  static_assert(offsetof(BodyState<S>, angular_velocity_radps) ==
-                    offsetof(BodyState<S>, linear_velocity_mps) + 3 * sizeof(S),
-                "v and omega are contiguous");
-  return Eigen::Map<const Row6<S>>(b.linear_velocity_mps.data());
+// The address of member `offset` of f as a pointer to S, const when f is, taken from the whole
+// object: a pointer from the first member's own data() may not reach the member after it, and GCC
+// with -march=native exploited that in some inlining contexts (a -march=native build of tests/
+// failed 12 synchronizer cases).
+template <typename S, typename Object>
+PHASESYNC_ALWAYS_INLINE auto member_scalars(Object& f, std::size_t offset) noexcept {
+  using Byte = std::conditional_t<std::is_const_v<Object>, const unsigned char, unsigned char>;
+  using Scalar = std::conditional_t<std::is_const_v<Object>, const S, S>;
+  return reinterpret_cast<Scalar*>(reinterpret_cast<Byte*>(&f) + offset);
 }
-template <typename S>
-PHASESYNC_ALWAYS_INLINE Eigen::Map<Row6<S>> velocity_row(BodyState<S>& b) noexcept {
-  return Eigen::Map<Row6<S>>(b.linear_velocity_mps.data());
+
+// v then omega of a body as one 6-vector.
+template <typename S, typename Body>
+PHASESYNC_ALWAYS_INLINE auto velocity_row(Body& b) noexcept {
+  using B = std::remove_const_t<Body>;
+  static_assert(
+      offsetof(B, angular_velocity_radps) == offsetof(B, linear_velocity_mps) + 3 * sizeof(S),
+      "v and omega are contiguous");
+  using Row = std::conditional_t<std::is_const_v<Body>, const Row6<S>, Row6<S>>;
+  return Eigen::Map<Row>(member_scalars<S>(b, offsetof(B, linear_velocity_mps)));
 }
-// Aligned loads where the frame type is packet-aligned and the row starts on a packet boundary
-// (MotionFrame: always; ReferenceFrame<float>: not).
+// q* then q*_dot of a frame as one 12-vector. Aligned loads where the frame type is packet-aligned
+// and the row starts on a packet boundary (MotionFrame: always; ReferenceFrame<float>: not).
 template <typename S, typename Frame>
 PHASESYNC_ALWAYS_INLINE auto joint_row(Frame& f) noexcept {
   using F = std::remove_const_t<Frame>;
@@ -134,14 +144,7 @@ PHASESYNC_ALWAYS_INLINE auto joint_row(Frame& f) noexcept {
                                  ? Eigen::Aligned16
                                  : Eigen::Unaligned;
   using Row = std::conditional_t<std::is_const_v<Frame>, const Row12<S>, Row12<S>>;
-  // The address from the whole frame, not from q*'s own data(): a pointer into q*'s array may not
-  // reach q_dot*, and GCC with -march=native exploited that in some inlining contexts (a
-  // -march=native build of tests/ failed 12 synchronizer cases).
-  using Byte = std::conditional_t<std::is_const_v<Frame>, const unsigned char, unsigned char>;
-  using Scalar = std::conditional_t<std::is_const_v<Frame>, const S, S>;
-  Scalar* row =
-      reinterpret_cast<Scalar*>(reinterpret_cast<Byte*>(&f) + offsetof(F, joint_position_rad));
-  return Eigen::Map<Row, kAlignment>(row);
+  return Eigen::Map<Row, kAlignment>(member_scalars<S>(f, offsetof(F, joint_position_rad)));
 }
 
 // The body of query_frame() without its checks, for callers that have validated the variant, the
@@ -184,7 +187,7 @@ void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCu
     BodyState<S>& o = out.bodies[i];
     o.position_m = w0 * ba.position_m + w1 * bb.position_m;
     o.position_m.x() += x_offset;
-    velocity_row(o) = playback_scale * (w0 * velocity_row(ba) + w1 * velocity_row(bb));
+    velocity_row<S>(o) = playback_scale * (w0 * velocity_row<S>(ba) + w1 * velocity_row<S>(bb));
   }
 
   auto quat = [](const MotionFrame<S>& f, int k) -> const Quat<S>& {

@@ -130,12 +130,14 @@ inline constexpr bool kDoubleFpu = false;  // a single-precision-only FPU: doubl
 #else
 inline constexpr bool kDoubleFpu = true;
 #endif
+// Below 2^-26 in magnitude both functions take their first terms: the subtraction in double would
+// cancel.
+inline constexpr float kActivationTiny = 1.4901161e-8f;
 
 template <typename S>
 S actor_expm1(S x) noexcept {
   if constexpr (std::is_same_v<S, float> && kDoubleFpu) {
-    constexpr float kTiny = 1.4901161e-8f;  // 2^-26
-    if (x > -kTiny && x < kTiny) return x + 0.5f * x * x;
+    if (x > -kActivationTiny && x < kActivationTiny) return x + 0.5f * x * x;
     return float(std::exp(double(x)) - 1.0);
   } else {
     return std::expm1(x);
@@ -147,8 +149,7 @@ S actor_expm1(S x) noexcept {
 template <typename S>
 S actor_tanh(S x) noexcept {
   if constexpr (std::is_same_v<S, float> && kDoubleFpu) {
-    constexpr float kTiny = 1.4901161e-8f;  // 2^-26
-    if (x > -kTiny && x < kTiny) return x;
+    if (x > -kActivationTiny && x < kActivationTiny) return x;
     const double t = std::exp(-2.0 * std::fabs(double(x)));
     const double r = (1.0 - t) / (1.0 + t);
     return float(x < 0 ? -r : r);
