@@ -1,6 +1,7 @@
 // Per-step cost of phasesync's real-time path (issue 2, "Benchmarks"), float and double, on the
 // paper's 17-variant bank built from data/nominal_gait_fukuchi2018.csv:
 //   Estimator   ProprioceptiveRobotPhaseEstimator::update (29 candidates, Section VI-B)
+//   EstimatorAllCandidates  the same with none of the 29 pruned (its worst case)
 //   RuleUpdate  rate_correction (HCA, Eq. 5) + cursor advance (Eq. 2)
 //   FrameQuery  query_frame for the current frame and the two previews (Eq. 6)
 //   Step        the whole PhaseSynchronizer::step
@@ -56,6 +57,23 @@ struct EstimatorPart {
     in.joint_velocity_radps = s.joint_velocity_radps;
     estimator.update(view, in, out);
     benchmark::DoNotOptimize(out);
+  }
+};
+
+// The estimator's worst case (issue 17's pruning): the same walk with the encoder velocities 100x
+// the reference's. Every candidate's position terms are then far below its velocity terms, so
+// none is pruned and all 29 costs are computed.
+template <typename S>
+struct EstimatorAllCandidatesPart : EstimatorPart<S> {
+  void call(int i) noexcept {
+    const SynchronizerInput<S>& s = ring<S>().inputs[std::size_t(i)];
+    this->in.variant = s.variant;
+    this->in.delivered_cursor = ring<S>().cursors[std::size_t(i)];
+    this->in.playback_scale = s.cadence_scale;
+    this->in.joint_position_rad = s.joint_position_rad;
+    this->in.joint_velocity_radps = S(100) * s.joint_velocity_radps;
+    this->estimator.update(this->view, this->in, this->out);
+    benchmark::DoNotOptimize(this->out);
   }
 };
 
@@ -236,6 +254,8 @@ double max_of(const std::vector<double>& v) {
 
 PHASESYNC_BENCH(EstimatorPart, double);
 PHASESYNC_BENCH(EstimatorPart, float);
+PHASESYNC_BENCH(EstimatorAllCandidatesPart, double);
+PHASESYNC_BENCH(EstimatorAllCandidatesPart, float);
 PHASESYNC_BENCH(RuleUpdatePart, double);
 PHASESYNC_BENCH(RuleUpdatePart, float);
 PHASESYNC_BENCH(FrameQueryPart, double);

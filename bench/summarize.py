@@ -50,7 +50,7 @@ def main(path):
     print("| part | scalar | median wall ns | median CPU ns | max-of-reps wall ns | "
           "single call p50 ns | p99 ns | p99.9 ns | max ns |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-    order = ["Estimator", "RuleUpdate", "FrameQuery", "Step", "StepPreIssue17"]
+    order = ["Estimator", "EstimatorAllCandidates", "RuleUpdate", "FrameQuery", "Step", "StepPreIssue17"]
     for part in order:
         for scalar in ("double", "float"):
             r = rows.get((part, scalar))

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 
 #include "phasesync/robot_phase_estimator.hpp"
 #include "support/paper_bank.hpp"
@@ -183,9 +184,27 @@ TEMPLATE_TEST_CASE("estimator recovers offsets on every variant of the paper ban
   }
 }
 
-// candidate_cost(k) is the value match() compares for candidate k (issue 17: match() fills a
-// table in two passes; candidate_cost() takes the general frame split): the winner's cost to the
-// bit, and no candidate below it, across the cycle boundary too.
+// An estimator input on the synthetic walk at cursor frame `frame`: the robot up to
+// +-max_offset_cycles away, at a random playback scale, its joint velocities times velocity_factor.
+template <typename S, typename Rng>
+RobotPhaseEstimatorInput<S> walk_input(Rng& rng, S frame, int variant, double max_offset_cycles,
+                                       S velocity_factor = S(1)) {
+  MotionFrame<S> robot;
+  SyntheticGait<S>().state(
+      double(frame) / 62.0 + uniform<double>(rng, -max_offset_cycles, max_offset_cycles), 60.0,
+      robot);
+  RobotPhaseEstimatorInput<S> in;
+  in.variant = variant;
+  in.delivered_cursor.frame = frame;
+  in.playback_scale = uniform<S>(rng, S(0.6), S(1.5));
+  in.joint_position_rad = robot.joint_position_rad;
+  in.joint_velocity_radps = velocity_factor * robot.joint_velocity_radps;
+  return in;
+}
+
+// candidate_cost(k) is the value match() compares for candidate k (issue 17: match() prunes by the
+// position terms; candidate_cost() takes the general frame split): the winner's cost to the bit,
+// and no candidate below it, across the cycle boundary too.
 TEMPLATE_TEST_CASE("candidate_cost equals the costs match compares", "[robot_phase_estimator]",
                    float, double) {
   using S = TestType;
@@ -195,18 +214,9 @@ TEMPLATE_TEST_CASE("candidate_cost equals the costs match compares", "[robot_pha
   const int count = est.config().num_candidates;
   auto rng = seeded_rng(43);
   for (int k = 0; k < 500; ++k) {
-    PhaseCursor<S> cursor;
-    cursor.frame =
+    const S frame =
         k % 5 == 0 ? uniform<S>(rng, S(61), S(61.999)) : uniform<S>(rng, S(0), S(61.999));
-    MotionFrame<S> robot;
-    SyntheticGait<S>().state(double(cursor.frame) / 62.0 + uniform<double>(rng, -0.2, 0.2), 60.0,
-                             robot);
-    RobotPhaseEstimatorInput<S> in;
-    in.variant = k % 3;
-    in.delivered_cursor = cursor;
-    in.playback_scale = uniform<S>(rng, S(0.6), S(1.5));
-    in.joint_position_rad = robot.joint_position_rad;
-    in.joint_velocity_radps = robot.joint_velocity_radps;
+    const RobotPhaseEstimatorInput<S> in = walk_input(rng, frame, k % 3, 0.2);
     S offset, cost;
     int best;
     est.match(view, in, offset, cost, best);
@@ -214,5 +224,45 @@ TEMPLATE_TEST_CASE("candidate_cost equals the costs match compares", "[robot_pha
     REQUIRE(best < count);
     CHECK(est.candidate_cost(view, in, best) == cost);
     for (int c = 0; c < count; ++c) CHECK(est.candidate_cost(view, in, c) >= cost);
+  }
+}
+
+// The pruned match (issue 17) against the full scan over candidate_cost(): the same winner and the
+// same cost to the bit, whatever candidate it starts from (the filtered offset, set through
+// reset(), NaN and out-of-range included) and however many candidates the bounds prune (encoder
+// velocities 0, 1 or 100 times the walk's: at 100 none is pruned).
+TEMPLATE_TEST_CASE("pruned match equals the full scan", "[robot_phase_estimator]", float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  const auto view = bank->view();
+  ProprioceptiveRobotPhaseEstimator<S> est;
+  const int count = est.config().num_candidates;
+  auto rng = seeded_rng(47);
+  const S velocity_factor[] = {S(1), S(0), S(100)};
+  for (int k = 0; k < 600; ++k) {
+    const RobotPhaseEstimatorInput<S> in =
+        walk_input(rng, uniform<S>(rng, S(0), S(61.999)), k % 3, 0.25, velocity_factor[k % 7 % 3]);
+    const S start = k % 50 == 7   ? std::numeric_limits<S>::quiet_NaN()
+                    : k % 50 == 9 ? S(1e30)
+                                  : uniform<S>(rng, S(-0.3), S(0.3));
+    est.reset(start, k % 4 != 0);
+    int scan_best = 0;
+    S scan_cost = est.candidate_cost(view, in, 0);
+    for (int c = 1; c < count; ++c) {
+      const S cost = est.candidate_cost(view, in, c);
+      const bool nearer = std::fabs(est.candidate_offset_cycles(c)) <
+                          std::fabs(est.candidate_offset_cycles(scan_best));
+      if (cost < scan_cost || (cost == scan_cost && nearer)) {
+        scan_best = c;
+        scan_cost = cost;
+      }
+    }
+    S offset, cost;
+    int best;
+    est.match(view, in, offset, cost, best);
+    INFO("trial " << k);
+    CHECK(best == scan_best);
+    CHECK(cost == scan_cost);
+    CHECK(offset == est.candidate_offset_cycles(scan_best));
   }
 }

@@ -1102,15 +1102,20 @@ bool cpu_has_torch_avx512() {
 
 // Settings read when the libraries load, so the trainer sets them (each unless the caller chose)
 // and re-executes once (docs/training.md, "Threads, kernels and malloc"):
-//   - OMP_WAIT_POLICY=PASSIVE: libgomp's default active wait makes libtorch's two threads spin
-//     against the simulator threads (and anything else on the machine): measured 5-10x slower
-//     learning on 2 cores;
+//   - OMP_WAIT_POLICY=ACTIVE with GOMP_SPINCOUNT=10000: a spin of about 0.2 ms before a torch
+//     thread sleeps. libgomp's default (300,000 spins) made the two threads spin against the
+//     simulator threads: measured 5-10x slower learning on 2 cores. A passive wait (no spin) puts
+//     a futex sleep and wake between the update's many small kernels: on a quiet 2-core machine
+//     the update took 3.29 s an iteration against 2.95 s with the short spin (issue 17);
 //   - ATEN_CPU_CAPABILITY=avx512 where the CPU has it: sigmoid, tanh and ELU about 2x faster;
 //   - glibc's malloc thresholds (tune_malloc).
 // OPENBLAS_CORETYPE is left as it is found.
-void reexec_with_passive_openmp(char** argv) {
+void reexec_with_bounded_openmp_wait(char** argv) {
   if (std::getenv("PHASESYNC_TRAIN_REEXEC") != nullptr) return;
-  setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr && std::getenv("GOMP_SPINCOUNT") == nullptr) {
+    setenv("OMP_WAIT_POLICY", "ACTIVE", 1);
+    setenv("GOMP_SPINCOUNT", "10000", 1);
+  }
   if (cpu_has_torch_avx512()) setenv("ATEN_CPU_CAPABILITY", "avx512", 0);
   setenv("MALLOC_MMAP_THRESHOLD_", "1073741824", 0);
   setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
@@ -1431,7 +1436,7 @@ bool smoke_constant_inputs_pinned(const fs::path& out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  reexec_with_passive_openmp(argv);
+  reexec_with_bounded_openmp_wait(argv);
   tune_malloc();
   Options o;
   CLI::App app{"phasesync-train: PPO for the PhaseSync-Exo recurrent walking policy"};

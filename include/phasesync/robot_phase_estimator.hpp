@@ -170,36 +170,28 @@ class ProprioceptiveRobotPhaseEstimator {
   // Pure part of the estimate: the winning offset for one measurement; no state is touched.
   // Input must be valid (finite, variant in range): the caller validates.
   //
-  // The candidates in order (issue 17): each cost is the same operations in the same order as the
-  // per-candidate query it replaces (so every cost is bit-identical), and the running minimum keeps
-  // the same rule, so the winner is the same. With SIMD (SSE2, NEON) in two passes: the frame
-  // splits of all candidates first, then the costs into a table, then the minimum; on this VM the
-  // estimator took 234 / 166 ns (double / float) against 357 / 305 ns in one pass, where the
-  // splits' conversions and branches sat between the packet arithmetic. Without SIMD (the
-  // Cortex-M7) in one pass: the tables are 1 kB of stack in float, over the firmware's 2 KiB
-  // budget, and there is no packet arithmetic to keep apart.
+  // Every cost is the same operations in the same order as the per-candidate query it replaces,
+  // and the winner is that of the running minimum over all candidates (issue 17), so the result is
+  // the pre-issue-17 one to the bit. With SIMD (SSE2, NEON) pruned_match() skips the candidates
+  // whose position terms alone exceed the best cost. Without SIMD (the Cortex-M7) one pass over
+  // all candidates: the pruning's tables would be 1.2 kB of stack in float, against the
+  // firmware's 2 KiB budget.
   void match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in, S& offset,
              S& cost, int& best) const noexcept {
     const int count = config_.num_candidates;
     Winner w;
-    if constexpr (kTwoPasses) {
-      std::array<S, MaxCandidates> costs;
-      candidate_costs(bank, in, costs.data());
-      for (int k = 0; k < count; ++k) {
-        w.offer(k, costs[static_cast<std::size_t>(k)], std::fabs(candidate_offset_cycles(k)));
-      }
+    if constexpr (kPrunedMatch) {
+      pruned_match(bank, in, w);
     } else {
       const int n = bank.frames_per_cycle();
       const MotionFrame<S>* frames = &bank.frame(in.variant, 0);
       const S n_frames = static_cast<S>(n);
       const S cursor = in.delivered_cursor.frame;
-      detail::Row12<S> measured, scale;
-      measurement_rows(in, measured, scale);
       const bool local = splits_are_local(cursor, n_frames);
       for (int k = 0; k < count; ++k) {
         const S frame = cursor + candidate_offset_cycles(k) * n_frames;
         const auto p = local ? detail::local_frame_pair(frame, n) : detail::frame_pair(frame, n);
-        w.offer(k, cost_at(measured, scale, frames[p.lower], frames[p.upper], p.weight),
+        w.offer(k, cost_at(in, frames[p.lower], frames[p.upper], p.weight),
                 std::fabs(candidate_offset_cycles(k)));
       }
     }
@@ -221,13 +213,10 @@ class ProprioceptiveRobotPhaseEstimator {
   // (frame_pair() splits as local_frame_pair() does in range).
   S candidate_cost(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
                    int k) const noexcept {
-    detail::Row12<S> measured, scale;
-    measurement_rows(in, measured, scale);
     const int n = bank.frames_per_cycle();
     const auto p = detail::frame_pair(
         in.delivered_cursor.frame + candidate_offset_cycles(k) * static_cast<S>(n), n);
-    return cost_at(measured, scale, bank.frame(in.variant, p.lower),
-                   bank.frame(in.variant, p.upper), p.weight);
+    return cost_at(in, bank.frame(in.variant, p.lower), bank.frame(in.variant, p.upper), p.weight);
   }
 
   // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
@@ -272,18 +261,23 @@ class ProprioceptiveRobotPhaseEstimator {
   ProprioceptiveRobotPhaseEstimator() noexcept { configure(RobotPhaseEstimatorConfig<S>{}); }
 
  private:
-  static constexpr bool kTwoPasses = Eigen::internal::packet_traits<S>::Vectorizable;
+  static constexpr bool kPrunedMatch = Eigen::internal::packet_traits<S>::Vectorizable;
 
   // The running minimum over the candidates in order. Ties go to the candidate nearest the
   // delivered cursor, so the result is deterministic. GCC compiles the rule to branches; a
   // branch-free form (the costs' bits compared as integers, selected with masks) ran 45 ns slower a
   // step: one dependency chain through 29 candidates.
+  //
+  // The rule is a total order (cost, then |offset|, then index), so the winner does not depend on
+  // the order the candidates are offered in: pruned_match() offers them out of order.
   struct Winner {
-    int k = 0;
+    int k = -1;
     S cost = S(0);
     S abs_offset = S(0);
     void offer(int candidate, S c, S abs_o) noexcept {
-      const bool wins = candidate == 0 || c < cost || (c == cost && abs_o < abs_offset);
+      const bool wins =
+          k < 0 || c < cost ||
+          (c == cost && (abs_o < abs_offset || (abs_o == abs_offset && candidate < k)));
       k = wins ? candidate : k;
       cost = wins ? c : cost;
       abs_offset = wins ? abs_o : abs_offset;
@@ -300,26 +294,32 @@ class ProprioceptiveRobotPhaseEstimator {
                S(2) * n_frames;
   }
 
-  // Both passes of match() with SIMD: the splits of all candidates, then their costs, into
-  // costs[k].
-  void candidate_costs(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
-                       S* costs) const noexcept {
+  // match() with SIMD (issue 17), in three passes:
+  //   1. the frame splits of all candidates (no control flow: GCC vectorizes it in float);
+  //   2. each candidate's position terms pw_j (q*_j - q_j)^2 and their sum, a lower bound of its
+  //      cost: the velocity terms are non-negative and IEEE addition is monotone, so
+  //      fl(p_j + v_j) >= p_j and the cost's sum, in the same order, is >= the bound's;
+  //   3. the whole cost, first of likely_winner(), then of every candidate whose bound does not
+  //      exceed the best cost so far. A skipped candidate's cost exceeds the winner's, so the
+  //      winner and its cost are those of all 29 costs, to the bit.
+  // A cost is the same operations as candidate_cost()'s. On bench_step's walk 1.5 candidates a
+  // step get their velocity terms (docs/decisions.md); at worst all 29 do, once each. The tables
+  // take 4.6 kB of stack in double at the default MaxCandidates.
+  void pruned_match(const MotionBankView<S>& bank, const RobotPhaseEstimatorInput<S>& in,
+                    Winner& w) const noexcept {
     const int n = bank.frames_per_cycle();
     const int count = config_.num_candidates;
     const MotionFrame<S>* frames = &bank.frame(in.variant, 0);
     const S n_frames = static_cast<S>(n);
     const S cursor = in.delivered_cursor.frame;
-    detail::Row12<S> measured, scale;
-    measurement_rows(in, measured, scale);
     std::array<int, MaxCandidates> lower, upper;
-    std::array<S, MaxCandidates> weight;
+    std::array<S, MaxCandidates> weight, bound;
+    std::array<JointVector<S>, MaxCandidates> position;
     auto split = [&](int k, const detail::FramePair<S>& p) {
       lower[static_cast<std::size_t>(k)] = p.lower;
       upper[static_cast<std::size_t>(k)] = p.upper;
       weight[static_cast<std::size_t>(k)] = p.weight;
     };
-    // No control flow in the first loop: GCC vectorizes it in float (in double the conversions to
-    // int stay scalar).
     if (splits_are_local(cursor, n_frames)) {
       for (int k = 0; k < count; ++k) {
         split(k, detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
@@ -331,58 +331,69 @@ class ProprioceptiveRobotPhaseEstimator {
     }
     for (int k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      costs[i] = cost_at(measured, scale, frames[lower[i]], frames[upper[i]], weight[i]);
+      position[i] =
+          position_terms(in.joint_position_rad, frames[lower[i]], frames[upper[i]], weight[i]);
+      bound[i] = position[i].sum();
+    }
+    const S vs = velocity_scale(in);
+    auto evaluate = [&](int k) {
+      const auto i = static_cast<std::size_t>(k);
+      const S c = (position[i] + velocity_terms(in.joint_velocity_radps, vs, frames[lower[i]],
+                                                frames[upper[i]], weight[i]))
+                      .sum();
+      w.offer(k, c, std::fabs(candidate_offset_cycles(k)));
+    };
+    const int first = likely_winner();
+    evaluate(first);
+    for (int k = 0; k < count; ++k) {
+      if (k != first && !(bound[static_cast<std::size_t>(k)] > w.cost)) evaluate(k);
     }
   }
 
-  // The measurement [q; q_dot] and the reference's scale [1; s] as 12-vectors (s the playback
-  // scale, or 1 without scale_reference_velocity).
-  void measurement_rows(const RobotPhaseEstimatorInput<S>& in, detail::Row12<S>& measured,
-                        detail::Row12<S>& scale) const noexcept {
-    const S vs = config_.scale_reference_velocity ? in.playback_scale : S(1);
-    measured << in.joint_position_rad, in.joint_velocity_radps;
-    scale << JointVector<S>::Ones(), JointVector<S>::Constant(vs);
+  // The candidate nearest the filtered offset, where the winner usually is: pruned_match()
+  // evaluates it first. Any candidate gives the same winner; a near one prunes the most. (An
+  // arg-min of the bounds instead was one dependency chain through the 29 candidates: 30 % of the
+  // estimator's time.)
+  int likely_winner() const noexcept {
+    const int last = config_.num_candidates - 1;
+    S index = last > 0 ? filtered_offset_cycles_ / spacing_cycles_ + centre_index_ : S(0);
+    if (!(index >= S(0))) index = S(0);  // NaN too: reset() takes any offset
+    if (!(index <= static_cast<S>(last))) index = static_cast<S>(last);
+    return static_cast<int>(index + S(0.5)) > last ? last : static_cast<int>(index + S(0.5));
   }
 
-  // The weighted, normalized squared error of Section VI-B of one candidate. The joint row of a
-  // frame, q* then q*_dot (detail::joint_row), is read as one 12-vector, so that float fills three
-  // whole packets where two 6-vectors left half of one empty twice (issue 17). Candidate k sits at
-  // the local frame position cursor + offset_k N (delivered cursor + offset), between frames a and
-  // b with weight w of b; its cost is, per joint j,
-  //   pw_j (q_j - ((1 - w) a_j + w b_j))^2 + vw_j (qd_j - s ((1 - w) c_j + w d_j))^2,
-  // summed over the joints by JointVector::sum(). The q part is scaled by 1 (exact), so one
-  // 12-vector expression computes both parts with the same operations, in the same order, as the
-  // two 6-vector expressions of interpolate_joints() and the old cost: every cost is bit-identical.
-  PHASESYNC_ALWAYS_INLINE S cost_at(const detail::Row12<S>& measured, const detail::Row12<S>& scale,
-                                    const MotionFrame<S>& fa, const MotionFrame<S>& fb,
-                                    S w1) const noexcept {
+  // s, the factor of the reference velocities: the playback scale, or 1 without
+  // scale_reference_velocity.
+  S velocity_scale(const RobotPhaseEstimatorInput<S>& in) const noexcept {
+    return config_.scale_reference_velocity ? in.playback_scale : S(1);
+  }
+
+  // The weighted, normalized squared error of Section VI-B of a candidate between frames a and b,
+  // with weight w of b, is per joint j
+  //   pw_j (((1 - w) a_j + w b_j) - q_j)^2 + vw_j (s ((1 - w) c_j + w d_j) - qd_j)^2,
+  // summed over the joints by JointVector::sum(): the position terms, the velocity terms, and
+  // cost_at() their sum. ((ref - q)^2 is (q - ref)^2 to the bit.)
+  PHASESYNC_ALWAYS_INLINE JointVector<S> position_terms(const JointVector<S>& q,
+                                                        const MotionFrame<S>& fa,
+                                                        const MotionFrame<S>& fb,
+                                                        S w1) const noexcept {
     const S w0 = S(1) - w1;
-    if constexpr (Eigen::internal::packet_traits<S>::Vectorizable) {
-      const auto a = detail::joint_row<S>(fa);
-      const auto b = detail::joint_row<S>(fb);
-      const detail::Row12<S> ref = scale.cwiseProduct(w0 * a + w1 * b);
-      // (ref - q)^2 is (q - ref)^2 to the bit (a - b = -(b - a) in IEEE arithmetic); this order
-      // spares SSE2 a register copy per packet.
-      const detail::Row12<S> e = weight_.cwiseProduct((ref - measured).cwiseAbs2());
-      // Joint j's position and velocity terms, added per scalar: the compiler pairs them with a
-      // shuffle, where head<6>() + tail<6>() of a float row went through memory and stalled on
-      // store forwarding (the float estimator took 2x the time).
-      JointVector<S> t;
-      for (int j = 0; j < kNumJoints; ++j) t[j] = e[j] + e[j + kNumJoints];
-      return t.sum();
-    } else {
-      // Without SIMD (the Cortex-M7) Eigen would not unroll the 12-vector expression: the two
-      // 6-vector ones, unrolled, as before issue 17 (the same operations, so the same bits).
-      const S vs = scale[kNumJoints];
-      const JointVector<S> q_ref = w0 * fa.joint_position_rad + w1 * fb.joint_position_rad;
-      const JointVector<S> qd_ref =
-          vs * (w0 * fa.joint_velocity_radps + w1 * fb.joint_velocity_radps);
-      return (weight_.template head<kNumJoints>().array() *
-                  (q_ref - measured.template head<kNumJoints>()).array().square() +
-              weight_.template tail<kNumJoints>().array() *
-                  (qd_ref - measured.template tail<kNumJoints>()).array().square())
-          .sum();
-    }
+    return weight_.template head<kNumJoints>().cwiseProduct(
+        (w0 * fa.joint_position_rad + w1 * fb.joint_position_rad - q).cwiseAbs2());
+  }
+  PHASESYNC_ALWAYS_INLINE JointVector<S> velocity_terms(const JointVector<S>& qd, S vs,
+                                                        const MotionFrame<S>& fa,
+                                                        const MotionFrame<S>& fb,
+                                                        S w1) const noexcept {
+    const S w0 = S(1) - w1;
+    return weight_.template tail<kNumJoints>().cwiseProduct(
+        (vs * (w0 * fa.joint_velocity_radps + w1 * fb.joint_velocity_radps) - qd).cwiseAbs2());
+  }
+  PHASESYNC_ALWAYS_INLINE S cost_at(const RobotPhaseEstimatorInput<S>& in, const MotionFrame<S>& fa,
+                                    const MotionFrame<S>& fb, S w1) const noexcept {
+    return (position_terms(in.joint_position_rad, fa, fb, w1) +
+            velocity_terms(in.joint_velocity_radps, velocity_scale(in), fa, fb, w1))
+        .sum();
   }
 
   RobotPhaseEstimatorConfig<S> config_{};
