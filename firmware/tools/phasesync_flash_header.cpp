@@ -13,11 +13,13 @@
 // The output file is written to a temporary name and renamed, so it is complete or absent.
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 #include <new>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -57,6 +59,24 @@ struct Output {
   std::ostringstream header;
   std::ostringstream data;
 };
+
+// Zeroed scalars aligned for the type T placed in them: a std::vector<S> is only aligned for S
+// (16 bytes from malloc), and Eigen's fixed-size members of MotionFrame and the weights need 32 or
+// 64 with AVX or AVX-512 (a -march=native build crashed on an aligned store).
+template <typename S>
+using AlignedScalars = std::vector<S, Eigen::aligned_allocator<S>>;
+
+template <typename S, typename T>
+AlignedScalars<S> zeroed_image(std::size_t n) {
+  static_assert(
+      alignof(T) <= (EIGEN_MAX_ALIGN_BYTES > 16 ? EIGEN_MAX_ALIGN_BYTES : 16),
+      "Eigen::aligned_allocator aligns to EIGEN_MAX_ALIGN_BYTES (malloc's 16 without it)");
+  AlignedScalars<S> image(n, S(0));
+  if (reinterpret_cast<std::uintptr_t>(image.data()) % alignof(T) != 0) {
+    throw std::runtime_error("phasesync-flash-header: image storage is not aligned");
+  }
+  return image;
+}
 
 template <typename S>
 void put_array(Output& o, const std::string& name, const S* data, std::size_t n,
@@ -112,7 +132,7 @@ bool write_bank(Output& out, const Options& opt, std::string* error) {
   const int n = bank->frames_per_cycle();
   const std::size_t stride = kMotionFrameScalars<S>;
   // Zeroed storage, frames copied member by member: the padding of the image stays 0.
-  std::vector<S> image(chosen.size() * std::size_t(n) * stride, S(0));
+  auto image = zeroed_image<S, MotionFrame<S>>(chosen.size() * std::size_t(n) * stride);
   for (std::size_t v = 0; v < chosen.size(); ++v) {
     for (int i = 0; i < n; ++i) {
       void* slot = image.data() + (v * std::size_t(n) + std::size_t(i)) * stride;
@@ -166,8 +186,8 @@ bool write_actor(Output& out, const Options& opt, std::string* error) {
   if (!actor.load(opt.policy, error, lo)) return false;
   const RecurrentActorView<S> v = actor.view();
   const std::size_t h = std::size_t(v.hidden_size), obs = std::size_t(v.observation_size);
-  o << "\n// Recurrent actor from " << opt.policy << ": GRU " << h << " on " << obs
-    << " inputs, " << v.num_layers << " Linear layers\n";
+  o << "\n// Recurrent actor from " << opt.policy << ": GRU " << h << " on " << obs << " inputs, "
+    << v.num_layers << " Linear layers\n";
   put_array(out, "kActorWeightIh", v.weight_ih, 3 * h * obs, 16);
   put_array(out, "kActorWeightHh", v.weight_hh, 3 * h * h, 16);
   put_array(out, "kActorBiasIh", v.bias_ih, 3 * h, 16);
@@ -221,16 +241,16 @@ bool write_reconstructor(Output& out, const Options& opt, std::string* error) {
   JointAngleReconstructor<S> rec;
   if (!rec.load(opt.reconstructor, error)) return false;
   static_assert(sizeof(Weights) % sizeof(S) == 0, "whole scalars");
-  std::vector<S> image(sizeof(Weights) / sizeof(S), S(0));
+  auto image = zeroed_image<S, Weights>(sizeof(Weights) / sizeof(S));
   auto* w = new (image.data()) Weights;
   // Member-wise copy through the tensor list keeps the zeroed padding.
   const Weights& src = rec.weights();
   const_cast<Weights&>(src).for_each_tensor(
       [&](const std::string& name, const std::vector<std::int64_t>&, S* data, std::size_t n) {
-        w->for_each_tensor([&](const std::string& other, const std::vector<std::int64_t>&,
-                               S* dst, std::size_t m) {
-          if (other == name && m == n) std::memcpy(dst, data, n * sizeof(S));
-        });
+        w->for_each_tensor(
+            [&](const std::string& other, const std::vector<std::int64_t>&, S* dst, std::size_t m) {
+              if (other == name && m == n) std::memcpy(dst, data, n * sizeof(S));
+            });
       });
   w->layer_norm_eps = src.layer_norm_eps;
   o << "\n// Joint-angle reconstructor from " << opt.reconstructor << "\n";
@@ -304,8 +324,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", opt.out, "Header to write")->required();
   CLI11_PARSE(app, argc, argv);
   if (opt.gait_csv.empty() && opt.policy.empty() && opt.reconstructor.empty()) {
-    std::fprintf(stderr, "phasesync-flash-header: nothing to write (give --gait-csv, --policy or "
-                         "--reconstructor)\n");
+    std::fprintf(stderr,
+                 "phasesync-flash-header: nothing to write (give --gait-csv, --policy or "
+                 "--reconstructor)\n");
     return 2;
   }
   if (opt.out.size() < 5 || opt.out.substr(opt.out.size() - 4) != ".hpp") {

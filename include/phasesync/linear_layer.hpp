@@ -6,9 +6,11 @@
 // acc += W[i][k] * x[k] for k = 0, 1, ..., cols - 1 in that order, and y[i] = acc + b[i]. The
 // tiling below (rows in registers, batch columns side by side) never splits or reorders a sum, so
 // a column of a batch is bit-identical to the same column alone, whatever the batch size, and the
-// one-column kernel is the batch kernel with one column. (A compiler that contracts a * b + c into
-// a fused multiply-add, as arm-none-eabi-g++ does for the Cortex-M7, does so the same way in every
-// tile; results then differ from an x86 build without FMA by rounding only.)
+// one-column kernel is the batch kernel with one column. That holds without fused multiply-adds.
+// A compiler that contracts a * b + c into one (GCC by default, -ffp-contract=fast, for a core
+// with FMA: -march=native on x86, arm-none-eabi-g++ for the Cortex-M7) decides per loop, so the
+// one-column kernel, the tiles and packed weights may then round differently: the same sums in
+// the same order, within a rounding per term (tests/test_linear_layer.cpp, kMayContract).
 //
 // Why not Eigen's general matrix-vector product: its column blocking depends on the shapes and its
 // scalar fallback on a core without SIMD spends about three instructions per multiply-add (the
