@@ -803,8 +803,9 @@ int fail(const std::string& error) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // As phasesync-train: OpenMP's active wait makes torch's threads spin against everything else
-  // on the machine; the policy is read when libgomp loads, so set it and re-execute once.
+  // OpenMP's default active wait makes torch's threads spin against everything else on the
+  // machine; the policy is read when libgomp loads, so set it and re-execute once. (phasesync-train
+  // spins 10,000 times instead, measured on its update; this trainer was not measured with that.)
   if (std::getenv("PHASESYNC_TRAIN_REEXEC") == nullptr) {
     setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
     setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
