@@ -48,13 +48,14 @@ struct EstimatorPart {
   ProprioceptiveRobotPhaseEstimator<S> estimator;
   RobotPhaseEstimatorInput<S> in;
   RobotPhaseEstimatorOutput<S> out;
+  S velocity_factor = S(1);  // of the encoder velocities
   void call(int i) noexcept {
     const SynchronizerInput<S>& s = ring<S>().inputs[std::size_t(i)];
     in.variant = s.variant;
     in.delivered_cursor = ring<S>().cursors[std::size_t(i)];
     in.playback_scale = s.cadence_scale;
     in.joint_position_rad = s.joint_position_rad;
-    in.joint_velocity_radps = s.joint_velocity_radps;
+    in.joint_velocity_radps = velocity_factor * s.joint_velocity_radps;
     estimator.update(view, in, out);
     benchmark::DoNotOptimize(out);
   }
@@ -65,16 +66,7 @@ struct EstimatorPart {
 // none is pruned and all 29 costs are computed.
 template <typename S>
 struct EstimatorAllCandidatesPart : EstimatorPart<S> {
-  void call(int i) noexcept {
-    const SynchronizerInput<S>& s = ring<S>().inputs[std::size_t(i)];
-    this->in.variant = s.variant;
-    this->in.delivered_cursor = ring<S>().cursors[std::size_t(i)];
-    this->in.playback_scale = s.cadence_scale;
-    this->in.joint_position_rad = s.joint_position_rad;
-    this->in.joint_velocity_radps = S(100) * s.joint_velocity_radps;
-    this->estimator.update(this->view, this->in, this->out);
-    benchmark::DoNotOptimize(this->out);
-  }
+  EstimatorAllCandidatesPart() { this->velocity_factor = S(100); }
 };
 
 template <typename S>
@@ -196,6 +188,9 @@ void BM_Latency(benchmark::State& state) {
 //     per body position 3 x 3 + 1, velocities 2 x 3 x 4, nlerp 32 (dot 7, lerp 4 x 3, norm 7,
 //     sqrt 1, one division 1 / |q|, 4 products) = 66 x 7 bodies, torso nlerp 32: 544;
 //   the rest (EMA, Eq. 3 wrap, Eq. 5, Eq. 2 and four cursor advances): about 40.
+// The estimator's count is that of all 29 costs, its worst case: with the pruning of issue 17's
+// third stop it computes every candidate's position terms, but on this ring the velocity terms of
+// 1.5 candidates a step (BM_EstimatorAllCandidates times the worst case).
 constexpr long kEstimatorFlopsPerCandidate = 4 + 2 + 6 * 3 + 6 * 4 + 6 * 7 + 5;
 constexpr long kFrameFlops = 6 + 2 + 42 + 7 * (3 * 3 + 1 + 2 * 3 * 4 + 32) + 32;
 constexpr long kStepFlops = paper::kEstimatorCandidates * kEstimatorFlopsPerCandidate +

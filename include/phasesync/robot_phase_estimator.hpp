@@ -136,8 +136,8 @@ class ProprioceptiveRobotPhaseEstimator {
     centre_index_ = S(0.5) * static_cast<S>(config_.num_candidates - 1);
     for (int j = 0; j < kNumJoints; ++j) {
       const S w = config_.joint_weight(j);
-      weight_[j] = w / (config_.position_scale_rad * config_.position_scale_rad);
-      weight_[kNumJoints + j] = w / (config_.velocity_scale_radps * config_.velocity_scale_radps);
+      position_weight_[j] = w / (config_.position_scale_rad * config_.position_scale_rad);
+      velocity_weight_[j] = w / (config_.velocity_scale_radps * config_.velocity_scale_radps);
     }
     reset();
     return Result::Ok;
@@ -187,11 +187,12 @@ class ProprioceptiveRobotPhaseEstimator {
       const MotionFrame<S>* frames = &bank.frame(in.variant, 0);
       const S n_frames = static_cast<S>(n);
       const S cursor = in.delivered_cursor.frame;
+      const S vs = velocity_scale(in);
       const bool local = splits_are_local(cursor, n_frames);
       for (int k = 0; k < count; ++k) {
         const S frame = cursor + candidate_offset_cycles(k) * n_frames;
         const auto p = local ? detail::local_frame_pair(frame, n) : detail::frame_pair(frame, n);
-        w.offer(k, cost_at(in, frames[p.lower], frames[p.upper], p.weight),
+        w.offer(k, cost_at(in, vs, frames[p.lower], frames[p.upper], p.weight),
                 std::fabs(candidate_offset_cycles(k)));
       }
     }
@@ -216,7 +217,8 @@ class ProprioceptiveRobotPhaseEstimator {
     const int n = bank.frames_per_cycle();
     const auto p = detail::frame_pair(
         in.delivered_cursor.frame + candidate_offset_cycles(k) * static_cast<S>(n), n);
-    return cost_at(in, bank.frame(in.variant, p.lower), bank.frame(in.variant, p.upper), p.weight);
+    return cost_at(in, velocity_scale(in), bank.frame(in.variant, p.lower),
+                   bank.frame(in.variant, p.upper), p.weight);
   }
 
   // The EMA value that a new winning offset would give (Section VI-B); no state is touched.
@@ -263,13 +265,11 @@ class ProprioceptiveRobotPhaseEstimator {
  private:
   static constexpr bool kPrunedMatch = Eigen::internal::packet_traits<S>::Vectorizable;
 
-  // The running minimum over the candidates in order. Ties go to the candidate nearest the
-  // delivered cursor, so the result is deterministic. GCC compiles the rule to branches; a
-  // branch-free form (the costs' bits compared as integers, selected with masks) ran 45 ns slower a
-  // step: one dependency chain through 29 candidates.
-  //
-  // The rule is a total order (cost, then |offset|, then index), so the winner does not depend on
-  // the order the candidates are offered in: pruned_match() offers them out of order.
+  // The running minimum over the candidates offered. Ties go to the candidate nearest the
+  // delivered cursor, then to the lower index: a total order (cost, |offset|, index), so the
+  // winner does not depend on the order of the offers (pruned_match() offers them out of order).
+  // GCC compiles the rule to branches; a branch-free form (the costs' bits compared as integers,
+  // selected with masks) ran 45 ns slower a step: one dependency chain through 29 candidates.
   struct Winner {
     int k = -1;
     S cost = S(0);
@@ -359,7 +359,7 @@ class ProprioceptiveRobotPhaseEstimator {
     S index = last > 0 ? filtered_offset_cycles_ / spacing_cycles_ + centre_index_ : S(0);
     if (!(index >= S(0))) index = S(0);  // NaN too: reset() takes any offset
     if (!(index <= static_cast<S>(last))) index = static_cast<S>(last);
-    return static_cast<int>(index + S(0.5)) > last ? last : static_cast<int>(index + S(0.5));
+    return static_cast<int>(index + S(0.5));  // the nearest, in [0, last]
   }
 
   // s, the factor of the reference velocities: the playback scale, or 1 without
@@ -378,7 +378,7 @@ class ProprioceptiveRobotPhaseEstimator {
                                                         const MotionFrame<S>& fb,
                                                         S w1) const noexcept {
     const S w0 = S(1) - w1;
-    return weight_.template head<kNumJoints>().cwiseProduct(
+    return position_weight_.cwiseProduct(
         (w0 * fa.joint_position_rad + w1 * fb.joint_position_rad - q).cwiseAbs2());
   }
   PHASESYNC_ALWAYS_INLINE JointVector<S> velocity_terms(const JointVector<S>& qd, S vs,
@@ -386,21 +386,23 @@ class ProprioceptiveRobotPhaseEstimator {
                                                         const MotionFrame<S>& fb,
                                                         S w1) const noexcept {
     const S w0 = S(1) - w1;
-    return weight_.template tail<kNumJoints>().cwiseProduct(
+    return velocity_weight_.cwiseProduct(
         (vs * (w0 * fa.joint_velocity_radps + w1 * fb.joint_velocity_radps) - qd).cwiseAbs2());
   }
-  PHASESYNC_ALWAYS_INLINE S cost_at(const RobotPhaseEstimatorInput<S>& in, const MotionFrame<S>& fa,
-                                    const MotionFrame<S>& fb, S w1) const noexcept {
+  PHASESYNC_ALWAYS_INLINE S cost_at(const RobotPhaseEstimatorInput<S>& in, S vs,
+                                    const MotionFrame<S>& fa, const MotionFrame<S>& fb,
+                                    S w1) const noexcept {
     return (position_terms(in.joint_position_rad, fa, fb, w1) +
-            velocity_terms(in.joint_velocity_radps, velocity_scale(in), fa, fb, w1))
+            velocity_terms(in.joint_velocity_radps, vs, fa, fb, w1))
         .sum();
   }
 
   RobotPhaseEstimatorConfig<S> config_{};
   S spacing_cycles_ = S(0);  // candidate spacing (cycles)
   S centre_index_ = S(0);    // (num_candidates - 1) / 2: the index of offset 0
-  // [pw; vw]: joint weight over the squared normalisation scale, positions then velocities.
-  detail::Row12<S> weight_ = detail::Row12<S>::Zero();
+  // pw and vw: each joint's weight over the squared normalisation scale.
+  JointVector<S> position_weight_ = JointVector<S>::Zero();
+  JointVector<S> velocity_weight_ = JointVector<S>::Zero();
   S filtered_offset_cycles_ = S(0);
   bool initialized_ = false;
 };
