@@ -93,12 +93,16 @@ set(PHASESYNC_ARM_FLAGS -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb 
   -Wall -Wextra -Wpedantic -Wdouble-promotion -Werror -fstack-usage
   -include alloca.h -DEIGEN_NO_IO -DEIGEN_NO_DEBUG)
 if(ARM_CXX AND PHASESYNC_FIRMWARE_ARM)
+  # The cross compiler is a custom command, so CMake scans no includes for it: the library's
+  # headers are listed, or an incremental build would run a firmware built from old headers.
+  file(GLOB_RECURSE phasesync_headers CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/phasesync/*.hpp")
   set(arm_data "${CMAKE_CURRENT_BINARY_DIR}/arm-data/firmware_data.o")
   add_custom_command(OUTPUT "${arm_data}"
     COMMAND ${CMAKE_COMMAND} -E make_directory "${CMAKE_CURRENT_BINARY_DIR}/arm-data"
     COMMAND ${ARM_CXX} ${PHASESYNC_ARM_FLAGS} -I${generated} -I${PROJECT_SOURCE_DIR}/include
       -isystem ${EIGEN3_INCLUDE_DIR} -c "${generated}/firmware_data_data.cpp" -o "${arm_data}"
     DEPENDS "${generated}/firmware_data.hpp" "${generated}/firmware_data_data.cpp"
+      ${phasesync_headers}
     COMMENT "arm-none-eabi-g++: firmware data (Cortex-M7)" VERBATIM)
   foreach(config 1 2 3)
     set(dir "${CMAKE_CURRENT_BINARY_DIR}/arm-config${config}")
@@ -116,6 +120,7 @@ if(ARM_CXX AND PHASESYNC_FIRMWARE_ARM)
       DEPENDS "${generated}/firmware_data.hpp" "${arm_data}" ${PHASESYNC_FIRMWARE_DIR}/src/firmware_loop.hpp
         ${PHASESYNC_FIRMWARE_DIR}/arm/startup.cpp ${PHASESYNC_FIRMWARE_DIR}/arm/main.cpp
         ${PHASESYNC_FIRMWARE_DIR}/arm/semihosting.hpp ${PHASESYNC_FIRMWARE_DIR}/arm/mps2_an500.ld
+        ${phasesync_headers}
       COMMENT "arm-none-eabi-g++: firmware configuration ${config} (Cortex-M7)" VERBATIM)
     add_custom_target(firmware-arm-${config} ALL DEPENDS "${elf}")
   endforeach()
