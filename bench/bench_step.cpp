@@ -3,7 +3,8 @@
 //   Estimator   ProprioceptiveRobotPhaseEstimator::update (29 candidates, Section VI-B)
 //   EstimatorAllCandidates  the same with none of the 29 pruned (its worst case)
 //   RuleUpdate  rate_correction (HCA, Eq. 5) + cursor advance (Eq. 2)
-//   FrameQuery  query_frame for the current frame and the two previews (Eq. 6)
+//   FrameQuery  query_frame for the current frame, query_preview for the two previews (Eq. 6)
+//   FrameQueryWhole  query_frame for all three: the previews as whole frames, as before
 //   Step        the whole PhaseSynchronizer::step
 //   StepPreIssue17  the same step as it was before issue 17
 //   (tests/support/pre_issue17_reference.hpp),
@@ -85,21 +86,35 @@ struct RuleUpdatePart {
   }
 };
 
-template <typename S>
-struct FrameQueryPart {
+// The step's frame work at ring cursor i: the current frame and previews at +2 and +5 steps, the
+// previews as joint states (PreviewFrame) or, with Whole, as whole frames.
+template <typename S, typename Preview>
+struct FrameQueries {
   MotionBankView<S> view = paper_bank<S>().view();
-  std::array<ReferenceFrame<S>, 3> frames;
+  ReferenceFrame<S> current;
+  std::array<Preview, 2> previews;
   void call(int i) noexcept {
     const int n = view.frames_per_cycle();
     const PhaseCursor<S>& c = ring<S>().cursors[std::size_t(i)];
     const S playback = S(kCadence) * S(1.03);
     const S advance = cursor_advance_frames(view.frame_rate_hz(), S(1) / S(60), playback, S(0));
-    query_frame(view, kVariant, c, playback, frames[0]);
-    query_frame(view, kVariant, c.advanced(S(2) * advance, n), playback, frames[1]);
-    query_frame(view, kVariant, c.advanced(S(5) * advance, n), playback, frames[2]);
-    benchmark::DoNotOptimize(frames);
+    query_frame(view, kVariant, c, playback, current);
+    query(c.advanced(S(2) * advance, n), playback, previews[0]);
+    query(c.advanced(S(5) * advance, n), playback, previews[1]);
+    benchmark::DoNotOptimize(current);
+    benchmark::DoNotOptimize(previews);
+  }
+  void query(const PhaseCursor<S>& c, S playback, PreviewFrame<S>& p) noexcept {
+    query_preview(view, kVariant, c, playback, p);
+  }
+  void query(const PhaseCursor<S>& c, S playback, ReferenceFrame<S>& p) noexcept {
+    query_frame(view, kVariant, c, playback, p);
   }
 };
+template <typename S>
+using FrameQueryPart = FrameQueries<S, PreviewFrame<S>>;
+template <typename S>
+using FrameQueryWholePart = FrameQueries<S, ReferenceFrame<S>>;
 
 template <typename S>
 struct StepPart {
@@ -187,24 +202,26 @@ void BM_Latency(benchmark::State& state) {
 //   frame query, per frame: weights and stride offset 6, phase 2, joints 6 x 3 + 6 x 4 = 42,
 //     per body position 3 x 3 + 1, velocities 2 x 3 x 4, nlerp 32 (dot 7, lerp 4 x 3, norm 7,
 //     sqrt 1, one division 1 / |q|, 4 products) = 66 x 7 bodies, torso nlerp 32: 544;
+//   preview (joint states only), per preview: weights 2, phase 2, joints 42: 46;
 //   the rest (EMA, Eq. 3 wrap, Eq. 5, Eq. 2 and four cursor advances): about 40.
 // The estimator's count is that of all 29 costs, its worst case: with the pruning of issue 17's
 // third stop it computes every candidate's position terms, but on this ring the velocity terms of
 // 1.5 candidates a step (BM_EstimatorAllCandidates times the worst case).
 constexpr long kEstimatorFlopsPerCandidate = 4 + 2 + 6 * 3 + 6 * 4 + 6 * 7 + 5;
 constexpr long kFrameFlops = 6 + 2 + 42 + 7 * (3 * 3 + 1 + 2 * 3 * 4 + 32) + 32;
+constexpr long kPreviewFlops = 2 + 2 + 42;
 constexpr long kStepFlops = paper::kEstimatorCandidates * kEstimatorFlopsPerCandidate +
-                            (1 + kNumPreviews) * kFrameFlops + 40;
+                            kFrameFlops + kNumPreviews * kPreviewFlops + 40;
 
 // Bytes one step must move at least, each counted once: the joint rows of the frames the 29
-// candidates touch (+-0.22 cycle = 27.3 frames, so 29 rows of 12 scalars), the two frames of
-// each of the three frame queries (whole MotionFrame), the input, the synchronizer's state and
-// the output it writes.
+// candidates touch (+-0.22 cycle = 27.3 frames, so 29 rows of 12 scalars), the two whole frames
+// of the current frame's query, the two joint rows of each preview, the input, the
+// synchronizer's state and the output it writes.
 template <typename S>
 constexpr long step_bytes() {
-  return 29L * 12 * long(sizeof(S)) + 6L * long(sizeof(MotionFrame<S>)) +
-         long(sizeof(SynchronizerInput<S>)) + long(sizeof(PhaseSynchronizer<S>)) +
-         long(sizeof(SynchronizerOutput<S>));
+  return 29L * 12 * long(sizeof(S)) + 2L * long(sizeof(MotionFrame<S>)) +
+         2L * kNumPreviews * 12 * long(sizeof(S)) + long(sizeof(SynchronizerInput<S>)) +
+         long(sizeof(PhaseSynchronizer<S>)) + long(sizeof(SynchronizerOutput<S>));
 }
 
 // The clock the core runs at while the benchmark runs (turbo included): a chain of dependent
@@ -255,6 +272,8 @@ PHASESYNC_BENCH(RuleUpdatePart, double);
 PHASESYNC_BENCH(RuleUpdatePart, float);
 PHASESYNC_BENCH(FrameQueryPart, double);
 PHASESYNC_BENCH(FrameQueryPart, float);
+PHASESYNC_BENCH(FrameQueryWholePart, double);
+PHASESYNC_BENCH(FrameQueryWholePart, float);
 PHASESYNC_BENCH(StepPart, double);
 PHASESYNC_BENCH(StepPart, float);
 PHASESYNC_BENCH(StepPreIssue17Part, double);

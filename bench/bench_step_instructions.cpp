@@ -48,10 +48,11 @@ bool same(const SynchronizerOutput<S>& a, const SynchronizerOutput<S>& b) {
   const double tolerance =
       sizeof(S) == sizeof(double) ? 1e-12 : 4.0 * double(std::numeric_limits<float>::epsilon());
   const auto orientation_difference =
-      (a.previews[1].bodies[6].orientation.coeffs() - b.previews[1].bodies[6].orientation.coeffs())
+      (a.current.bodies[6].orientation.coeffs() - b.current.bodies[6].orientation.coeffs())
           .cwiseAbs()
           .maxCoeff();
   return a.current.joint_position_rad == b.current.joint_position_rad &&
+         a.previews[1].joint_velocity_radps == b.previews[1].joint_velocity_radps &&
          double(orientation_difference) <= tolerance &&
          a.next_cursor.frame == b.next_cursor.frame && a.estimator_cost == b.estimator_cost &&
          a.filtered_robot_error_cycles == b.filtered_robot_error_cycles;

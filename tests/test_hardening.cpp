@@ -36,7 +36,8 @@ struct Snapshot {
     return cursor.cycle == o.cursor.cycle && cursor.frame == o.cursor.frame &&
            diagnostics.steps == o.diagnostics.steps && diagnostics.jumps == o.diagnostics.jumps &&
            diagnostics.saturated_steps == o.diagnostics.saturated_steps &&
-           diagnostics.human_phase_unavailable_steps == o.diagnostics.human_phase_unavailable_steps &&
+           diagnostics.human_phase_unavailable_steps ==
+               o.diagnostics.human_phase_unavailable_steps &&
            filtered == o.filtered && estimator_initialized == o.estimator_initialized &&
            held == o.held;
   }
@@ -52,6 +53,12 @@ bool frame_finite(const ReferenceFrame<S>& f) {
          b.linear_velocity_mps.allFinite() && b.angular_velocity_radps.allFinite();
   }
   return ok;
+}
+
+template <typename S>
+bool frame_finite(const PreviewFrame<S>& f) {
+  return f.cursor.is_finite() && std::isfinite(f.phase_cycles) && std::isfinite(f.playback_scale) &&
+         f.joint_position_rad.allFinite() && f.joint_velocity_radps.allFinite();
 }
 
 template <typename S>
@@ -217,8 +224,8 @@ TEMPLATE_TEST_CASE("FC and FC reset keep delta = 0 while the human phase is lost
   CHECK(out.applied_rule == RateRule::RobotRelative);
 }
 
-TEMPLATE_TEST_CASE("estimators refuse huge joint angles instead of an infinite cost",
-                   "[hardening]", float, double) {
+TEMPLATE_TEST_CASE("estimators refuse huge joint angles instead of an infinite cost", "[hardening]",
+                   float, double) {
   using S = TestType;
   const S huge = sizeof(S) == 4 ? S(1e20) : S(1e155);
   auto bank = make_synthetic_bank<S>();
@@ -246,9 +253,10 @@ TEMPLATE_TEST_CASE("estimators refuse huge joint angles instead of an infinite c
   CHECK(human.step(hin, hout) == Result::ErrorMagnitudeOutOfRange);
 }
 
-TEMPLATE_TEST_CASE("random steps with extreme finite inputs: Ok is always finite, errors change "
-                   "nothing",
-                   "[hardening]", float, double) {
+TEMPLATE_TEST_CASE(
+    "random steps with extreme finite inputs: Ok is always finite, errors change "
+    "nothing",
+    "[hardening]", float, double) {
   using S = TestType;
   long steps = 100000;
   if (const char* env = std::getenv("PHASESYNC_HARDENING_STEPS")) steps = std::atol(env);
@@ -273,7 +281,8 @@ TEMPLATE_TEST_CASE("random steps with extreme finite inputs: Ok is always finite
     in.human_phase_cycles = extreme<S>(rng, S(-3), S(3));
     in.human_phase_valid = rng() % 7 != 0;
     in.human_phase_age_s = rng() % 11 == 0 ? extreme<S>(rng, S(0), S(0.2)) : S(0);
-    in.cadence_scale = rng() % 3 == 0 ? extreme<S>(rng, S(0.3), S(3)) : uniform<S>(rng, S(0.5), S(2));
+    in.cadence_scale =
+        rng() % 3 == 0 ? extreme<S>(rng, S(0.3), S(3)) : uniform<S>(rng, S(0.5), S(2));
     in.dt_s = rng() % 3 == 0 ? extreme<S>(rng, S(1e-4), S(0.1)) : S(1) / S(60);
     in.variant = rng() % 50 == 0 ? int(rng() % 7) - 2 : int(rng() % 3);
     in.encoder_age_s = rng() % 13 == 0 ? extreme<S>(rng, S(0), S(0.1)) : S(0);
@@ -309,7 +318,7 @@ TEMPLATE_TEST_CASE("random steps with extreme finite inputs: Ok is always finite
     }
   }
   WARN(steps << " random steps: " << ok << " Ok or degraded, all finite; " << refused
-                   << " refused, state unchanged");
+             << " refused, state unchanged");
   CHECK(ok > steps / 10);
   CHECK(refused > steps / 10);
 }

@@ -334,6 +334,37 @@ TEMPLATE_TEST_CASE("previews sit +2 and +5 steps ahead at the corrected rate",
   CHECK(out.current.playback_scale == S(1.3) * (S(1) + out.delta));
 }
 
+TEMPLATE_TEST_CASE("a preview is the joint half of the whole frame at its cursor",
+                   "[phase_synchronizer]", float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  PhaseSynchronizer<S> sync;
+  SynchronizerConfig<S> cfg;
+  cfg.initial_phase_cycles = S(0.8);  // the +5 preview crosses the cycle boundary early on
+  REQUIRE(sync.init(bank->view(), cfg) == Result::Ok);
+  SynchronizerInput<S> in;
+  in.cadence_scale = S(1.2);
+  SynchronizerOutput<S> out;
+  int crossed = 0;
+  for (int step = 0; step < 40; ++step) {
+    in.human_phase_cycles = S(0.83) + S(step) * S(1.2 / 62.0);
+    in.joint_position_rad = JointVector<S>::Constant(S(0.01) * S(step % 7));
+    REQUIRE(sync.step(in, out) == Result::Ok);
+    for (const PreviewFrame<S>& p : out.previews) {
+      ReferenceFrame<S> whole;
+      REQUIRE(query_frame(bank->view(), in.variant, p.cursor, p.playback_scale, whole) ==
+              Result::Ok);
+      // Bit for bit: the same code computes both (detail::interpolate_joint_states).
+      CHECK(p.phase_cycles == whole.phase_cycles);
+      CHECK(p.playback_scale == out.playback_scale);
+      CHECK(p.joint_position_rad == whole.joint_position_rad);
+      CHECK(p.joint_velocity_radps == whole.joint_velocity_radps);
+      crossed += p.cursor.cycle > out.current.cursor.cycle ? 1 : 0;
+    }
+  }
+  CHECK(crossed > 0);
+}
+
 TEMPLATE_TEST_CASE("invalid configurations are explained at set-up", "[phase_synchronizer]", float,
                    double) {
   using S = TestType;

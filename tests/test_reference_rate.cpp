@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "phasesync/phase_cursor.hpp"
 #include "phasesync/reference_rate.hpp"
@@ -118,5 +120,67 @@ TEMPLATE_TEST_CASE("phase cursor keeps a normalized frame and an exact cycle cou
     REQUIRE(p.frame < S(n));
     REQUIRE(p.unwrapped_frames(n) - before ==
             Approx(double(d)).margin(1e-3 * (1.0 + std::fabs(before) * 1e-4)));
+  }
+}
+
+namespace {
+
+// PhaseCursor::advance() as it was before its in-cycle shortcut (issue 17): always the division.
+template <typename S>
+PhaseCursor<S> advance_by_division(PhaseCursor<S> c, S delta_frames, int frames_per_cycle) {
+  const S n = static_cast<S>(frames_per_cycle);
+  S f = c.frame + delta_frames;
+  const S turns = std::floor(f / n);
+  f -= turns * n;
+  std::int64_t cycle = c.cycle + static_cast<std::int64_t>(turns);
+  if (f >= n) {
+    f -= n;
+    ++cycle;
+  }
+  if (f < S(0)) {
+    f += n;
+    --cycle;
+  }
+  if (f >= n) f = S(0);
+  c.frame = f;
+  c.cycle = cycle;
+  return c;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("advance without a division inside the cycle gives the division's bits",
+                   "[phase_cursor]", float, double) {
+  using S = TestType;
+  auto rng = seeded_rng(23);
+  const S below_one = std::nextafter(S(1), S(0));
+  for (const int n : {1, 3, 62, 100, 1000}) {
+    const S ns = S(n);
+    // Edges: just below the cycle's end, zeros of both signs, tiny steps, whole cycles.
+    const S frames[] = {S(0),           S(-0.0),
+                        ns * below_one, std::nextafter(ns, S(0)),
+                        ns / S(2),      std::numeric_limits<S>::denorm_min(),
+                        S(0.5)};
+    const S deltas[] = {S(0), S(-0.0), std::numeric_limits<S>::denorm_min(),  S(1.1), S(-1.1),
+                        ns,   -ns,     std::nextafter(ns, S(0)) - ns * S(0.5)};
+    long checked = 0;
+    auto check = [&](S frame, S delta) {
+      if (!(frame >= S(0) && frame < ns)) return;  // a normalized cursor only
+      PhaseCursor<S> c;
+      c.cycle = 7;
+      c.frame = frame;
+      const PhaseCursor<S> expected = advance_by_division(c, delta, n);
+      REQUIRE(c.advance(delta, n) == Result::Ok);
+      INFO("n " << n << " frame " << double(frame) << " delta " << double(delta));
+      REQUIRE(std::signbit(c.frame) == std::signbit(expected.frame));
+      REQUIRE(c.frame == expected.frame);
+      REQUIRE(c.cycle == expected.cycle);
+      ++checked;
+    };
+    for (const S f : frames) {
+      for (const S d : deltas) check(f, d);
+    }
+    for (long i = 0; i < 20000; ++i) check(uniform<S>(rng, S(0), ns), uniform<S>(rng, -ns, ns));
+    CHECK(checked > 20000);
   }
 }

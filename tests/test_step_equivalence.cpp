@@ -33,7 +33,8 @@ namespace {
 // Calls f(name, new value, old value) for every scalar, integer and flag of the output.
 template <typename S, typename F>
 void for_each_field(const SynchronizerOutput<S>& a, const SynchronizerOutput<S>& b, F&& f) {
-  auto frame = [&](const std::string& p, const ReferenceFrame<S>& x, const ReferenceFrame<S>& y) {
+  // The fields a ReferenceFrame and a PreviewFrame share.
+  auto joint_states = [&](const std::string& p, const auto& x, const auto& y) {
     f(p + ".cursor.cycle", double(x.cursor.cycle), double(y.cursor.cycle));
     f(p + ".cursor.frame", double(x.cursor.frame), double(y.cursor.frame));
     f(p + ".phase_cycles", double(x.phase_cycles), double(y.phase_cycles));
@@ -44,6 +45,9 @@ void for_each_field(const SynchronizerOutput<S>& a, const SynchronizerOutput<S>&
       f(p + ".joint_velocity_radps", double(x.joint_velocity_radps[j]),
         double(y.joint_velocity_radps[j]));
     }
+  };
+  auto frame = [&](const std::string& p, const ReferenceFrame<S>& x, const ReferenceFrame<S>& y) {
+    joint_states(p, x, y);
     for (int c = 0; c < 4; ++c) {
       f(p + ".torso_orientation", double(x.torso_orientation.coeffs()[c]),
         double(y.torso_orientation.coeffs()[c]));
@@ -65,8 +69,8 @@ void for_each_field(const SynchronizerOutput<S>& a, const SynchronizerOutput<S>&
     }
   };
   frame("current", a.current, b.current);
-  frame("previews[0]", a.previews[0], b.previews[0]);
-  frame("previews[1]", a.previews[1], b.previews[1]);
+  joint_states("previews[0]", a.previews[0], b.previews[0]);
+  joint_states("previews[1]", a.previews[1], b.previews[1]);
   f("descriptor.cadence_scale", double(a.descriptor.cadence_scale),
     double(b.descriptor.cadence_scale));
   f("descriptor.amplitude.hip", double(a.descriptor.amplitude.hip),

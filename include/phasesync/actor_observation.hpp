@@ -140,7 +140,7 @@ Result build_actor_observation(const ActorObservationInput<S>& in,
   out.template segment<kNumJoints>(o::kPreviousAction) = in.previous_action;
 
   for (int k = 0; k < kNumPreviews; ++k) {
-    const ReferenceFrame<S>& p = ref.previews[std::size_t(k)];
+    const PreviewFrame<S>& p = ref.previews[std::size_t(k)];
     out.template segment<kNumJoints>(o::kPreview[k] + o::kPreviewPosition) =
         p.joint_position_rad - q0;
     out.template segment<kNumJoints>(o::kPreview[k] + o::kPreviewVelocity) = p.joint_velocity_radps;

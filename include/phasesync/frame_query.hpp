@@ -33,6 +33,21 @@ struct ReferenceFrame {
   BodyStates<S> bodies{};
 };
 
+// A preview as delivered to the controller: the joint states of the reference frame at a future
+// cursor, what the actor observes ("current and two preview joint states", Section V; two
+// position/velocity pairs, 24 of the 70-D observation, Section VI-E). The synchronizer computes no
+// bodies for a preview (docs/decisions.md): they were two thirds of its frame work and nothing read
+// them. The whole frame at a preview's cursor is query_frame(bank, variant, p.cursor,
+// p.playback_scale, frame): the same joint numbers, to the bit.
+template <typename S>
+struct PreviewFrame {
+  PhaseCursor<S> cursor{};
+  S phase_cycles = S(0);    // wrapped phase of the cursor, [0, 1)
+  S playback_scale = S(1);  // s_omega (1 + delta) applied to the velocities
+  JointVector<S> joint_position_rad = JointVector<S>::Zero();
+  JointVector<S> joint_velocity_radps = JointVector<S>::Zero();
+};
+
 namespace detail {
 
 // Splits a cursor into the lower frame index, the upper one and the weight of the upper one.
@@ -147,9 +162,36 @@ PHASESYNC_ALWAYS_INLINE auto joint_row(Frame& f) noexcept {
   return Eigen::Map<Row, kAlignment>(member_scalars<S>(f, offsetof(F, joint_position_rad)));
 }
 
+// The cursor, phase, playback scale and joint row of `out` (a ReferenceFrame or a PreviewFrame)
+// between frames a and b with weights w0 and w1: the one code for both, so a preview's joints are
+// a full query's to the bit. Velocities scaled by s_omega (1 + delta) (Eq. 6); positions by 1,
+// which is exact.
+template <typename S, typename Frame>
+PHASESYNC_ALWAYS_INLINE void interpolate_joint_states(const MotionFrame<S>& a,
+                                                      const MotionFrame<S>& b, S w0, S w1,
+                                                      const PhaseCursor<S>& cursor, int n,
+                                                      S playback_scale, Frame& out) noexcept {
+  out.cursor = cursor;
+  out.phase_cycles = cursor.phase_cycles(n);
+  out.playback_scale = playback_scale;
+  Row12<S> joint_scale;
+  joint_scale << JointVector<S>::Ones(), JointVector<S>::Constant(playback_scale);
+  joint_row<S>(out) = joint_scale.cwiseProduct(w0 * joint_row<S>(a) + w1 * joint_row<S>(b));
+}
+
+// A preview (the joint half of interpolate_frame()) under the same preconditions.
+template <typename S>
+void interpolate_preview(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
+                         S playback_scale, PreviewFrame<S>& out) noexcept {
+  const int n = bank.frames_per_cycle();
+  const auto p = cursor_frame_pair(cursor.frame, n);
+  interpolate_joint_states(bank.frame(variant, p.lower), bank.frame(variant, p.upper),
+                           S(1) - p.weight, p.weight, cursor, n, playback_scale, out);
+}
+
 // The body of query_frame() without its checks, for callers that have validated the variant, the
-// cursor (normalized, finite) and the playback scale: the synchronizer queries three frames per
-// step (Eq. 6) after one validation of its input.
+// cursor (normalized, finite) and the playback scale: the synchronizer queries its current frame
+// (and, with interpolate_preview(), its two previews) after one validation of its input.
 //
 // Nlerp (issue 17): the eight quaternions (seven bodies, torso) are blended first, then normalized
 // together with one square root and one division each, as packets, instead of a square root and
@@ -173,13 +215,7 @@ void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCu
   const S x_b = x_a + (p.wraps ? stride : S(0));
   const S x_offset = w0 * x_a + w1 * x_b;  // the same for every body
 
-  out.cursor = cursor;
-  out.phase_cycles = cursor.phase_cycles(n);
-  out.playback_scale = playback_scale;
-  // Velocities scaled by s_omega (1 + delta) (Eq. 6); positions by 1, which is exact.
-  Row12<S> joint_scale;
-  joint_scale << JointVector<S>::Ones(), JointVector<S>::Constant(playback_scale);
-  joint_row<S>(out) = joint_scale.cwiseProduct(w0 * joint_row<S>(a) + w1 * joint_row<S>(b));
+  interpolate_joint_states(a, b, w0, w1, cursor, n, playback_scale, out);
   for (int k = 0; k < kNumBodies; ++k) {
     const auto i = static_cast<std::size_t>(k);
     const BodyState<S>& ba = a.bodies[i];
@@ -240,6 +276,21 @@ Result query_frame(const MotionBankView<S>& bank, int variant, const PhaseCursor
     return Result::ErrorIndexOutOfRange;
   }
   detail::interpolate_frame(bank, variant, cursor, playback_scale, out, mode);
+  return Result::Ok;
+}
+
+// The joint states of query_frame() (a PreviewFrame) with the same checks: what the synchronizer
+// computes for its previews, at any other cursor a caller wants to look ahead to.
+template <typename S>
+Result query_preview(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
+                     S playback_scale, PreviewFrame<S>& out) noexcept {
+  if (bank.empty()) return Result::ErrorNotInitialized;
+  if (!bank.has_variant(variant)) return Result::ErrorIndexOutOfRange;
+  if (!cursor.is_finite() || !is_finite(playback_scale)) return Result::ErrorNonFinite;
+  if (cursor.frame < S(0) || cursor.frame >= static_cast<S>(bank.frames_per_cycle())) {
+    return Result::ErrorIndexOutOfRange;
+  }
+  detail::interpolate_preview(bank, variant, cursor, playback_scale, out);
   return Result::Ok;
 }
 

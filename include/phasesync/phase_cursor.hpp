@@ -51,6 +51,13 @@ struct PhaseCursor {
     const S n = static_cast<S>(frames_per_cycle);
     S f = frame + delta_frames;
     if (!std::isfinite(f)) return Result::ErrorMagnitudeOutOfRange;
+    if (f > S(0) && f < n) {
+      // Still in this cycle (most steps): no division. The general path gives the same: turns is 0,
+      // or 1 where f / n rounds up to 1, and then (f - n) + n is f again, exactly (Sterbenz). A
+      // zero takes the general path, which makes -0 a +0.
+      frame = f;
+      return Result::Ok;
+    }
     const S turns = std::floor(f / n);
     if (!(std::fabs(static_cast<double>(turns)) < kMaxTurns)) {
       return Result::ErrorMagnitudeOutOfRange;

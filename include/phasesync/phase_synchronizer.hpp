@@ -7,8 +7,8 @@
 //   3. proprioceptive robot phase: match encoders around u_t, EMA -> e_r bar (Section VI-B);
 //   4. e_h = wrap(phi_h - phi_d) (Eq. 3), when the human phase is available;
 //   5. delta from the rate rule (Eqs. 1, 5), or the FC-reset assignment of the cursor;
-//   6. current frame at u_t and previews at u_t + k f_s dt s_omega (1 + delta), k = 2, 5, with
-//      velocities scaled by s_omega (1 + delta) (Eq. 6, Section VI-D);
+//   6. current frame at u_t and the previews' joint states at u_t + k f_s dt s_omega (1 + delta),
+//      k = 2, 5, with velocities scaled by s_omega (1 + delta) (Eq. 6, Section VI-D);
 //   7. u_{t+1} = u_t + f_s dt s_omega (1 + delta) (Eq. 2).
 //
 // Human phase unavailable (flag false, or older than max_human_phase_age_s): the step still runs,
@@ -92,7 +92,7 @@ struct SynchronizerDiagnostics {
 template <typename S>
 struct SynchronizerOutput {
   ReferenceFrame<S> current{};
-  std::array<ReferenceFrame<S>, kNumPreviews> previews{};
+  std::array<PreviewFrame<S>, kNumPreviews> previews{};  // joint states only (frame_query.hpp)
   GaitDescriptor<S> descriptor{};  // theta = [s_omega, s_h, s_k, s_a] actually used
   RateRule applied_rule = RateRule::HumanClockAnchored;
   bool human_phase_used = false;
@@ -173,15 +173,18 @@ class PhaseSynchronizer {
   // Checks an input without running a step (what step() would reject).
   Result check_input(const SynchronizerInput<S>& in) const noexcept {
     if (!initialized_) return Result::ErrorNotInitialized;
+    // The range check fails for NaN and Inf too (its limits are finite, configure() checks), so
+    // the encoders' finiteness is only looked at when it fails: the same codes, in the same order.
+    const bool encoders_in_range =
+        estimator_.encoders_in_range(in.joint_position_rad, in.joint_velocity_radps);
     if (!is_finite(in.dt_s) || !is_finite(in.encoder_age_s) || !is_finite(in.human_phase_age_s) ||
-        !in.joint_position_rad.allFinite() || !in.joint_velocity_radps.allFinite()) {
+        (!encoders_in_range &&
+         !(in.joint_position_rad.allFinite() && in.joint_velocity_radps.allFinite()))) {
       return Result::ErrorNonFinite;
     }
     if (!(in.dt_s > S(0))) return Result::ErrorNonPositiveTimeStep;
     if (in.dt_s > config_.max_dt_s) return Result::ErrorMagnitudeOutOfRange;
-    if (!estimator_.encoders_in_range(in.joint_position_rad, in.joint_velocity_radps)) {
-      return Result::ErrorMagnitudeOutOfRange;
-    }
+    if (!encoders_in_range) return Result::ErrorMagnitudeOutOfRange;
     if (!bank_.has_variant(in.variant)) return Result::ErrorIndexOutOfRange;
     if (in.encoder_age_s > config_.max_encoder_age_s || in.encoder_age_s < S(0)) {
       return Result::ErrorStaleSensor;
@@ -258,13 +261,12 @@ class PhaseSynchronizer {
       }
     }
     // Cannot fail now: variant checked, cursors normalized and finite, playback finite, so the
-    // three frames skip query_frame()'s checks.
+    // frame and the previews skip query_frame()'s checks.
     detail::interpolate_frame(bank_, in.variant, cursor, playback, out.current,
                               config_.quaternion_interpolation);
     for (int k = 0; k < kNumPreviews; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      detail::interpolate_frame(bank_, in.variant, previews[i], playback, out.previews[i],
-                                config_.quaternion_interpolation);
+      detail::interpolate_preview(bank_, in.variant, previews[i], playback, out.previews[i]);
     }
 
     // Commit the state.

@@ -24,6 +24,7 @@
 
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/detail/inline.hpp"
@@ -264,6 +265,11 @@ class ProprioceptiveRobotPhaseEstimator {
 
  private:
   static constexpr bool kPrunedMatch = Eigen::internal::packet_traits<S>::Vectorizable;
+#if defined(__AVX__)
+  static constexpr bool kSplitLoopVectorizes = true;  // local_splits()
+#else
+  static constexpr bool kSplitLoopVectorizes = std::is_same_v<S, float>;
+#endif
 
   // The running minimum over the candidates offered. Ties go to the candidate nearest the
   // delivered cursor, then to the lower index: a total order (cost, |offset|, index), so the
@@ -295,7 +301,7 @@ class ProprioceptiveRobotPhaseEstimator {
   }
 
   // match() with SIMD (issue 17), in three passes:
-  //   1. the frame splits of all candidates (no control flow: GCC vectorizes it in float);
+  //   1. the frame splits of all candidates (local_splits(): in packets, without control flow);
   //   2. each candidate's position terms pw_j (q*_j - q_j)^2 and their sum, a lower bound of its
   //      cost: the velocity terms are non-negative and IEEE addition is monotone, so
   //      fl(p_j + v_j) >= p_j and the cost's sum, in the same order, is >= the bound's;
@@ -313,20 +319,17 @@ class ProprioceptiveRobotPhaseEstimator {
     const S n_frames = static_cast<S>(n);
     const S cursor = in.delivered_cursor.frame;
     std::array<int, MaxCandidates> lower, upper;
-    std::array<S, MaxCandidates> weight, bound;
+    Eigen::Array<S, MaxCandidates, 1> weight;
+    std::array<S, MaxCandidates> bound;
     std::array<JointVector<S>, MaxCandidates> position;
-    auto split = [&](int k, const detail::FramePair<S>& p) {
-      lower[static_cast<std::size_t>(k)] = p.lower;
-      upper[static_cast<std::size_t>(k)] = p.upper;
-      weight[static_cast<std::size_t>(k)] = p.weight;
-    };
     if (splits_are_local(cursor, n_frames)) {
-      for (int k = 0; k < count; ++k) {
-        split(k, detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
-      }
+      local_splits(cursor, n_frames, n, lower, upper, weight);
     } else {
       for (int k = 0; k < count; ++k) {
-        split(k, detail::frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n));
+        const auto p = detail::frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n);
+        lower[static_cast<std::size_t>(k)] = p.lower;
+        upper[static_cast<std::size_t>(k)] = p.upper;
+        weight[k] = p.weight;
       }
     }
     for (int k = 0; k < count; ++k) {
@@ -347,6 +350,44 @@ class ProprioceptiveRobotPhaseEstimator {
     evaluate(first);
     for (int k = 0; k < count; ++k) {
       if (k != first && !(bound[static_cast<std::size_t>(k)] > w.cost)) evaluate(k);
+    }
+  }
+
+  // local_frame_pair() of every candidate. GCC vectorizes its truncation form in float (SSE2 and
+  // NEON convert packets of floats to integers and back) and, with AVX, in double. Otherwise (SSE2
+  // double) the scalar split (a truncation, a conversion back, a compare) was a third of the
+  // estimator's time, so there the floors and the weights are taken in packets (SSE2 has no packed
+  // floor; Eigen's pfloor does it exactly with adds); with AVX-512 that form ran 35 ns a step
+  // slower than the vectorized loop. The positions are candidate_offset_cycles(k) * N + cursor, k
+  // exact in LinSpaced; floor(x) is the integer local_frame_pair() subtracts, so the weights
+  // x - floor(x) and the wrapped indices are its own.
+  PHASESYNC_ALWAYS_INLINE void local_splits(
+      S cursor, S n_frames, int n, std::array<int, MaxCandidates>& lower,
+      std::array<int, MaxCandidates>& upper,
+      Eigen::Array<S, MaxCandidates, 1>& weight) const noexcept {
+    const int count = config_.num_candidates;
+    if constexpr (kSplitLoopVectorizes) {
+      for (int k = 0; k < count; ++k) {
+        const auto p = detail::local_frame_pair(cursor + candidate_offset_cycles(k) * n_frames, n);
+        lower[static_cast<std::size_t>(k)] = p.lower;
+        upper[static_cast<std::size_t>(k)] = p.upper;
+        weight[k] = p.weight;
+      }
+    } else {
+      using Candidates = Eigen::Array<S, Eigen::Dynamic, 1>;
+      Eigen::Array<S, MaxCandidates, 1> position, whole;
+      position.head(count) = (Candidates::LinSpaced(count, S(0), S(count - 1)) - centre_index_) *
+                                 spacing_cycles_ * n_frames +
+                             cursor;
+      whole.head(count) = position.head(count).floor();
+      weight.head(count) = position.head(count) - whole.head(count);
+      for (int k = 0; k < count; ++k) {
+        int i = static_cast<int>(whole[k]);  // exact: an integer in [-n, 2n)
+        i += i < 0 ? n : 0;
+        i -= i >= n ? n : 0;
+        lower[static_cast<std::size_t>(k)] = i;
+        upper[static_cast<std::size_t>(k)] = i + 1 == n ? 0 : i + 1;
+      }
     }
   }
 

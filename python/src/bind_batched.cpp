@@ -152,7 +152,7 @@ class BatchedSynchronizer {
           rqd[i * kNumJoints + k] = out.current.joint_velocity_radps[k];
         }
         for (int p = 0; p < kNumPreviews; ++p) {
-          const ReferenceFrame<S>& f = out.previews[std::size_t(p)];
+          const PreviewFrame<S>& f = out.previews[std::size_t(p)];
           for (int k = 0; k < kNumJoints; ++k) {
             pq[(i * kNumPreviews + p) * kNumJoints + k] = f.joint_position_rad[k];
             pqd[(i * kNumPreviews + p) * kNumJoints + k] = f.joint_velocity_radps[k];

@@ -188,6 +188,14 @@ void bind_frame(py::module_& m) {
                              [](const ReferenceFrame<S>& f) { return body_array(f.bodies, 2); })
       .def_property_readonly("body_angular_velocities_radps",
                              [](const ReferenceFrame<S>& f) { return body_array(f.bodies, 3); });
+  // A preview: the joint states of the frame at its cursor (MotionBank.query gives the whole
+  // frame).
+  py::class_<PreviewFrame<S>>(m, "PreviewFrame")
+      .def_readonly("cursor", &PreviewFrame<S>::cursor)
+      .def_readonly("phase_cycles", &PreviewFrame<S>::phase_cycles)
+      .def_readonly("playback_scale", &PreviewFrame<S>::playback_scale)
+      .def_readonly("joint_position_rad", &PreviewFrame<S>::joint_position_rad)
+      .def_readonly("joint_velocity_radps", &PreviewFrame<S>::joint_velocity_radps);
 }
 
 template <typename S>
@@ -278,8 +286,8 @@ void bind_synchronizer(py::module_& m) {
       .def_property_readonly("current", [](const O& o) { return o.out.current; })
       .def_property_readonly("previews",
                              [](const O& o) {
-                               return std::vector<ReferenceFrame<S>>(o.out.previews.begin(),
-                                                                     o.out.previews.end());
+                               return std::vector<PreviewFrame<S>>(o.out.previews.begin(),
+                                                                   o.out.previews.end());
                              })
       .def_property_readonly("cadence_scale",
                              [](const O& o) { return o.out.descriptor.cadence_scale; })

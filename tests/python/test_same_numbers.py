@@ -74,6 +74,24 @@ def test_synchronizer_bit_identical(reference_exe, bank, bank32, dtype, rule):
 
 
 @pytest.mark.parametrize("dtype", ["f64", "f32"])
+def test_previews_are_the_joint_states_of_the_frames_there(bank, bank32, dtype):
+    mod = phasesync if dtype == "f64" else phasesync.f32
+    b = bank if dtype == "f64" else bank32
+    sync = mod.Synchronizer(b, mod.SynchronizerConfig(phasesync.RateRule.HCA))
+    for r in walking_inputs(np.random.default_rng(4), 120, bank):
+        out = sync.step(mod.SynchronizerInput(
+            human_phase_cycles=r[0], cadence_scale=r[3], variant=int(r[4]),
+            joint_position_rad=np.array(r[5:11]), joint_velocity_radps=np.array(r[11:17]),
+            dt_s=r[18]))
+        for p in out.previews:
+            assert isinstance(p, mod.PreviewFrame)
+            whole = b.query(int(r[4]), p.cursor.frame, p.cursor.cycle, p.playback_scale)
+            assert p.phase_cycles == whole.phase_cycles
+            assert np.array_equal(p.joint_position_rad, whole.joint_position_rad)
+            assert np.array_equal(p.joint_velocity_radps, whole.joint_velocity_radps)
+
+
+@pytest.mark.parametrize("dtype", ["f64", "f32"])
 def test_robot_estimator_bit_identical(reference_exe, bank, bank32, dtype):
     mod = phasesync if dtype == "f64" else phasesync.f32
     b = bank if dtype == "f64" else bank32

@@ -435,10 +435,19 @@ class PhaseSynchronizer {
     // Cannot fail now: variant checked, cursors normalized and finite, playback finite.
     pre_issue17::query_frame(bank_, in.variant, cursor, playback, out.current,
                              config_.quaternion_interpolation);
+    // The old step queried whole frames for the previews; SynchronizerOutput now carries only
+    // their joint states, so those are what is kept (the cost stays the old one).
     for (int k = 0; k < kNumPreviews; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      pre_issue17::query_frame(bank_, in.variant, previews[i], playback, out.previews[i],
+      ReferenceFrame<S> full;
+      pre_issue17::query_frame(bank_, in.variant, previews[i], playback, full,
                                config_.quaternion_interpolation);
+      PreviewFrame<S>& p = out.previews[i];
+      p.cursor = full.cursor;
+      p.phase_cycles = full.phase_cycles;
+      p.playback_scale = full.playback_scale;
+      p.joint_position_rad = full.joint_position_rad;
+      p.joint_velocity_radps = full.joint_velocity_radps;
     }
 
     // Commit the state.
