@@ -152,4 +152,20 @@ TEMPLATE_TEST_CASE("frame query rejects bad input", "[frame_query]", float, doub
   CHECK(query_frame(MotionBankView<S>{}, 0, PhaseCursor<S>{}, S(1), out) ==
         Result::ErrorNotInitialized);
   CHECK(out.phase_cycles == S(0.123));  // untouched
+
+  // query_preview() takes the same checks.
+  PreviewFrame<S> preview;
+  preview.phase_cycles = S(0.456);
+  PhaseCursor<S> p;
+  CHECK(query_preview(view, 3, p, S(1), preview) == Result::ErrorIndexOutOfRange);
+  CHECK(query_preview(view, 0, p, std::numeric_limits<S>::infinity(), preview) ==
+        Result::ErrorNonFinite);
+  p.frame = S(-0.5);
+  CHECK(query_preview(view, 0, p, S(1), preview) == Result::ErrorIndexOutOfRange);
+  CHECK(query_preview(MotionBankView<S>{}, 0, PhaseCursor<S>{}, S(1), preview) ==
+        Result::ErrorNotInitialized);
+  CHECK(preview.phase_cycles == S(0.456));
+  p.frame = S(10.25);
+  REQUIRE(query_preview(view, 0, p, S(1), preview) == Result::Ok);
+  CHECK(preview.phase_cycles == p.phase_cycles(62));
 }

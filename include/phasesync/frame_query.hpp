@@ -264,16 +264,31 @@ void interpolate_frame(const MotionBankView<S>& bank, int variant, const PhaseCu
 
 // Full synchronized frame query (Eq. 6) at a cursor, with all velocities scaled by
 // playback_scale = s_omega (1 + delta).
+namespace detail {
+
+// The checks of query_frame() and query_preview(): a bank, a variant in it, a finite playback
+// scale and a finite, normalized cursor.
+template <typename S>
+Result check_frame_query(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
+                         S playback_scale) noexcept {
+  if (bank.empty()) return Result::ErrorNotInitialized;
+  if (!bank.has_variant(variant)) return Result::ErrorIndexOutOfRange;
+  if (!cursor.is_finite() || !is_finite(playback_scale)) return Result::ErrorNonFinite;
+  if (cursor.frame < S(0) || cursor.frame >= static_cast<S>(bank.frames_per_cycle())) {
+    return Result::ErrorIndexOutOfRange;
+  }
+  return Result::Ok;
+}
+
+}  // namespace detail
+
 template <typename S>
 Result query_frame(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
                    S playback_scale, ReferenceFrame<S>& out,
                    QuaternionInterpolation mode = QuaternionInterpolation::Nlerp) noexcept {
-  if (bank.empty()) return Result::ErrorNotInitialized;
-  if (!bank.has_variant(variant)) return Result::ErrorIndexOutOfRange;
-  if (!cursor.is_finite() || !is_finite(playback_scale)) return Result::ErrorNonFinite;
-  const int n = bank.frames_per_cycle();
-  if (cursor.frame < S(0) || cursor.frame >= static_cast<S>(n)) {
-    return Result::ErrorIndexOutOfRange;
+  if (const Result r = detail::check_frame_query(bank, variant, cursor, playback_scale);
+      is_error(r)) {
+    return r;
   }
   detail::interpolate_frame(bank, variant, cursor, playback_scale, out, mode);
   return Result::Ok;
@@ -284,11 +299,9 @@ Result query_frame(const MotionBankView<S>& bank, int variant, const PhaseCursor
 template <typename S>
 Result query_preview(const MotionBankView<S>& bank, int variant, const PhaseCursor<S>& cursor,
                      S playback_scale, PreviewFrame<S>& out) noexcept {
-  if (bank.empty()) return Result::ErrorNotInitialized;
-  if (!bank.has_variant(variant)) return Result::ErrorIndexOutOfRange;
-  if (!cursor.is_finite() || !is_finite(playback_scale)) return Result::ErrorNonFinite;
-  if (cursor.frame < S(0) || cursor.frame >= static_cast<S>(bank.frames_per_cycle())) {
-    return Result::ErrorIndexOutOfRange;
+  if (const Result r = detail::check_frame_query(bank, variant, cursor, playback_scale);
+      is_error(r)) {
+    return r;
   }
   detail::interpolate_preview(bank, variant, cursor, playback_scale, out);
   return Result::Ok;
