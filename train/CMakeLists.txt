@@ -16,7 +16,9 @@ if(PHASESYNC_TORCH_INCLUDES)
     "${PHASESYNC_TORCH_INCLUDES}")
 endif()
 
-add_executable(phasesync-train ppo_trainer.cpp)
+add_executable(phasesync-train ppo_trainer.cpp gru_kernels.cpp)
+# The GRU step kernels' loops vectorize only without trapping math (gru_kernels.cpp says why).
+set_source_files_properties(gru_kernels.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
 target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads ${CMAKE_DL_LIBS}
   phasesync_project_options)
 target_compile_definitions(phasesync-train PRIVATE

@@ -8,6 +8,7 @@
 // at its start and reset on episode ends; E epochs x M minibatches split by environments; clipped
 // surrogate, clipped value loss, entropy bonus, global grad-norm clip. The actor exports as
 // safetensors in the rsl_rl layout that phasesync::RecurrentActor loads.
+#include <ATen/Parallel.h>
 #include <dlfcn.h>
 #include <malloc.h>
 #include <torch/torch.h>
@@ -30,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "gru_kernels.hpp"
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
@@ -215,23 +217,24 @@ torch::Tensor mlp_forward(torch::nn::Sequential& mlp, torch::Tensor x) {
 }
 
 // The GRU over a whole sequence with its backward written out (issue 17, item 3). The cell is
-// torch::nn::GRU's (gates r, z, n; h' = n + z (h - n)) on the module's own parameters, and the
-// forward computes it with the same operations as stepping it. What it saves over autograd:
+// torch::nn::GRU's (gates r, z, n; h' = n + z (h - n)) on the module's own parameters. What it
+// saves over autograd:
 //   - the input projection of all T steps is one product, and so are the weight gradients: the
 //     gradients of W_ih and W_hh are one [3H, T*B] x [T*B, in] product each, where autograd
 //     formed and summed T products with an inner dimension of B;
-//   - each step's gate arithmetic writes into preallocated [T, ...] buffers (no temporaries, no
-//     graph nodes, no zero-filled chunk gradients), and the backward's per-element factors of all
-//     steps are computed in a few whole-sequence operations before the reverse loop.
+//   - each step is one product and one fused pass over its rows (gru_kernels.hpp) that writes the
+//     gates into preallocated [T, ...] buffers: no temporaries, no graph nodes, no zero-filled
+//     chunk gradients, and one parallel region where torch's operations took nine (eight back).
 // masks[t] [B, 1] multiplies the state before step t (episode ends).
 struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
   // x [T, B, in], h0 [B, H], masks [T, B, 1] -> outputs [T, B, H].
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
-                               const torch::Tensor& h0, const torch::Tensor& masks,
+                               const torch::Tensor& h0, const torch::Tensor& masks_in,
                                const torch::Tensor& w_ih, const torch::Tensor& w_hh,
                                const torch::Tensor& b_ih, const torch::Tensor& b_hh) {
     const std::int64_t T = x.size(0), B = x.size(1), H = w_hh.size(1);
     const torch::Tensor x2 = x.reshape({T * B, x.size(2)}).contiguous();
+    const torch::Tensor masks = masks_in.contiguous();
     const torch::Tensor gi = linear_rows(x2, w_ih, b_ih).view({T, B, 3 * H});
     const torch::TensorOptions f = x.options();
     torch::Tensor hin = torch::empty({T, B, H}, f);     // the (masked) state entering step t
@@ -240,24 +243,32 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
     torch::Tensor n = torch::empty({T, B, H}, f);       // the candidate n
     torch::Tensor diff = torch::empty({T, B, H}, f);    // h - n
     torch::Tensor y = torch::empty({T, B, H}, f);
-    const torch::Tensor b_hh_rows = b_hh.expand({B, 3 * H});
-    torch::Tensor state = h0;
-    for (std::int64_t t = 0; t < T; ++t) {
-      torch::Tensor hin_t = hin[t], gh_t = gh[t], rz_t = rz[t], n_t = n[t], diff_t = diff[t],
-                    y_t = y[t];
-      const torch::Tensor gi_t = gi[t];
-      torch::mul_out(hin_t, state, masks[t]);
-      gh_t.copy_(b_hh_rows);
-      gemm(hin_t, false, w_hh, true, gh_t, 1.0f);
-      torch::add_out(rz_t, gi_t.narrow(1, 0, 2 * H), gh_t.narrow(1, 0, 2 * H));
-      rz_t.sigmoid_();
-      torch::addcmul_out(n_t, gi_t.narrow(1, 2 * H, H), rz_t.narrow(1, 0, H),
-                         gh_t.narrow(1, 2 * H, H));
-      n_t.tanh_();
-      torch::sub_out(diff_t, hin_t, n_t);
-      torch::addcmul_out(y_t, n_t, rz_t.narrow(1, H, H), diff_t);
-      state = y_t;
-    }
+    torch::Tensor hin_0 = hin[0];
+    torch::mul_out(hin_0, h0, masks[0]);
+    AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "gru_forward", [&] {
+      const torch::Tensor b_hh_c = b_hh.contiguous();
+      for (std::int64_t t = 0; t < T; ++t) {
+        torch::Tensor gh_t = gh[t];
+        gemm(hin[t], false, w_hh, true, gh_t, 0.0f);
+        phasesync_train::GruForwardStep<scalar_t> k;
+        k.gi = gi[t].data_ptr<scalar_t>();
+        k.gh = gh_t.data_ptr<scalar_t>();
+        k.b_hh = b_hh_c.data_ptr<scalar_t>();
+        k.hin = hin[t].data_ptr<scalar_t>();
+        k.rz = rz[t].data_ptr<scalar_t>();
+        k.n = n[t].data_ptr<scalar_t>();
+        k.diff = diff[t].data_ptr<scalar_t>();
+        k.y = y[t].data_ptr<scalar_t>();
+        if (t + 1 < T) {
+          k.next_mask = masks[t + 1].data_ptr<scalar_t>();
+          k.next_hin = hin[t + 1].data_ptr<scalar_t>();
+        }
+        k.hidden = H;
+        at::parallel_for(0, B, kGruRowGrain, [&k](std::int64_t b0, std::int64_t b1) {
+          phasesync_train::gru_forward_rows(k, b0, b1);
+        });
+      }
+    });
     ctx->save_for_backward({x2, masks, w_ih, w_hh, hin, gh, rz, n, diff});
     return y;
   }
@@ -269,33 +280,32 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
                         &gh = s[5], &rz = s[6], &n = s[7], &diff = s[8];
     const std::int64_t T = hin.size(0), B = hin.size(1), H = hin.size(2);
     const torch::Tensor dy = grad_outputs[0].contiguous();
-    const torch::Tensor r = rz.narrow(2, 0, H), z = rz.narrow(2, H, H);
-    // Per element, with g the total gradient of h' at step t:
-    //   d pre_n = g (1 - z) (1 - n^2),  d pre_z = g (h - n) z (1 - z),
-    //   d pre_r = d pre_n  gh_n r (1 - r),  d gh_n = d pre_n r,  d h = g z + d gh W_hh.
-    const torch::Tensor a_n = (1 - z) * (1 - n * n);
-    const torch::Tensor a_z = diff * z * (1 - z);
-    const torch::Tensor a_r = gh.narrow(2, 2 * H, H) * r * (1 - r);
-    torch::Tensor dgh = torch::empty({T, B, 3 * H}, hin.options());  // d gh (and d gi for r, z)
-    torch::Tensor dpn = torch::empty({T, B, H}, hin.options());      // d pre_n = d gi_n
-    torch::Tensor g = torch::empty({B, H}, hin.options());
-    torch::Tensor dh = torch::empty({B, H}, hin.options());
-    torch::Tensor carry = torch::zeros({B, H}, hin.options());  // d h' from step t + 1
-    for (std::int64_t t = T - 1; t >= 0; --t) {
-      torch::Tensor dgh_t = dgh[t], dpn_t = dpn[t];
-      torch::add_out(g, dy[t], carry);
-      torch::mul_out(dpn_t, g, a_n[t]);
-      torch::Tensor dr = dgh_t.narrow(1, 0, H), dz = dgh_t.narrow(1, H, H),
-                    dn = dgh_t.narrow(1, 2 * H, H);
-      torch::mul_out(dr, dpn_t, a_r[t]);
-      torch::mul_out(dz, g, a_z[t]);
-      torch::mul_out(dn, dpn_t, r[t]);
-      torch::mul_out(dh, g, z[t]);
-      gemm(dgh_t, false, w_hh, false, dh, 1.0f);
-      torch::mul_out(carry, dh, masks[t]);
-    }
+    torch::Tensor dgh = torch::empty({T, B, 3 * H}, hin.options());  // d gh
+    torch::Tensor dgi = torch::empty({T, B, 3 * H}, hin.options());  // d gi
+    torch::Tensor dh = torch::empty({B, H}, hin.options());  // d of the state entering step t
+    AT_DISPATCH_FLOATING_TYPES(hin.scalar_type(), "gru_backward", [&] {
+      for (std::int64_t t = T - 1; t >= 0; --t) {
+        torch::Tensor dgh_t = dgh[t];
+        phasesync_train::GruBackwardStep<scalar_t> k;
+        k.dy = dy[t].data_ptr<scalar_t>();
+        k.dh = dh.data_ptr<scalar_t>();
+        if (t + 1 < T) k.next_mask = masks[t + 1].data_ptr<scalar_t>();
+        k.rz = rz[t].data_ptr<scalar_t>();
+        k.n = n[t].data_ptr<scalar_t>();
+        k.diff = diff[t].data_ptr<scalar_t>();
+        k.gh = gh[t].data_ptr<scalar_t>();
+        k.dgh = dgh_t.data_ptr<scalar_t>();
+        k.dgi = dgi[t].data_ptr<scalar_t>();
+        k.hidden = H;
+        at::parallel_for(0, B, kGruRowGrain, [&k](std::int64_t b0, std::int64_t b1) {
+          phasesync_train::gru_backward_rows(k, b0, b1);
+        });
+        gemm(dgh_t, false, w_hh, false, dh, 1.0f);
+      }
+    });
+    const torch::Tensor dh0 = dh * masks[0];
     const torch::Tensor dgh2 = dgh.view({T * B, 3 * H});
-    const torch::Tensor dgi2 = torch::cat({dgh.narrow(2, 0, 2 * H), dpn}, 2).view({T * B, 3 * H});
+    const torch::Tensor dgi2 = dgi.view({T * B, 3 * H});
     torch::Tensor dx;
     if (ctx->needs_input_grad(0)) {
       dx = torch::empty({T * B, x2.size(1)}, x2.options());
@@ -305,8 +315,11 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
     torch::Tensor dw_ih = torch::empty_like(w_ih), dw_hh = torch::empty_like(w_hh);
     gemm(dgi2, true, x2, false, dw_ih, 0.0f);
     gemm(dgh2, true, hin.view({T * B, H}), false, dw_hh, 0.0f);
-    return {dx, carry, torch::Tensor(), dw_ih, dw_hh, dgi2.sum(0), dgh2.sum(0)};
+    return {dx, dh0, torch::Tensor(), dw_ih, dw_hh, dgi2.sum(0), dgh2.sum(0)};
   }
+
+  // Rows per task of the step kernels: 8 rows of H = 256 are 8 KB of each input.
+  static constexpr std::int64_t kGruRowGrain = 8;
 };
 
 struct ActorCriticImpl : torch::nn::Module {
@@ -451,8 +464,54 @@ bool check_mlp(double tol) {
 // --check-gru: the GRU sequence and the MLP with their hand-written backwards against torch's
 // modules under autograd: in double to 1e-10 (torch's products), in float to 1e-4 (the products
 // --gemm selects, oneDNN's by default).
+// The float step kernel's sigmoid and tanh (gru_kernels.cpp), through the kernel itself so that
+// the clone this CPU runs is the one measured: one row with gh = 0 and b_hh = 0 gives r = z =
+// sigmoid(x) and n = tanh(x). Against double on [-90, 90] in steps of 1e-4 and at signed zeros,
+// tiny and huge inputs: the relative error where the result is above 1e-30, else the absolute.
+bool check_activations() {
+  std::vector<float> x;
+  for (double v = -90.0; v <= 90.0; v += 1e-4) x.push_back(static_cast<float>(v));
+  for (float v : {0.0f, -0.0f, 1e-30f, -1e-30f, 1e-10f, 0.6249999f, 0.625f, -0.625f, 88.7f, -88.7f,
+                  1e30f, -1e30f}) {
+    x.push_back(v);
+  }
+  const std::int64_t H = static_cast<std::int64_t>(x.size());
+  std::vector<float> gh(3 * H, 0.0f), b(3 * H, 0.0f), gi(3 * H), h(H, 0.0f), rz(2 * H), n(H),
+      diff(H), y(H);
+  for (std::int64_t j = 0; j < H; ++j) gi[j] = gi[H + j] = gi[2 * H + j] = x[j];
+  phasesync_train::GruForwardStep<float> k;
+  k.gi = gi.data();
+  k.gh = gh.data();
+  k.b_hh = b.data();
+  k.hin = h.data();
+  k.rz = rz.data();
+  k.n = n.data();
+  k.diff = diff.data();
+  k.y = y.data();
+  k.hidden = H;
+  phasesync_train::gru_forward_rows(k, 0, 1);
+  double sig_err = 0.0, tanh_err = 0.0;
+  auto err = [](double got, double want) {
+    return std::abs(want) > 1e-30 ? std::abs(got - want) / std::abs(want) : std::abs(got - want);
+  };
+  for (std::int64_t j = 0; j < H; ++j) {
+    const double v = x[j];
+    sig_err = std::max({sig_err, err(rz[j], 1.0 / (1.0 + std::exp(-v))),
+                        err(rz[H + j], 1.0 / (1.0 + std::exp(-v)))});
+    tanh_err = std::max(tanh_err, err(n[j], std::tanh(v)));
+    // The baseline build of the same functions (no FMA), as the "default" clone computes them.
+    sig_err =
+        std::max(sig_err, err(phasesync_train::sigmoid_approx(x[j]), 1.0 / (1.0 + std::exp(-v))));
+    tanh_err = std::max(tanh_err, err(phasesync_train::tanh_approx(x[j]), std::tanh(v)));
+  }
+  std::cout << "check-gru: float sigmoid max relative error " << sig_err << ", tanh " << tanh_err
+            << " (" << H << " inputs)\n";
+  return sig_err <= 3e-7 && tanh_err <= 3e-7;
+}
+
 bool check_products() {
-  bool ok = check_gru_sequence(torch::kFloat64, 1e-10);
+  bool ok = check_activations();
+  ok = check_gru_sequence(torch::kFloat64, 1e-10) && ok;
   ok = check_gru_sequence(torch::kFloat32, 1e-4) && ok;
   ok = check_mlp(1e-4) && ok;
   std::cout << "check-gru: " << (ok ? "OK" : "FAILED")
