@@ -72,6 +72,7 @@ void ExoSim::Impl::add_collider(int link, btCollisionShape* shape, int group, in
 
 void ExoSim::Impl::build_world() {
   destroy_world();
+  bodies_cache.reset();
   const Model& m = cfg.model;
   dispatcher = std::make_unique<btCollisionDispatcher>(collision_config.get());
   broadphase = std::make_unique<btDbvtBroadphase>();
@@ -152,6 +153,7 @@ void ExoSim::Impl::set_state(const RootState& root, const JointVector& q, const 
   }
   body->forwardKinematics(scratch_q, scratch_m);
   body->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
+  bodies_cache.reset();
 }
 
 }  // namespace phasesync_sim

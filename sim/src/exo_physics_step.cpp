@@ -55,6 +55,7 @@ void ExoSim::Impl::substep(int k, const JointVector& q_des, const Vec3& push_for
   apply_harness();
   if (!push_force_N.isZero()) body->addLinkForce(kLinkTorso, to_bt(push_force_N));
   world->stepSimulation(kPhysicsDt, 0, kPhysicsDt);
+  bodies_cache.reset();
   time_s += kPhysicsDt;
 
   const auto ks = static_cast<std::size_t>(k);

@@ -44,6 +44,7 @@ void ExoSim::Impl::sample_episode() {
   for (int b = 0; b < kNumBodies; ++b)
     com_m[static_cast<std::size_t>(b)] = cfg.model.segments[static_cast<std::size_t>(b)].com_m;
   com_m[0] += e.torso_com_offset_m;
+  bodies_cache.reset();  // the body frames depend on the COM offsets
 }
 
 }  // namespace phasesync_sim

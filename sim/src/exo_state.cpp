@@ -32,7 +32,12 @@ RootState ExoSim::Impl::root() const {
   return r;
 }
 
-BodyStates ExoSim::Impl::bodies() const {
+const BodyStates& ExoSim::Impl::bodies() const {
+  if (!bodies_cache) bodies_cache = compute_bodies();
+  return *bodies_cache;
+}
+
+BodyStates ExoSim::Impl::compute_bodies() const {
   std::array<btVector3, kNumLinks + 1> omega;
   std::array<btVector3, kNumLinks + 1> vel;
   body->compTreeLinkVelocities(omega.data(), vel.data());  // link (COM) frames

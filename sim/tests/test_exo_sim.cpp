@@ -123,6 +123,42 @@ TEST_CASE("Bullet FK agrees with phasesync::forward_kinematics at random states"
   }
 }
 
+// body_states() is computed once per state and cached (exo_sim_impl.hpp): every read after a
+// step or a reset must describe the state the simulator is in then, not an earlier one.
+TEST_CASE("body states follow the state through steps and resets", "[exo_sim]") {
+  SimConfig cfg;
+  cfg.randomization.torso_com_offset = true;
+  ExoSim sim(cfg);
+  auto check_against_fk = [&](const std::string& when) {
+    BodyStates expected;
+    phasesync::forward_kinematics(kModel, sim.root_state(), sim.joint_positions(),
+                                  sim.joint_velocities(), expected);
+    const BodyStates got = sim.body_states();
+    for (int b = 0; b < kNumBodies; ++b) {
+      INFO(when << ", body " << phasesync::body_name(b));
+      const auto i = static_cast<std::size_t>(b);
+      CHECK((got[i].position_m - expected[i].position_m).norm() < 1e-9);
+      CHECK((got[i].linear_velocity_mps - expected[i].linear_velocity_mps).norm() < 1e-9);
+    }
+    CHECK(sim.imu_angular_velocity().y() ==
+          Approx(sim.root_state().pitch_velocity_radps).margin(1e-12));
+  };
+  for (int episode = 0; episode < 3; ++episode) {
+    RootState root;
+    root.x_m = 0.5 * episode;
+    root.z_m = standing_height_m(kModel) + 0.01;
+    root.x_velocity_mps = 0.3 * episode;
+    sim.reset(root, kModel.neutral_pose_rad, JointVector::Zero());
+    check_against_fk("after reset " + std::to_string(episode));
+    const BodyStates first = sim.body_states();
+    for (int i = 0; i < 40; ++i) {
+      sim.step(gait_targets(kModel, i));
+      check_against_fk("after step " + std::to_string(i));
+    }
+    CHECK(sim.body_states()[0].position_m != first[0].position_m);
+  }
+}
+
 TEST_CASE("torque-speed limit holds in every substep of an aggressive rollout", "[exo_sim]") {
   for (const bool harness : {true, false}) {
     SimConfig cfg;

@@ -17,6 +17,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -108,6 +109,11 @@ struct ExoSim::Impl {
   std::array<FootContact, 2> feet{};
   std::array<SensorReading, kMaxSensingDelaySteps + 1> sensor_ring{};
   int sensor_head = 0;
+  // bodies() of the current state, computed once: a control step reads it about six times
+  // (sensors, IMU truth, observations, rewards), and each call walks every link's chain to the
+  // base three times. Cleared wherever the state or the COM offsets change: set_state(),
+  // substep(), build_world() and sample_episode().
+  mutable std::optional<BodyStates> bodies_cache;
 
   explicit Impl(const SimConfig& c) : cfg(c), rng(c.seed) {
     // Bullet's default pools hold 4,096 contact manifolds and 4,096 collision algorithms (about
@@ -147,7 +153,8 @@ struct ExoSim::Impl {
   JointVector q() const;
   JointVector qd() const;
   RootState root() const;
-  BodyStates bodies() const;
+  const BodyStates& bodies() const;  // cached in bodies_cache
+  BodyStates compute_bodies() const;
   SensorReading make_reading();
   void push_reading();
   const SensorReading& delayed_reading() const;
