@@ -1,12 +1,14 @@
 // The GRU step kernels (gru_kernels.hpp). The float entry points are compiled three times
 // (target_clones: AVX-512, AVX2, the baseline) and the loader picks one for the CPU, so the
-// portable binary runs 16-wide here. Their loops vectorize only because this file is compiled
-// with -fno-trapping-math (train/CMakeLists.txt): otherwise GCC will not turn the clamps and the
-// tanh branch into selects on SSE and AVX2. sigmoid and tanh are written out because a call to
-// libm would keep the loops scalar.
+// portable binary runs 16-wide here. sigmoid and tanh are written out because a call to libm
+// would keep the loops scalar. They are branch-free (both sides of every select are computed),
+// and the loops vectorize only because this file is compiled with -fno-trapping-math
+// (train/CMakeLists.txt): otherwise GCC will not turn the clamps and selects into vector blends
+// on SSE and AVX2.
 #include "gru_kernels.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <type_traits>
 
@@ -65,30 +67,29 @@ PHASESYNC_INLINE double tanh(double x) {
 }
 
 // One row of the forward, in torch's order of operations (add, sigmoid, addcmul, tanh, sub,
-// addcmul), so that only sigmoid and tanh round differently from the torch version. Every array
-// is its own restrict parameter: GCC vectorizes the loop only when it needs no alias checks, and
-// it does not take restrict from pointers declared inside a loop.
+// addcmul), so that only sigmoid, tanh and where the biases are added round differently from
+// the torch version. Every array is its own restrict parameter: GCC vectorizes the loop only when
+// it needs no alias checks, and it does not take restrict from pointers declared inside a loop.
 template <class S>
 PHASESYNC_INLINE void forward_row(std::int64_t H, const S* __restrict gi_r,
                                   const S* __restrict gi_z, const S* __restrict gi_n,
-                                  S* __restrict gh_r, S* __restrict gh_z, S* __restrict gh_n,
-                                  const S* __restrict b_r, const S* __restrict b_z,
-                                  const S* __restrict b_n, const S* __restrict h,
+                                  const S* __restrict bi_r, const S* __restrict bi_z,
+                                  const S* __restrict bi_n, const S* __restrict gh_r,
+                                  const S* __restrict gh_z, S* __restrict gh_n,
+                                  const S* __restrict bh_r, const S* __restrict bh_z,
+                                  const S* __restrict bh_n, const S* __restrict h,
                                   S* __restrict r_out, S* __restrict z_out, S* __restrict n_out,
-                                  S* __restrict diff, S* __restrict y) {
+                                  S* __restrict y) {
   for (std::int64_t j = 0; j < H; ++j) {
-    const S ghr = gh_r[j] + b_r[j], ghz = gh_z[j] + b_z[j], ghn = gh_n[j] + b_n[j];
-    gh_r[j] = ghr;
-    gh_z[j] = ghz;
+    const S ghn = gh_n[j] + bh_n[j];
     gh_n[j] = ghn;
-    const S r = sigmoid(gi_r[j] + ghr), z = sigmoid(gi_z[j] + ghz);
-    const S n = tanh(gi_n[j] + r * ghn);
-    const S d = h[j] - n;
+    const S r = sigmoid((gi_r[j] + bi_r[j]) + (gh_r[j] + bh_r[j]));
+    const S z = sigmoid((gi_z[j] + bi_z[j]) + (gh_z[j] + bh_z[j]));
+    const S n = tanh((gi_n[j] + bi_n[j]) + r * ghn);
     r_out[j] = r;
     z_out[j] = z;
     n_out[j] = n;
-    diff[j] = d;
-    y[j] = n + z * d;
+    y[j] = n + z * (h[j] - n);
   }
 }
 
@@ -100,15 +101,17 @@ PHASESYNC_INLINE void scale_row(std::int64_t H, const S* __restrict x, S m, S* _
 template <class S>
 PHASESYNC_INLINE void forward_rows(const GruForwardStep<S>& s, std::int64_t b0, std::int64_t b1) {
   const std::int64_t H = s.hidden;
+  const S *bi = s.b_ih, *bh = s.b_hh;
   for (std::int64_t b = b0; b < b1; ++b) {
     const S* gi = s.gi + b * 3 * H;
     S* gh = s.gh + b * 3 * H;
     S* rz = s.rz + b * 2 * H;
     S* y = s.y + b * H;
-    forward_row(H, gi, gi + H, gi + 2 * H, gh, gh + H, gh + 2 * H, s.b_hh, s.b_hh + H,
-                s.b_hh + 2 * H, s.hin + b * H, rz, rz + H, s.n + b * H, s.diff + b * H, y);
-    if (s.next_mask != nullptr)
+    forward_row(H, gi, gi + H, gi + 2 * H, bi, bi + H, bi + 2 * H, gh, gh + H, gh + 2 * H, bh,
+                bh + H, bh + 2 * H, s.hin + b * H, rz, rz + H, s.n + b * H, y);
+    if (s.next_mask != nullptr) {
       scale_row(H, static_cast<const S*>(y), s.next_mask[b], s.next_hin + b * H);
+    }
   }
 }
 
@@ -116,11 +119,12 @@ PHASESYNC_INLINE void forward_rows(const GruForwardStep<S>& s, std::int64_t b0, 
 // t + 1's input):
 //   d pre_n = g (1 - z)(1 - n^2), d pre_z = g (h - n) z (1 - z), d pre_r = d pre_n gh_n r (1 - r),
 //   d gh_n = d pre_n r, d h = g z (+ d gh W_hh, by the caller).
-// The factors are grouped as the torch version grouped them. dh is read (carry) and written.
+// The factors are grouped as the torch version grouped them; h - n is the forward's own
+// difference, recomputed. dh is read (the carry) and written.
 template <class S, bool kCarry>
 PHASESYNC_INLINE void backward_row(std::int64_t H, const S* __restrict dy, S* __restrict dh, S m,
-                                   const S* __restrict r_in, const S* __restrict z_in,
-                                   const S* __restrict n_in, const S* __restrict diff,
+                                   const S* __restrict h, const S* __restrict r_in,
+                                   const S* __restrict z_in, const S* __restrict n_in,
                                    const S* __restrict gh_n, S* __restrict dgh_r,
                                    S* __restrict dgh_z, S* __restrict dgh_n, S* __restrict dgi_r,
                                    S* __restrict dgi_z, S* __restrict dgi_n) {
@@ -129,7 +133,7 @@ PHASESYNC_INLINE void backward_row(std::int64_t H, const S* __restrict dy, S* __
     const S r = r_in[j], z = z_in[j], n = n_in[j];
     const S dpn = g * ((S(1) - z) * (S(1) - n * n));
     const S dr = dpn * (gh_n[j] * r * (S(1) - r));
-    const S dz = g * (diff[j] * z * (S(1) - z));
+    const S dz = g * ((h[j] - n) * z * (S(1) - z));
     dgh_r[j] = dr;
     dgh_z[j] = dz;
     dgh_n[j] = dpn * r;
@@ -150,9 +154,9 @@ PHASESYNC_INLINE void backward_rows(const GruBackwardStep<S>& s, std::int64_t b0
       S* dgh = s.dgh + b * 3 * H;
       S* dgi = s.dgi + b * 3 * H;
       backward_row<S, decltype(carry)::value>(H, s.dy + b * H, s.dh + b * H,
-                                              carry ? s.next_mask[b] : S(0), rz, rz + H,
-                                              s.n + b * H, s.diff + b * H, s.gh + b * 3 * H + 2 * H,
-                                              dgh, dgh + H, dgh + 2 * H, dgi, dgi + H, dgi + 2 * H);
+                                              carry ? s.next_mask[b] : S(0), s.hin + b * H, rz,
+                                              rz + H, s.n + b * H, s.gh + b * 3 * H + 2 * H, dgh,
+                                              dgh + H, dgh + 2 * H, dgi, dgi + H, dgi + 2 * H);
     }
   };
   if (s.next_mask != nullptr) {

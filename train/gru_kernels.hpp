@@ -18,13 +18,14 @@ namespace phasesync_train {
 // One forward step for rows [b0, b1) of a batch; every matrix is row-major, one row per sequence.
 template <class S>
 struct GruForwardStep {
-  const S* gi = nullptr;         // [B, 3H]: x W_ih^T + b_ih of this step
-  S* gh = nullptr;               // [B, 3H]: h W_hh^T on entry; with b_hh added on return
+  const S* gi = nullptr;         // [B, 3H]: x W_ih^T of this step, without its bias
+  const S* b_ih = nullptr;       // [3H]
+  S* gh = nullptr;               // [B, 3H]: h W_hh^T; on return the n third holds gh_n + b_hn,
+                                 // the one part of gh the backward reads
   const S* b_hh = nullptr;       // [3H]
   const S* hin = nullptr;        // [B, H]: the (masked) state entering the step
   S* rz = nullptr;               // [B, 2H]: the gates r and z
   S* n = nullptr;                // [B, H]: the candidate
-  S* diff = nullptr;             // [B, H]: hin - n (the backward's factor of d z)
   S* y = nullptr;                // [B, H]: the new state n + z (hin - n)
   const S* next_mask = nullptr;  // [B]: the mask of step t + 1; null at the last step
   S* next_hin = nullptr;         // [B, H]: y next_mask, the state entering step t + 1
@@ -38,9 +39,9 @@ struct GruBackwardStep {
   S* dh = nullptr;               // [B, H]: in, the gradient of step t + 1's input state (g z +
                                  // d gh W_hh, unmasked); out, g z (the caller adds d gh W_hh)
   const S* next_mask = nullptr;  // [B]: the mask of step t + 1; null at the last step (no carry)
-  const S* rz = nullptr;         // the forward's rz, n, diff and gh of step t
+  const S* hin = nullptr;        // the forward's hin, rz, n and gh (its n third) of step t
+  const S* rz = nullptr;
   const S* n = nullptr;
-  const S* diff = nullptr;
   const S* gh = nullptr;
   S* dgh = nullptr;  // [B, 3H]: the gradient of gh (r, z, n)
   S* dgi = nullptr;  // [B, 3H]: the gradient of gi (r, z, n); r and z equal dgh's

@@ -235,29 +235,30 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
     const std::int64_t T = x.size(0), B = x.size(1), H = w_hh.size(1);
     const torch::Tensor x2 = x.reshape({T * B, x.size(2)}).contiguous();
     const torch::Tensor masks = masks_in.contiguous();
-    const torch::Tensor gi = linear_rows(x2, w_ih, b_ih).view({T, B, 3 * H});
     const torch::TensorOptions f = x.options();
+    torch::Tensor gi = torch::empty({T * B, 3 * H}, f);  // x W_ih^T; the kernel adds b_ih
+    gemm(x2, false, w_ih, true, gi, 0.0f);
+    gi = gi.view({T, B, 3 * H});
     torch::Tensor hin = torch::empty({T, B, H}, f);     // the (masked) state entering step t
-    torch::Tensor gh = torch::empty({T, B, 3 * H}, f);  // its projection h W_hh^T + b_hh
+    torch::Tensor gh = torch::empty({T, B, 3 * H}, f);  // h W_hh^T; its n third + b_hn
     torch::Tensor rz = torch::empty({T, B, 2 * H}, f);  // the gates r and z
     torch::Tensor n = torch::empty({T, B, H}, f);       // the candidate n
-    torch::Tensor diff = torch::empty({T, B, H}, f);    // h - n
     torch::Tensor y = torch::empty({T, B, H}, f);
     torch::Tensor hin_0 = hin[0];
     torch::mul_out(hin_0, h0, masks[0]);
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "gru_forward", [&] {
-      const torch::Tensor b_hh_c = b_hh.contiguous();
+      const torch::Tensor b_ih_c = b_ih.contiguous(), b_hh_c = b_hh.contiguous();
       for (std::int64_t t = 0; t < T; ++t) {
         torch::Tensor gh_t = gh[t];
         gemm(hin[t], false, w_hh, true, gh_t, 0.0f);
         phasesync_train::GruForwardStep<scalar_t> k;
         k.gi = gi[t].data_ptr<scalar_t>();
+        k.b_ih = b_ih_c.data_ptr<scalar_t>();
         k.gh = gh_t.data_ptr<scalar_t>();
         k.b_hh = b_hh_c.data_ptr<scalar_t>();
         k.hin = hin[t].data_ptr<scalar_t>();
         k.rz = rz[t].data_ptr<scalar_t>();
         k.n = n[t].data_ptr<scalar_t>();
-        k.diff = diff[t].data_ptr<scalar_t>();
         k.y = y[t].data_ptr<scalar_t>();
         if (t + 1 < T) {
           k.next_mask = masks[t + 1].data_ptr<scalar_t>();
@@ -269,7 +270,7 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
         });
       }
     });
-    ctx->save_for_backward({x2, masks, w_ih, w_hh, hin, gh, rz, n, diff});
+    ctx->save_for_backward({x2, masks, w_ih, w_hh, hin, gh, rz, n});
     return y;
   }
 
@@ -277,7 +278,7 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
                                                  torch::autograd::variable_list grad_outputs) {
     const torch::autograd::variable_list s = ctx->get_saved_variables();
     const torch::Tensor &x2 = s[0], &masks = s[1], &w_ih = s[2], &w_hh = s[3], &hin = s[4],
-                        &gh = s[5], &rz = s[6], &n = s[7], &diff = s[8];
+                        &gh = s[5], &rz = s[6], &n = s[7];
     const std::int64_t T = hin.size(0), B = hin.size(1), H = hin.size(2);
     const torch::Tensor dy = grad_outputs[0].contiguous();
     torch::Tensor dgh = torch::empty({T, B, 3 * H}, hin.options());  // d gh
@@ -290,9 +291,9 @@ struct GruSequenceFunction : torch::autograd::Function<GruSequenceFunction> {
         k.dy = dy[t].data_ptr<scalar_t>();
         k.dh = dh.data_ptr<scalar_t>();
         if (t + 1 < T) k.next_mask = masks[t + 1].data_ptr<scalar_t>();
+        k.hin = hin[t].data_ptr<scalar_t>();
         k.rz = rz[t].data_ptr<scalar_t>();
         k.n = n[t].data_ptr<scalar_t>();
-        k.diff = diff[t].data_ptr<scalar_t>();
         k.gh = gh[t].data_ptr<scalar_t>();
         k.dgh = dgh_t.data_ptr<scalar_t>();
         k.dgi = dgi[t].data_ptr<scalar_t>();
@@ -464,10 +465,11 @@ bool check_mlp(double tol) {
 // --check-gru: the GRU sequence and the MLP with their hand-written backwards against torch's
 // modules under autograd: in double to 1e-10 (torch's products), in float to 1e-4 (the products
 // --gemm selects, oneDNN's by default).
-// The float step kernel's sigmoid and tanh (gru_kernels.cpp), through the kernel itself so that
-// the clone this CPU runs is the one measured: one row with gh = 0 and b_hh = 0 gives r = z =
-// sigmoid(x) and n = tanh(x). Against double on [-90, 90] in steps of 1e-4 and at signed zeros,
-// tiny and huge inputs: the relative error where the result is above 1e-30, else the absolute.
+// The float GRU kernels' sigmoid and tanh (gru_kernels.cpp), through the kernel itself so that
+// the clone this CPU runs is the one measured (one row with gh = 0 and zero biases gives r = z =
+// sigmoid(x) and n = tanh(x)), and their baseline builds. Against
+// double on [-90, 90] in steps of 1e-4 and at signed zeros, tiny and huge inputs: the relative
+// error where the result is above 1e-30, else the absolute.
 bool check_activations() {
   std::vector<float> x;
   for (double v = -90.0; v <= 90.0; v += 1e-4) x.push_back(static_cast<float>(v));
@@ -476,17 +478,16 @@ bool check_activations() {
     x.push_back(v);
   }
   const std::int64_t H = static_cast<std::int64_t>(x.size());
-  std::vector<float> gh(3 * H, 0.0f), b(3 * H, 0.0f), gi(3 * H), h(H, 0.0f), rz(2 * H), n(H),
-      diff(H), y(H);
+  std::vector<float> gh(3 * H, 0.0f), b(3 * H, 0.0f), gi(3 * H), h(H, 0.0f), rz(2 * H), n(H), y(H);
   for (std::int64_t j = 0; j < H; ++j) gi[j] = gi[H + j] = gi[2 * H + j] = x[j];
   phasesync_train::GruForwardStep<float> k;
   k.gi = gi.data();
+  k.b_ih = b.data();
   k.gh = gh.data();
   k.b_hh = b.data();
   k.hin = h.data();
   k.rz = rz.data();
   k.n = n.data();
-  k.diff = diff.data();
   k.y = y.data();
   k.hidden = H;
   phasesync_train::gru_forward_rows(k, 0, 1);
