@@ -6,6 +6,7 @@ if(NOT TARGET phasesync_sim)
 endif()
 find_package(Torch REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED)  # libtorch's and oneDNN's own (libgomp); the trainer sets its threads
 find_package(CLI11 CONFIG REQUIRED)
 
 # Torch's headers are not -Wpedantic/-Wextra clean: include them as SYSTEM headers so -Werror
@@ -19,7 +20,7 @@ endif()
 add_executable(phasesync-train ppo_trainer.cpp gru_kernels.cpp)
 # The GRU step kernels' loops vectorize only without trapping math (gru_kernels.cpp says why).
 set_source_files_properties(gru_kernels.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
-target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads ${CMAKE_DL_LIBS}
+target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
   phasesync_project_options)
 target_compile_definitions(phasesync-train PRIVATE
   PHASESYNC_TRAIN_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -11,6 +11,7 @@
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
 #include <malloc.h>
+#include <omp.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
@@ -19,16 +20,21 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "gru_kernels.hpp"
@@ -164,6 +170,88 @@ void gemm(const torch::Tensor& a, bool ta, const torch::Tensor& b, bool tb, torc
     c.addmm_(op_a, op_b, beta, 1.0);
   }
 }
+
+// The number of threads torch's kernels and oneDNN's products use on the calling thread, for a
+// scope. Both read OpenMP's per-thread setting (omp_get_max_threads), so a thread can run its
+// kernels on fewer threads without changing anyone else's. at::get_num_threads() first runs
+// torch's one-time set-up of the calling thread, which would otherwise overwrite the setting
+// later. (at::init_num_threads() would run it again on every call, and each run re-creates
+// torch's pthreadpool.)
+class KernelThreads {
+ public:
+  explicit KernelThreads(int n) : previous_(at::get_num_threads()) {
+    omp_set_num_threads(std::max(1, n));
+  }
+  ~KernelThreads() { omp_set_num_threads(previous_); }
+  KernelThreads(const KernelThreads&) = delete;
+  KernelThreads& operator=(const KernelThreads&) = delete;
+
+ private:
+  int previous_;
+};
+
+// One persistent thread that runs a task while its owner runs another. Persistent because torch
+// sets up each new thread that calls it once, re-creating its pthreadpool: with a thread started
+// per minibatch, the pool's spinning workers took 11 % of the process.
+class HelperThread {
+ public:
+  HelperThread() : thread_([this] { loop(); }) {}
+  ~HelperThread() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  HelperThread(const HelperThread&) = delete;
+  HelperThread& operator=(const HelperThread&) = delete;
+
+  void start(std::function<void()> task) {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      task_ = std::move(task);
+      error_ = nullptr;
+      done_ = false;
+    }
+    wake_.notify_all();
+  }
+  // Waits for the task; rethrows what it threw.
+  void wait() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    wake_.wait(lock, [this] { return done_; });
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return stop_ || task_ != nullptr; });
+      if (stop_) return;
+      std::function<void()> task = std::move(task_);
+      task_ = nullptr;
+      lock.unlock();
+      std::exception_ptr error;
+      try {
+        task();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lock.lock();
+      error_ = error;
+      done_ = true;
+      wake_.notify_all();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::function<void()> task_;
+  std::exception_ptr error_;
+  bool done_ = true, stop_ = false;
+  std::thread thread_;  // last: it starts in the constructor and uses the members above
+};
 
 // x [M, K] w^T + bias (w [N, K]): the bias rows first, then the product added onto them.
 torch::Tensor linear_rows(const torch::Tensor& x, const torch::Tensor& w,
@@ -918,10 +1006,12 @@ class Trainer {
       for (int m = 0; m < M; ++m) {
         const long lo = long(m) * N / M, hi = long(m + 1) * N / M;
         const torch::Tensor idx = perm.slice(0, lo, hi);
-        const auto [mu, yc] = replay(r, idx, bc);
-        const torch::Tensor loss = bc ? bc_loss(r, idx, mu, log) : ppo_loss(r, idx, mu, yc, log);
         adam_.zero_grad();
-        loss.backward();
+        if (bc) {
+          bc_loss(r, idx, log).backward();
+        } else {
+          actor_and_critic_gradients(r, idx, log);
+        }
         torch::nn::utils::clip_grad_norm_(net_->parameters(), opt_.max_grad_norm);
         adam_.step();
         ++updates;
@@ -935,31 +1025,72 @@ class Trainer {
     log.bc_loss /= u;
   }
 
-  // The actor's means [T, B, A] and (unless bc) the critic GRU outputs of a minibatch.
-  std::pair<torch::Tensor, torch::Tensor> replay(const Rollout& r, const torch::Tensor& idx,
-                                                 bool bc) {
+  // The gradients of the PPO loss (policy + value_coef value - entropy_coef entropy) for one
+  // minibatch. The actor's terms and the critic's depend on disjoint parameters, so each backward
+  // pass gives its parameters exactly the gradient of the whole loss. The two run side by side
+  // (actor_and_critic): two independent streams of kernels, one core each, in place of one
+  // stream whose every operation is split across the cores and joined again (issue 17, item 3).
+  void actor_and_critic_gradients(const Rollout& r, const torch::Tensor& idx, IterationLog& log) {
     const torch::Tensor mk = r.masks.index_select(1, idx);
-    const torch::Tensor ya = ActorCriticImpl::gru_sequence(
-        net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
-    const torch::Tensor mu = mlp_forward(net_->actor, ya);
-    if (bc) return {mu, torch::Tensor()};
-    return {mu, ActorCriticImpl::gru_sequence(net_->critic_rnn, r.OC.index_select(1, idx),
-                                              r.h_c0.index_select(1, idx), mk)};
+    const auto critic = [&] {
+      const torch::Tensor yc = ActorCriticImpl::gru_sequence(
+          net_->critic_rnn, r.OC.index_select(1, idx), r.h_c0.index_select(1, idx), mk);
+      critic_loss(r, idx, yc, log).backward();
+    };
+    const auto actor = [&] {
+      const torch::Tensor ya = ActorCriticImpl::gru_sequence(
+          net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
+      actor_loss(r, idx, mlp_forward(net_->actor, ya), log).backward();
+    };
+    actor_and_critic(actor, critic);
   }
 
-  torch::Tensor bc_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
-                        IterationLog& log) {
+  // Runs `critic` on the helper thread while `actor` runs on this one, each with half the torch
+  // threads, when there are two or more; else one after the other. The helper's task runs in
+  // this thread's grad mode (a per-thread setting).
+  void actor_and_critic(const std::function<void()>& actor, const std::function<void()>& critic) {
+    const int threads = std::max(1, opt_.torch_threads);
+    if (threads < 2) {
+      actor();
+      critic();
+      return;
+    }
+    const bool grad = torch::GradMode::is_enabled();
+    helper_.start([&] {
+      const torch::AutoGradMode mode(grad);
+      const KernelThreads kt(threads / 2);
+      critic();
+    });
+    try {
+      const KernelThreads kt(threads - threads / 2);
+      actor();
+    } catch (...) {
+      helper_.wait();  // the task refers to this frame
+      throw;
+    }
+    helper_.wait();
+  }
+
+  // The actor's means [T, B, A] of a minibatch (behaviour cloning).
+  torch::Tensor replay_actor(const Rollout& r, const torch::Tensor& idx) {
+    const torch::Tensor ya =
+        ActorCriticImpl::gru_sequence(net_->actor_rnn, r.OA.index_select(1, idx),
+                                      r.h_a0.index_select(1, idx), r.masks.index_select(1, idx));
+    return mlp_forward(net_->actor, ya);
+  }
+
+  torch::Tensor bc_loss(const Rollout& r, const torch::Tensor& idx, IterationLog& log) {
+    const torch::Tensor mu = replay_actor(r, idx);
     const torch::Tensor l = (mu - r.TGT.index_select(1, idx)).pow(2).mean();
     log.bc_loss += l.item<double>();
     return l;
   }
 
-  // Clipped surrogate, clipped value loss and entropy bonus; the KL to the rollout's policy
-  // adapts the learning rate with --schedule adaptive (rsl_rl's rule).
-  torch::Tensor ppo_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
-                         const torch::Tensor& yc, IterationLog& log) {
+  // The actor's part of the PPO loss: the clipped surrogate less the entropy bonus. The KL to the
+  // rollout's policy adapts the learning rate with --schedule adaptive (rsl_rl's rule).
+  torch::Tensor actor_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mu,
+                           IterationLog& log) {
     const torch::Tensor sigma = net_->std();
-    const torch::Tensor v = mlp_forward(net_->critic, yc).squeeze(-1);
     const torch::Tensor a_mb = r.ACT.index_select(1, idx);
     const torch::Tensor lp = gaussian_log_prob(a_mb, mu, sigma);
     const torch::Tensor ratio = torch::exp(lp - r.LOGP.index_select(1, idx));
@@ -967,33 +1098,42 @@ class Trainer {
     const torch::Tensor surr =
         -torch::min(ratio * adv_mb, torch::clamp(ratio, 1.0 - opt_.clip, 1.0 + opt_.clip) * adv_mb);
     const torch::Tensor policy_loss = surr.mean();
+    const torch::Tensor entropy = (0.5 + 0.5 * std::log(2.0 * M_PI) + torch::log(sigma)).sum();
+    log.policy_loss += policy_loss.item<double>();
+    log.entropy += entropy.item<double>();
+    {
+      torch::NoGradGuard ng;
+      const torch::Tensor mu_o = r.MU.index_select(1, idx);
+      const torch::Tensor& sigma_old = r.sigma_old;
+      const torch::Tensor kl =
+          (torch::log(sigma / sigma_old) +
+           (sigma_old.pow(2) + (mu_o - mu).pow(2)) / (2.0 * sigma.pow(2)) - 0.5)
+              .sum(-1)
+              .mean();
+      const double k = kl.item<double>();
+      log.kl += k;
+      if (opt_.schedule == "adaptive") {
+        if (k > 2.0 * opt_.desired_kl)
+          state_.lr = std::max(1e-5, state_.lr / 1.5);
+        else if (k < 0.5 * opt_.desired_kl && k > 0)
+          state_.lr = std::min(1e-2, state_.lr * 1.5);
+        set_lr(adam_, state_.lr);
+      }
+    }
+    return policy_loss - opt_.entropy * entropy;
+  }
+
+  // The critic's part of the PPO loss: value_coef times the clipped value loss.
+  torch::Tensor critic_loss(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& yc,
+                            IterationLog& log) {
+    const torch::Tensor v = mlp_forward(net_->critic, yc).squeeze(-1);
     const torch::Tensor ret_mb = r.returns.index_select(1, idx);
     const torch::Tensor v_old = r.values.index_select(1, idx);
     const torch::Tensor v_clip = v_old + (v - v_old).clamp(-opt_.clip, opt_.clip);
     const torch::Tensor value_loss =
         torch::max((v - ret_mb).pow(2), (v_clip - ret_mb).pow(2)).mean();
-    const torch::Tensor entropy = (0.5 + 0.5 * std::log(2.0 * M_PI) + torch::log(sigma)).sum();
-    const torch::Tensor loss = policy_loss + opt_.value_coef * value_loss - opt_.entropy * entropy;
-    log.policy_loss += policy_loss.item<double>();
     log.value_loss += value_loss.item<double>();
-    log.entropy += entropy.item<double>();
-    torch::NoGradGuard ng;
-    const torch::Tensor mu_o = r.MU.index_select(1, idx);
-    const torch::Tensor& sigma_old = r.sigma_old;
-    const torch::Tensor kl = (torch::log(sigma / sigma_old) +
-                              (sigma_old.pow(2) + (mu_o - mu).pow(2)) / (2.0 * sigma.pow(2)) - 0.5)
-                                 .sum(-1)
-                                 .mean();
-    const double k = kl.item<double>();
-    log.kl += k;
-    if (opt_.schedule == "adaptive") {
-      if (k > 2.0 * opt_.desired_kl)
-        state_.lr = std::max(1e-5, state_.lr / 1.5);
-      else if (k < 0.5 * opt_.desired_kl && k > 0)
-        state_.lr = std::min(1e-2, state_.lr * 1.5);
-      set_lr(adam_, state_.lr);
-    }
-    return loss;
+    return opt_.value_coef * value_loss;
   }
 
   // Rewards per step, reward terms, episode statistics; the iteration and sample counters.
@@ -1022,6 +1162,7 @@ class Trainer {
   torch::optim::Adam adam_;
   TrainState state_;
   torch::Tensor h_actor_, h_critic_;
+  HelperThread helper_;      // the critic's half of each update (actor_and_critic_gradients)
   Eigen::MatrixXd actions_;  // the step's actions, reused so that no step allocates them
 };
 
