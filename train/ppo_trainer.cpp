@@ -550,14 +550,11 @@ bool check_mlp(double tol) {
   return ok;
 }
 
-// --check-gru: the GRU sequence and the MLP with their hand-written backwards against torch's
-// modules under autograd: in double to 1e-10 (torch's products), in float to 1e-4 (the products
-// --gemm selects, oneDNN's by default).
 // The float GRU kernels' sigmoid and tanh (gru_kernels.cpp), through the kernel itself so that
 // the clone this CPU runs is the one measured (one row with gh = 0 and zero biases gives r = z =
-// sigmoid(x) and n = tanh(x)), and their baseline builds. Against
-// double on [-90, 90] in steps of 1e-4 and at signed zeros, tiny and huge inputs: the relative
-// error where the result is above 1e-30, else the absolute.
+// sigmoid(x) and n = tanh(x)), and their baseline builds. Against double on [-90, 90] in steps
+// of 1e-4 and at signed zeros, tiny and huge inputs: the relative error where the result is
+// above 1e-30, else the absolute.
 bool check_activations() {
   std::vector<float> x;
   for (double v = -90.0; v <= 90.0; v += 1e-4) x.push_back(static_cast<float>(v));
@@ -598,6 +595,9 @@ bool check_activations() {
   return sig_err <= 3e-7 && tanh_err <= 3e-7;
 }
 
+// --check-gru: the kernels' activations (above), then the GRU sequence and the MLP with their
+// hand-written backwards against torch's modules under autograd: in double to 1e-10 (torch's
+// products), in float to 1e-4 (the products --gemm selects, oneDNN's by default).
 bool check_products() {
   bool ok = check_activations();
   ok = check_gru_sequence(torch::kFloat64, 1e-10) && ok;
