@@ -1037,11 +1037,7 @@ class Trainer {
           net_->critic_rnn, r.OC.index_select(1, idx), r.h_c0.index_select(1, idx), mk);
       critic_loss(r, idx, yc, log).backward();
     };
-    const auto actor = [&] {
-      const torch::Tensor ya = ActorCriticImpl::gru_sequence(
-          net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
-      actor_loss(r, idx, mlp_forward(net_->actor, ya), log).backward();
-    };
+    const auto actor = [&] { actor_loss(r, idx, replay_actor(r, idx, mk), log).backward(); };
     actor_and_critic(actor, critic);
   }
 
@@ -1071,16 +1067,15 @@ class Trainer {
     helper_.wait();
   }
 
-  // The actor's means [T, B, A] of a minibatch (behaviour cloning).
-  torch::Tensor replay_actor(const Rollout& r, const torch::Tensor& idx) {
-    const torch::Tensor ya =
-        ActorCriticImpl::gru_sequence(net_->actor_rnn, r.OA.index_select(1, idx),
-                                      r.h_a0.index_select(1, idx), r.masks.index_select(1, idx));
+  // The actor's means [T, B, A] of a minibatch, mk its episode masks.
+  torch::Tensor replay_actor(const Rollout& r, const torch::Tensor& idx, const torch::Tensor& mk) {
+    const torch::Tensor ya = ActorCriticImpl::gru_sequence(
+        net_->actor_rnn, r.OA.index_select(1, idx), r.h_a0.index_select(1, idx), mk);
     return mlp_forward(net_->actor, ya);
   }
 
   torch::Tensor bc_loss(const Rollout& r, const torch::Tensor& idx, IterationLog& log) {
-    const torch::Tensor mu = replay_actor(r, idx);
+    const torch::Tensor mu = replay_actor(r, idx, r.masks.index_select(1, idx));
     const torch::Tensor l = (mu - r.TGT.index_select(1, idx)).pow(2).mean();
     log.bc_loss += l.item<double>();
     return l;
