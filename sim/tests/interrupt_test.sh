@@ -38,18 +38,25 @@ grep -q "holds an earlier run" "$work/refused.txt"
 
 checked=0
 for sig in INT KILL; do
-  for percent in 5 30 60 90; do
+  # "staged": the signal as soon as the staging directory exists, so that every run of this test
+  # interrupts at least one run mid-way whatever the machine's load (the fractions of the
+  # reference run's time can all miss on a loaded machine).
+  for percent in staged 5 30 60 90; do
     out="$work/run_${sig}_${percent}"
-    delay_ms=$((run_ms * percent / 100))
     "$sim" "${args[@]}" --out "$out" &
     pid=$!
-    sleep "$(printf '%d.%03d' $((delay_ms / 1000)) $((delay_ms % 1000)))"
+    if [ "$percent" = staged ]; then
+      while kill -0 "$pid" 2> /dev/null && [ ! -d "$out.incomplete" ]; do sleep 0.005; done
+    else
+      delay_ms=$((run_ms * percent / 100))
+      sleep "$(printf '%d.%03d' $((delay_ms / 1000)) $((delay_ms % 1000)))"
+    fi
     kill -s "$sig" "$pid" 2> /dev/null || true
     wait "$pid" 2> /dev/null || true
     if [ -e "$out" ]; then
       # Finished before the signal: complete, and mergeable.
       [ -f "$out/COMPLETE" ] || { echo "FAIL: $out exists without COMPLETE" >&2; exit 1; }
-      echo "SIG$sig at ${percent}%: the run had finished"
+      echo "SIG$sig at ${percent}: the run had finished"
     else
       left="$out.incomplete"
       if [ -d "$left" ]; then
@@ -60,10 +67,10 @@ for sig in INT KILL; do
         fi
         grep -q "not a complete run" "$work/merge_${sig}_${percent}.txt"
         [ ! -e "$work/merged_${sig}_${percent}" ]
-        echo "SIG$sig at ${percent}%: no --out; merge refuses the staging directory"
+        echo "SIG$sig at ${percent}: no --out; merge refuses the staging directory"
         checked=$((checked + 1))
       else
-        echo "SIG$sig at ${percent}%: no --out, nothing left"
+        echo "SIG$sig at ${percent}: no --out, nothing left"
       fi
       "$sim" "${args[@]}" --out "$out"
     fi
