@@ -16,6 +16,7 @@ option(PHASESYNC_WERROR "Treat warnings as errors in project targets" OFF)
 set(PHASESYNC_SANITIZE "" CACHE STRING "Sanitizers for tests/examples, e.g. address,undefined")
 
 include(GNUInstallDirs)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/phasesync_testing.cmake)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_library(phasesync INTERFACE)

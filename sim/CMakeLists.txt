@@ -92,7 +92,8 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC --overwrite
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   set_tests_properties(sim_cli_rollout PROPERTIES FIXTURES_SETUP sim_cli_rollout)
-  add_test(NAME sim_cli_bad_shard COMMAND phasesync-sim consistency --shard 3/2)
+  phasesync_add_expect_test(NAME sim_cli_bad_shard EXIT nonzero
+    MATCHES "--shard K/N needs 1 <= K <= N" COMMAND phasesync-sim consistency --shard 3/2)
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
@@ -216,7 +217,6 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       FIXTURES_REQUIRED sim_cli_rollout LABELS sim
       PASS_REGULAR_EXPRESSION "trials.csv: not a phasesync-sim rollout CSV")
   endif()
-  set_tests_properties(sim_cli_bad_shard PROPERTIES WILL_FAIL TRUE)
   set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
     sim_cli_merged_summary sim_cli_reacquisition sim_cli_grid sim_cli_derating sim_cli_rollout
     sim_cli_bad_shard sim_cli_human sim_cli_human_summary PROPERTIES LABELS sim)
