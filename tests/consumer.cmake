@@ -1,7 +1,9 @@
 # CTest jobs that build tests/consumer three ways (after nlohmann/json's cmake_import tests), so
 # the package's integration promises are checked rather than assumed:
 #   installed     - a fresh configure + install of this source tree into a prefix under the build
-#                   dir, then find_package(phasesync CONFIG REQUIRED);
+#                   dir (removed first), then find_package(phasesync CONFIG REQUIRED), a check
+#                   that PHASESYNC_INCLUDE_DIR and PHASESYNC_DATA_DIR point into that prefix, and
+#                   the README's C++ quick start (consumer/quickstart.cpp) on the installed data;
 #   subdirectory  - add_subdirectory() of this source tree, which must add no tests/examples;
 #   no_exceptions - subdirectory again, with -fno-exceptions -fno-rtti;
 #   pkgconfig     - the compiler alone, with the flags `pkg-config --cflags phasesync` gives.
@@ -47,7 +49,8 @@ function(phasesync_add_consumer_test name)
 endfunction()
 
 phasesync_add_consumer_test(installed -DPHASESYNC_CONSUMER_MODE=installed
-                            -DCMAKE_PREFIX_PATH=${_consumer_prefix})
+                            -DCMAKE_PREFIX_PATH=${_consumer_prefix}
+                            -DPHASESYNC_CONSUMER_EXPECT_PREFIX=${_consumer_prefix})
 set_tests_properties(phasesync_consumer_installed PROPERTIES
                      FIXTURES_REQUIRED "${_consumer_installed_fixtures}")
 phasesync_add_consumer_test(subdirectory -DPHASESYNC_CONSUMER_MODE=subdirectory

@@ -1,6 +1,7 @@
 # A stand-alone project that consumes phasesync the way a firmware tree would. Driven by the CTest
 # jobs in tests/consumer.cmake; it can also be configured by hand:
 #   cmake -S tests/consumer -B /tmp/c -DCMAKE_PREFIX_PATH=<prefix>            # installed package
+#         [-DPHASESYNC_CONSUMER_EXPECT_PREFIX=<prefix>]  # check its paths point there
 #   cmake -S tests/consumer -B /tmp/c -DPHASESYNC_CONSUMER_MODE=subdirectory \
 #         -DPHASESYNC_SOURCE_DIR=<phasesync checkout>                         # add_subdirectory
 cmake_minimum_required(VERSION 3.21)
@@ -16,6 +17,21 @@ option(PHASESYNC_CONSUMER_NO_EXCEPTIONS "Build with -fno-exceptions -fno-rtti" O
 if(PHASESYNC_CONSUMER_MODE STREQUAL "installed")
   find_package(phasesync 0.1 CONFIG REQUIRED)
   message(STATUS "phasesync ${phasesync_VERSION} from ${phasesync_DIR}")
+  # The package's paths must point into the prefix it was installed to (not into Eigen's, whose
+  # config resets PACKAGE_PREFIX_DIR): PHASESYNC_CONSUMER_EXPECT_PREFIX is that prefix.
+  if(PHASESYNC_CONSUMER_EXPECT_PREFIX)
+    file(REAL_PATH "${PHASESYNC_CONSUMER_EXPECT_PREFIX}" _prefix)
+    foreach(_check "PHASESYNC_INCLUDE_DIR|include" "PHASESYNC_DATA_DIR|share/phasesync/data")
+      string(REPLACE "|" ";" _check "${_check}")
+      list(GET _check 0 _var)
+      list(GET _check 1 _sub)
+      file(REAL_PATH "${${_var}}" _got)
+      if(NOT _got STREQUAL "${_prefix}/${_sub}")
+        message(FATAL_ERROR "${_var} is '${${_var}}', not ${_prefix}/${_sub}")
+      endif()
+    endforeach()
+    message(STATUS "PHASESYNC_INCLUDE_DIR and PHASESYNC_DATA_DIR are inside ${_prefix}")
+  endif()
 elseif(PHASESYNC_CONSUMER_MODE STREQUAL "subdirectory")
   add_subdirectory("${PHASESYNC_SOURCE_DIR}" phasesync)
   # As a subproject phasesync must add nothing but its interface target: no tests, examples,
@@ -50,3 +66,14 @@ endif()
 
 enable_testing()
 add_test(NAME phasesync_consumer COMMAND phasesync_consumer)
+
+# The README's C++ quick start, complete, on the installed gait file.
+if(PHASESYNC_CONSUMER_MODE STREQUAL "installed")
+  add_executable(phasesync_consumer_quickstart quickstart.cpp)
+  target_link_libraries(phasesync_consumer_quickstart PRIVATE phasesync::phasesync)
+  target_compile_options(phasesync_consumer_quickstart PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  add_test(NAME phasesync_consumer_quickstart COMMAND phasesync_consumer_quickstart
+           "${PHASESYNC_DATA_DIR}/nominal_gait_fukuchi2018.csv")
+  set_tests_properties(phasesync_consumer_quickstart PROPERTIES
+                       PASS_REGULAR_EXPRESSION "600 of 600 steps sent a reference, 0 held")
+endif()
