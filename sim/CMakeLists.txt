@@ -168,6 +168,31 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     --out ${PHASESYNC_SIM_SMOKE}/imu_corpus --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
     PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
+  # What --overwrite may replace (output_directory.hpp): per tool, a folder with a user's files
+  # and no COMPLETE mark survives --overwrite byte for byte and the tool exits non-zero naming
+  # its contents; a foreign folder under the staging name is refused too; an earlier run (COMPLETE)
+  # is still replaced as a whole. The refusals come before any work, so each takes a moment.
+  set(PHASESYNC_OUT_FOLDER_TEST ${CMAKE_CURRENT_SOURCE_DIR}/tests/out_folder_test.cmake)
+  set(PHASESYNC_SIM_TINY consistency --harness --quiet --duration 2 --trials-limit 1 --overwrite)
+  foreach(case
+      "sim_cli_out_foreign|foreign|$<TARGET_FILE:phasesync-sim>;${PHASESYNC_SIM_TINY}"
+      "sim_cli_out_foreign_staging|foreign_staging|$<TARGET_FILE:phasesync-sim>;${PHASESYNC_SIM_TINY}"
+      "sim_cli_out_replace|replace|$<TARGET_FILE:phasesync-sim>;${PHASESYNC_SIM_TINY}"
+      "sim_cli_human_out_foreign|foreign|$<TARGET_FILE:phasesync-sim>;human;--repeats;1;--quiet;--overwrite"
+      "sim_cli_merge_out_foreign|foreign|$<TARGET_FILE:phasesync-sim>;merge;--quiet;--overwrite;${PHASESYNC_SIM_SMOKE}/shard1;${PHASESYNC_SIM_SMOKE}/shard2"
+      "real_eval_out_foreign|foreign|$<TARGET_FILE:phasesync-real-eval>;--quiet;--overwrite;${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv"
+      "imu_corpus_out_foreign|foreign|$<TARGET_FILE:phasesync-imu-corpus>;--overwrite;--recordings;2;--duration-s;5;--seed;3"
+      "imu_corpus_out_replace|replace|$<TARGET_FILE:phasesync-imu-corpus>;--overwrite;--recordings;2;--duration-s;5;--seed;3")
+    string(REPLACE "|" ";" parts "${case}")
+    list(GET parts 0 name)
+    list(GET parts 1 mode)
+    list(SUBLIST parts 2 -1 command)
+    set(dir ${PHASESYNC_SIM_SMOKE}/${name})
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DMODE=${mode} -DDIR=${dir}
+      -P ${PHASESYNC_OUT_FOLDER_TEST} -- ${command} --out ${dir})
+    set_tests_properties(${name} PROPERTIES LABELS sim)
+  endforeach()
+  set_tests_properties(sim_cli_merge_out_foreign PROPERTIES FIXTURES_REQUIRED sim_cli_shards)
   # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).
   add_test(NAME sim_cli_free_default_policy COMMAND phasesync-sim paper --quiet --duration 2
     --overwrite

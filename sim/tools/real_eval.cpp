@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "phasesync_sim/human_sensing.hpp"
+#include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/paper_bank.hpp"
 #include "phasesync_sim/real_eval.hpp"
 #include "phasesync_sim/time_based_phase.hpp"
@@ -120,6 +121,8 @@ int main(int argc, char** argv) {
     signals.push_back(std::move(s));
   }
   try {
+    // Refused before the evaluation, not after it (output_directory.hpp).
+    phasesync_sim::require_replaceable_output(out_dir, overwrite);
     const phasesync_sim::RealEvalResult result = phasesync_sim::evaluate_real(signals, cfg);
     phasesync_sim::write_real_eval(result, signals, out_dir, overwrite);
     if (!quiet)
