@@ -166,7 +166,7 @@ def main(argv=None):
 
     def ours_of(n, key):
         rec = ours.get("recordings", {}).get(n, {}).get("recorded", {})
-        return f"{rec[key]:.2f}" if key in rec else "—"
+        return f"{rec[key]:.2f}" if rec.get(key) is not None else "—"  # null: not measured
 
     for n, r in results.items():
         cal = f"{r['calibrated_phase_rmse_pct']:.2f}" if "calibrated_phase_rmse_pct" in r else "—"

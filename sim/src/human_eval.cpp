@@ -11,6 +11,7 @@
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/human_phase_estimator.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync_sim/sample_stats.hpp"
 #include "phasesync_sim/time_based_phase.hpp"
 
 namespace phasesync_sim {
@@ -59,9 +60,9 @@ class EstimateScorer {
   }
 
   PhaseEstimateMetrics finish() {
-    m_.rmse_pct = 100.0 * all_.rmse_cycles();
-    m_.steady_rmse_pct = 100.0 * steady_.rmse_cycles();
-    m_.valid_pct = walking_ ? 100.0 * double(valid_) / double(walking_) : 0.0;
+    m_.rmse_pct = 100.0 * rmse_cycles(all_);
+    m_.steady_rmse_pct = 100.0 * rmse_cycles(steady_);
+    m_.valid_pct = 100.0 * share_of(double(valid_), double(walking_));
     m_.standstill_invalid_pct =
         standing_ ? 100.0 * double(standing_invalid_) / double(standing_) : kNaN;
     m_.convergence_s.clear();

@@ -14,6 +14,7 @@
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync_sim/output_directory.hpp"
 #include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/sample_stats.hpp"
 #include "phasesync_sim/svg_plot.hpp"
 #include "phasesync_sim/time_based_phase.hpp"
 
@@ -94,11 +95,10 @@ struct JointSums {
   JointFit fit() const {
     JointFit f;
     f.samples = n;
-    if (n == 0) return f;
-    f.mae_deg = abs / double(n);
-    f.rmse_deg = std::sqrt(sq / double(n));
-    const double ss_tot = target_sq - target * target / double(n);
-    f.r2 = ss_tot > 0 ? 1.0 - sq / ss_tot : 0.0;
+    f.mae_deg = mean_over(abs, double(n));
+    f.rmse_deg = rms_over(sq, double(n));
+    const double ss_tot = n ? target_sq - target * target / double(n) : 0.0;
+    f.r2 = ss_tot > 0 ? 1.0 - sq / ss_tot : kNoSamples;
     return f;
   }
 };
@@ -165,9 +165,8 @@ void rms_and_mae_pct(const std::vector<double>& e, double& rmse, double& mae) {
     sq += v * v;
     ab += std::fabs(v);
   }
-  const double n = std::max<std::size_t>(1, e.size());
-  rmse = 100.0 * std::sqrt(sq / n);
-  mae = 100.0 * ab / n;
+  rmse = 100.0 * rms_over(sq, double(e.size()));
+  mae = 100.0 * mean_over(ab, double(e.size()));
 }
 
 // From which time on (s since the recording's start) the estimate stays valid and within the
@@ -189,15 +188,34 @@ double convergence_time(const GaitSignal& s, const PhaseTrace& tr, double offset
 
 PhaseMetrics score_fitted(const GaitSignal& s, const PhaseTrace& tr, const RealEvalConfig& cfg) {
   PhaseMetrics m;
-  if (!s.has_truth || tr.phase_cycles.empty()) return m;
-  std::vector<double> raw;
-  std::size_t considered = 0;
-  for (std::size_t k = 0; k < s.size(); ++k) {
-    if (!scored_sample(s, k, cfg.skip_s)) continue;
-    ++considered;
-    if (tr.valid[k]) raw.push_back(tr.phase_cycles[k] - s.truth_phase_cycles[k]);
+  if (tr.phase_cycles.empty()) {
+    m.missing = "no such estimate for this recording";
+    return m;
   }
-  m.valid_share = considered ? double(raw.size()) / double(considered) : 0.0;
+  // The valid share needs no truth: it is what samples.csv marks valid.
+  std::size_t valid = 0, valid_all = 0;
+  std::vector<double> raw;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    valid_all += tr.valid[k] ? 1 : 0;
+    if (!scored_sample(s, k, cfg.skip_s)) continue;
+    ++m.considered;
+    if (!tr.valid[k]) continue;
+    ++valid;
+    if (s.has_truth) raw.push_back(tr.phase_cycles[k] - s.truth_phase_cycles[k]);
+  }
+  m.valid_share = share_of(double(valid), double(m.considered));
+  m.valid_share_all = share_of(double(valid_all), double(s.size()));
+  if (m.considered == 0) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the recording (%.3g s) ends before --skip-s (%g s): no sample is scored",
+                  s.time_s.back() - s.time_s.front(), cfg.skip_s);
+    m.missing = buf;
+  } else if (!s.has_truth) {
+    m.missing = "the recording has no truth phase (no phase_cycles column) to score against";
+  } else if (raw.empty()) {
+    m.missing = "no valid estimate from --skip-s on";
+  }
   if (raw.empty()) return m;
   m.available = true;
   m.scored = raw.size();
@@ -329,28 +347,47 @@ std::string fixed(double v, int decimals) {
   return buf;
 }
 
+// A table cell: "—" where nothing was measured (NaN, sample_stats.hpp); the table's notes say why.
+std::string cell(double v, int decimals) {
+  return std::isfinite(v) ? fixed(v, decimals) : std::string("—");
+}
+
+// A JSON number: null where nothing was measured.
+nlohmann::json num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
+
 std::string metric_cells(const PhaseMetrics& m) {
-  if (!m.available) return "| — | — | — | — | " + fixed(100.0 * m.valid_share, 1) + " | — |";
-  return "| " + fixed(m.rmse_pct, 2) + " | " + fixed(m.mae_pct, 2) + " | " +
-         (m.calibrated ? fixed(m.calibrated_rmse_pct, 2) : std::string("—")) + " | " +
-         fixed(m.fitted_offset_cycles, 3) + " | " + fixed(100.0 * m.valid_share, 1) + " | " +
+  if (!m.available) return "| — | — | — | — | " + cell(100.0 * m.valid_share, 1) + " | — |";
+  return "| " + cell(m.rmse_pct, 2) + " | " + cell(m.mae_pct, 2) + " | " +
+         (m.calibrated ? cell(m.calibrated_rmse_pct, 2) : std::string("—")) + " | " +
+         fixed(m.fitted_offset_cycles, 3) + " | " + cell(100.0 * m.valid_share, 1) + " | " +
          (m.convergence_s >= 0 ? fixed(m.convergence_s, 1) : std::string("never")) + " |";
 }
 
 nlohmann::json metrics_json(const PhaseMetrics& m) {
   nlohmann::json j;
   j["available"] = m.available;
-  j["valid_share"] = m.valid_share;
-  if (!m.available) return j;
+  j["valid_share"] = num(m.valid_share);
+  j["valid_share_all_samples"] = num(m.valid_share_all);
   j["scored_samples"] = m.scored;
+  if (!m.available) {
+    // Every figure of an available estimate, null, and why (sample_stats.hpp).
+    for (const char* key :
+         {"fitted_offset_cycles", "phase_rmse_pct", "phase_mae_pct", "convergence_s"}) {
+      j[key] = nullptr;
+    }
+    j["missing"] = m.missing;
+    return j;
+  }
   j["fitted_offset_cycles"] = m.fitted_offset_cycles;
-  j["phase_rmse_pct"] = m.rmse_pct;
-  j["phase_mae_pct"] = m.mae_pct;
+  j["phase_rmse_pct"] = num(m.rmse_pct);
+  j["phase_mae_pct"] = num(m.mae_pct);
   j["convergence_s"] = m.convergence_s >= 0 ? nlohmann::json(m.convergence_s) : nlohmann::json();
   if (m.calibrated) {
     j["calibrated_offset_cycles"] = m.calibrated_offset_cycles;
-    j["calibrated_phase_rmse_pct"] = m.calibrated_rmse_pct;
-    j["calibrated_phase_mae_pct"] = m.calibrated_mae_pct;
+    j["calibrated_phase_rmse_pct"] = num(m.calibrated_rmse_pct);
+    j["calibrated_phase_mae_pct"] = num(m.calibrated_mae_pct);
   }
   return j;
 }
@@ -364,17 +401,21 @@ nlohmann::json reconstruction_json(const std::array<JointFit, 3>& fits) {
   double n = 0, abs = 0, sq = 0, ss_tot = 0;
   for (int k = 0; k < 3; ++k) {
     const JointFit& f = fits[std::size_t(k)];
-    j[kJointNames[k]] = {
-        {"samples", f.samples}, {"mae_deg", f.mae_deg}, {"rmse_deg", f.rmse_deg}, {"r2", f.r2}};
+    j[kJointNames[k]] = {{"samples", f.samples},
+                         {"mae_deg", num(f.mae_deg)},
+                         {"rmse_deg", num(f.rmse_deg)},
+                         {"r2", num(f.r2)}};
+    if (f.samples == 0) continue;
     n += double(f.samples);
     abs += f.mae_deg * double(f.samples);
     sq += f.rmse_deg * f.rmse_deg * double(f.samples);
-    if (f.r2 < 1.0) ss_tot += f.rmse_deg * f.rmse_deg * double(f.samples) / (1.0 - f.r2);
+    if (std::isfinite(f.r2) && f.r2 < 1.0)
+      ss_tot += f.rmse_deg * f.rmse_deg * double(f.samples) / (1.0 - f.r2);
   }
   if (n > 0) {
     j["overall"] = {{"mae_deg", abs / n},
                     {"rmse_deg", std::sqrt(sq / n)},
-                    {"r2_pooled", ss_tot > 0 ? 1.0 - sq / ss_tot : 0.0}};
+                    {"r2_pooled", ss_tot > 0 ? num(1.0 - sq / ss_tot) : nlohmann::json()}};
   }
   return j;
 }
@@ -408,12 +449,12 @@ nlohmann::json summary_json(const RealEvalResult& r) {
     if (!p.available) continue;
     nlohmann::json jp;
     jp["scored_samples"] = p.scored;
-    jp["valid_share"] = p.valid_share;
-    jp["phase_rmse_pct"] = p.rmse_pct;
-    jp["phase_mae_pct"] = p.mae_pct;
+    jp["valid_share"] = num(p.valid_share);
+    jp["phase_rmse_pct"] = num(p.rmse_pct);
+    jp["phase_mae_pct"] = num(p.mae_pct);
     if (p.calibrated) {
-      jp["calibrated_phase_rmse_pct"] = p.calibrated_rmse_pct;
-      jp["calibrated_phase_mae_pct"] = p.calibrated_mae_pct;
+      jp["calibrated_phase_rmse_pct"] = num(p.calibrated_rmse_pct);
+      jp["calibrated_phase_mae_pct"] = num(p.calibrated_mae_pct);
     }
     j["pooled"][estimate_key(e)] = jp;
   }
@@ -524,20 +565,31 @@ std::string real_eval_table(const RealEvalResult& r) {
     << fixed(100.0 * r.config.converged_tolerance_cycles, 0) << " % from then on).\n\n"
     << "| recording | estimate | RMSE % | MAE % | calibrated RMSE % | offset cycles | valid % | "
        "convergence s |\n|---|---|---|---|---|---|---|---|\n";
+  std::vector<std::string> notes;
   for (const RealRecordingResult& rec : r.recordings) {
     for (int e = 0; e < kRealEstimates; ++e) {
       if (rec.traces[std::size_t(e)].phase_cycles.empty()) continue;
+      const PhaseMetrics& m = rec.metrics[std::size_t(e)];
       t << "| " << rec.name << " | " << real_estimate_name(RealEstimate(e)) << " "
-        << metric_cells(rec.metrics[std::size_t(e)]) << "\n";
+        << metric_cells(m) << "\n";
+      if (!m.available) {
+        notes.push_back(rec.name + ", " + real_estimate_name(RealEstimate(e)) + ": " + m.missing +
+                        " (valid in " + cell(100.0 * m.valid_share_all, 1) +
+                        " % of all its samples)");
+      }
     }
+  }
+  if (!notes.empty()) {
+    t << "\n— where nothing was measured:\n";
+    for (const std::string& n : notes) t << "- " << n << "\n";
   }
   for (int e = 0; e < kRealEstimates; ++e) {
     const PooledMetrics& p = r.pooled[std::size_t(e)];
     if (!p.available) continue;
-    t << "| **pooled** | " << real_estimate_name(RealEstimate(e)) << " | **" << fixed(p.rmse_pct, 2)
-      << "** | " << fixed(p.mae_pct, 2) << " | "
-      << (p.calibrated ? fixed(p.calibrated_rmse_pct, 2) : std::string("—")) << " | | "
-      << fixed(100.0 * p.valid_share, 1) << " | |\n";
+    t << "| **pooled** | " << real_estimate_name(RealEstimate(e)) << " | **" << cell(p.rmse_pct, 2)
+      << "** | " << cell(p.mae_pct, 2) << " | "
+      << (p.calibrated ? cell(p.calibrated_rmse_pct, 2) : std::string("—")) << " | | "
+      << cell(100.0 * p.valid_share, 1) << " | |\n";
   }
   const auto& rec = r.pooled_reconstruction;
   if (rec[0].samples > 0) {
@@ -545,8 +597,8 @@ std::string real_eval_table(const RealEvalResult& r) {
          "the TUM walks), all chain recordings pooled, "
       << rec[0].samples << " samples:\n\n| joint | MAE ° | RMSE ° | R² |\n|---|---|---|---|\n";
     for (int k = 0; k < 3; ++k) {
-      t << "| " << kJointNames[k] << " | " << fixed(rec[std::size_t(k)].mae_deg, 2) << " | "
-        << fixed(rec[std::size_t(k)].rmse_deg, 2) << " | " << fixed(rec[std::size_t(k)].r2, 3)
+      t << "| " << kJointNames[k] << " | " << cell(rec[std::size_t(k)].mae_deg, 2) << " | "
+        << cell(rec[std::size_t(k)].rmse_deg, 2) << " | " << cell(rec[std::size_t(k)].r2, 3)
         << " |\n";
     }
   }

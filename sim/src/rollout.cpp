@@ -13,6 +13,7 @@
 #include "phasesync/frame_query.hpp"
 #include "phasesync/gait_controller.hpp"
 #include "phasesync_sim/hip_phase_observer.hpp"
+#include "phasesync_sim/sample_stats.hpp"
 
 namespace phasesync_sim {
 
@@ -35,9 +36,9 @@ struct PairStats {
     sxy += x * y;
     see += (x - y) * (x - y);
   }
-  double rmse() const { return n ? std::sqrt(see / double(n)) : 0.0; }
+  double rmse() const { return rms_over(see, double(n)); }
   double correlation() const {
-    if (n < 2) return 0.0;
+    if (n < 2) return kNoSamples;
     const double cov = sxy - sx * sy / double(n);
     const double vx = sxx - sx * sx / double(n);
     const double vy = syy - sy * sy / double(n);
@@ -56,7 +57,7 @@ struct GroupStats {
   }
   double rmse_deg() const {
     const long n = side[0].n + side[1].n;
-    return n ? std::sqrt((side[0].see + side[1].see) / double(n)) * kRadToDeg : 0.0;
+    return rms_over(side[0].see + side[1].see, double(n)) * kRadToDeg;
   }
   double correlation() const { return 0.5 * (side[0].correlation() + side[1].correlation()); }
 };
@@ -253,12 +254,13 @@ class RolloutMetricsAccumulator {
   // The means, RMSEs, correlations and counts into m (after the last step).
   void finish(bool sensed, RolloutMetrics& m) const {
     if (sensed && m.evaluated_steps > 0) {
-      m.human_estimate_mae_deg = estimate_error_.mae_deg();
-      m.human_estimate_valid_fraction = double(estimate_valid_steps_) / double(m.evaluated_steps);
+      m.human_estimate_mae_deg = mae_deg(estimate_error_);
+      m.human_estimate_valid_fraction =
+          share_of(double(estimate_valid_steps_), double(m.evaluated_steps));
       m.reconstructed_hip_rmse_deg = reconstructed_hip_.rmse() * kRadToDeg;
     }
-    m.phase_mae_deg = phase_all_.mae_deg();
-    m.steady_phase_mae_deg = phase_steady_.mae_deg();
+    m.phase_mae_deg = mae_deg(phase_all_);
+    m.steady_phase_mae_deg = mae_deg(phase_steady_);
     m.hip_rmse_to_ref_deg = to_ref_[0].rmse_deg();
     m.knee_rmse_to_ref_deg = to_ref_[1].rmse_deg();
     m.ankle_rmse_to_ref_deg = to_ref_[2].rmse_deg();
@@ -272,7 +274,7 @@ class RolloutMetricsAccumulator {
       const double ref_pp = hip_max_[1][side] - hip_min_[1][side];
       ratio += ref_pp > 0 ? (hip_max_[0][side] - hip_min_[0][side]) / ref_pp : 0.0;
     }
-    m.hip_amplitude_ratio = m.evaluated_steps > 0 ? 0.5 * ratio : 0.0;
+    m.hip_amplitude_ratio = m.evaluated_steps > 0 ? 0.5 * ratio : kNoSamples;
     m.onset_jumps = jumps_;
     m.backward_jumps = backward_jumps_;
   }
@@ -571,7 +573,7 @@ WindowMetrics window_metrics(const std::vector<RolloutSample>& samples, double t
     ref.add(s.q_robot, s.q_ref, phasesync::JointGroup::Hip);
     human.add(s.q_robot, s.q_human, phasesync::JointGroup::Hip);
   }
-  w.phase_mae_deg = phase.mae_deg();
+  w.phase_mae_deg = mae_deg(phase);
   w.hip_rmse_to_ref_deg = ref.rmse_deg();
   w.hip_rmse_to_human_deg = human.rmse_deg();
   return w;

@@ -24,7 +24,12 @@ std::string harness_note(const RunInfo& info) {
 void rule_table_head(std::ostringstream& md, const std::vector<RuleSummary>& rules,
                      bool reacquisition_labels, const char* paper) {
   md << "| Metric";
-  for (const RuleSummary& s : rules) md << " | " << rule_title(s.rule, reacquisition_labels);
+  // A rule without a completed trial has no means (sample_stats.hpp): its cells are "—", and
+  // its title says why.
+  for (const RuleSummary& s : rules) {
+    md << " | " << rule_title(s.rule, reacquisition_labels)
+       << (s.trials > 0 && s.completed == 0 ? " (no completed trial: no means)" : "");
+  }
   if (paper) md << " | " << paper;
   md << " |\n|---";
   for (std::size_t i = 0; i < rules.size() + (paper ? 1 : 0); ++i) md << "|---";

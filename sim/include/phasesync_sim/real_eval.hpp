@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -48,10 +49,15 @@ struct PhaseTrace {
   std::vector<double> frequency_hz;  // the estimator's cadence estimate (estimator runs only)
 };
 
+// Every share, RMSE and MAE is NaN over no sample (sample_stats.hpp): the table prints "—" and a
+// note with `missing`, summary.json null.
 struct PhaseMetrics {
-  bool available = false;  // the estimate exists and the recording has truth
-  std::size_t scored = 0;  // valid samples from skip_s on
-  double valid_share = 0;  // of the samples from skip_s on
+  bool available = false;      // the estimate exists, the recording has truth and a valid sample
+  std::string missing;         // why not available ("" when it is)
+  std::size_t considered = 0;  // samples from skip_s on
+  std::size_t scored = 0;      // valid samples from skip_s on (with truth)
+  double valid_share = std::numeric_limits<double>::quiet_NaN();      // of the considered ones
+  double valid_share_all = std::numeric_limits<double>::quiet_NaN();  // of every sample
   double fitted_offset_cycles = 0;
   double rmse_pct = 0, mae_pct = 0;  // fitted offset
   bool calibrated = false;           // another recording to calibrate on

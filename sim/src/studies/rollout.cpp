@@ -50,6 +50,20 @@ std::string rollout_table(const RunInfo& info, const std::vector<TrialRecord>& r
     }
     md << "| Time series | rollouts/" << r.spec.name << ".csv |\n";
   }
+  // Where a figure is "—", say why (sample_stats.hpp: a figure over no sample is NaN).
+  for (const TrialRecord& r : records) {
+    const RolloutMetrics& m = r.metrics;
+    if (m.evaluated_steps == 0) {
+      md << "\n— : no step of the evaluation window was simulated"
+         << (m.fell ? " (the rollout fell at " + fixed(m.fall_time_s, 2) + " s, before it began)"
+                    : "")
+         << ", so there is no mean, RMSE or correlation to give.\n";
+    } else if (!std::isfinite(m.phase_mae_deg) || !std::isfinite(m.steady_phase_mae_deg)) {
+      md << "\n— (phase MAE): the robot-phase observer had no estimate in "
+         << (std::isfinite(m.phase_mae_deg) ? "the steady window" : "the evaluation window")
+         << ".\n";
+    }
+  }
   return md.str();
 }
 
