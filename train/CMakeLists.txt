@@ -51,6 +51,16 @@ add_test(NAME trainer_rejects_inverted_derating_range
     --derating-prob 1 --derating-min-scale 0.8 --derating-max-scale 0.4)
 set_tests_properties(trainer_rejects_inverted_derating_range PROPERTIES LABELS trainer TIMEOUT 60
   PASS_REGULAR_EXPRESSION "derating scales must satisfy")
+# --fresh deletes only the trainer's own checkpoint and log (docs/decisions.md, "What --overwrite
+# may replace"): a user's folder named checkpoint/ under --out survives it byte for byte, and the
+# run is refused before it trains.
+add_test(NAME trainer_fresh_keeps_foreign_folder
+  COMMAND ${CMAKE_COMMAND} -DMODE=foreign "-DDIR=${CMAKE_CURRENT_BINARY_DIR}/fresh_foreign"
+    "-DUSER_DIR=${CMAKE_CURRENT_BINARY_DIR}/fresh_foreign/checkpoint"
+    "-DEXPECT_REGEX=checkpoint holds '(data|notes\\.txt)', which no phasesync-train checkpoint has; it is left untouched"
+    -P ${PROJECT_SOURCE_DIR}/sim/tests/out_folder_test.cmake --
+    $<TARGET_FILE:phasesync-train> --smoke --fresh --out "${CMAKE_CURRENT_BINARY_DIR}/fresh_foreign")
+set_tests_properties(trainer_fresh_keeps_foreign_folder PROPERTIES LABELS trainer TIMEOUT 60)
 
 # The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's

@@ -1465,6 +1465,37 @@ int probe_checkpoint(const Options& o, const fs::path& ckpt, bool& have_ckpt, Tr
   return 0;
 }
 
+// The trainer deletes (--fresh), prunes (save_checkpoint) and rewrites (upgrade_log,
+// truncate_log) only what it wrote itself: a checkpoint folder holding nothing but checkpoint
+// generations and the `current` link (or the legacy single files), and a log.csv with its own
+// header. Anything else in their place is a user's, and the run is refused before it touches it
+// (docs/decisions.md, "What --overwrite may replace"). Returns "" or the refusal.
+std::string foreign_run_files(const fs::path& out, const fs::path& ckpt) {
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(ckpt, ec))) {
+    if (!fs::is_directory(ckpt, ec)) return ckpt.string() + " is not a checkpoint folder";
+    for (const fs::directory_entry& e : fs::directory_iterator(ckpt, ec)) {
+      const std::string name = e.path().filename().string();
+      const bool own = name.rfind("gen-", 0) == 0 || name == "current" || name == "current.tmp" ||
+                       name == "model.pt" || name == "optim.pt" || name == "state.txt";
+      if (!own) {
+        return ckpt.string() + " holds '" + name + "', which no phasesync-train checkpoint has";
+      }
+    }
+  }
+  const fs::path log = out / "log.csv";
+  if (fs::exists(fs::symlink_status(log, ec))) {
+    std::ifstream in(log);
+    std::string header;
+    std::getline(in, header);
+    if (header.rfind("iteration,samples,wall_s,", 0) != 0) {
+      return log.string() + " is not a phasesync-train log (its first line is '" +
+             header.substr(0, 60) + "')";
+    }
+  }
+  return "";
+}
+
 using Metadata = std::vector<std::pair<std::string, std::string>>;
 
 Metadata export_metadata(const Options& o) {
@@ -1656,6 +1687,11 @@ int main(int argc, char** argv) {
   const fs::path ckpt = out / "checkpoint";
   if (o.fresh && o.resume) {
     std::cerr << "--fresh and --resume exclude each other\n";
+    return 2;
+  }
+  if (const std::string foreign = foreign_run_files(out, ckpt); !foreign.empty()) {
+    std::cerr << "phasesync-train: --out " << out.string() << ": " << foreign
+              << "; it is left untouched, with or without --fresh (give another --out)\n";
     return 2;
   }
   if (o.fresh) {
