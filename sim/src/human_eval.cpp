@@ -62,7 +62,7 @@ class EstimateScorer {
   PhaseEstimateMetrics finish() {
     m_.rmse_pct = 100.0 * rmse_cycles(all_);
     m_.steady_rmse_pct = 100.0 * rmse_cycles(steady_);
-    m_.valid_pct = 100.0 * share_of(double(valid_), double(walking_));
+    m_.valid_pct = share_of(100.0 * double(valid_), double(walking_));
     m_.standstill_invalid_pct =
         standing_ ? 100.0 * double(standing_invalid_) / double(standing_) : kNaN;
     m_.convergence_s.clear();

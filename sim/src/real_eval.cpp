@@ -166,7 +166,7 @@ void rms_and_mae_pct(const std::vector<double>& e, double& rmse, double& mae) {
     ab += std::fabs(v);
   }
   rmse = 100.0 * rms_over(sq, double(e.size()));
-  mae = 100.0 * mean_over(ab, double(e.size()));
+  mae = mean_over(100.0 * ab, double(e.size()));  // as 100 ab / n was: the same rounding
 }
 
 // From which time on (s since the recording's start) the estimate stays valid and within the
