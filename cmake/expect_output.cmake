@@ -2,8 +2,10 @@
 # when the tool exits 0, and when its message changes). Called by phasesync_add_expect_test
 # (cmake/phasesync_testing.cmake):
 #   cmake -DEXPECT_EXIT=<code|nonzero> -DEXPECT_REGEX=<regex> [-DEXPECT_WORKDIR=<dir>]
-#         -P expect_output.cmake -- <command> [args...]
+#         [-DEXPECT_SKIP_CODE=<code>] -P expect_output.cmake -- <command> [args...]
 # `nonzero` accepts any exit code from 1 to 125; a signal, or a sanitizer report, always fails.
+# EXPECT_SKIP_CODE: the command's "precondition missing" exit code, passed on as this script's exit
+# code (the test's SKIP_RETURN_CODE), so that a skip stays a skip.
 cmake_minimum_required(VERSION 3.21)
 set(cmd "")
 set(after_separator FALSE)
@@ -32,6 +34,9 @@ message("${output}")
 
 if(NOT rc MATCHES "^[0-9]+$")
   message(FATAL_ERROR "expect_output: the command did not exit normally: ${rc}")
+endif()
+if(DEFINED EXPECT_SKIP_CODE AND rc EQUAL EXPECT_SKIP_CODE)
+  cmake_language(EXIT ${EXPECT_SKIP_CODE})
 endif()
 if(output MATCHES "AddressSanitizer|LeakSanitizer|runtime error:")
   message(FATAL_ERROR "expect_output: a sanitizer reported an error")

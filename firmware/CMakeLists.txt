@@ -65,8 +65,7 @@ if(PHASESYNC_BUILD_TESTS)
     PHASESYNC_TEST_POLICY="${test_policy}" PHASESYNC_TEST_RECONSTRUCTOR="${test_reconstructor}")
   target_link_libraries(phasesync_flash_tests PRIVATE phasesync::phasesync
     phasesync_project_options Catch2::Catch2)
-  include(Catch)
-  catch_discover_tests(phasesync_flash_tests)
+  phasesync_discover_catch_tests(phasesync_flash_tests)
 
   # The generator refuses bad input with a message and writes nothing.
   add_test(NAME flash_header_rejects_bad_input COMMAND ${CMAKE_COMMAND}
@@ -127,8 +126,8 @@ if(ARM_CXX AND PHASESYNC_FIRMWARE_ARM)
 endif()
 
 # The CTest: runs configurations 2 and 3 under QEMU and compares every joint target with the host
-# build. Where the toolchain or QEMU is missing it says so and is skipped, except in CI (the
-# environment variable CI is set, as on every common CI service), where it fails.
+# build. Where the toolchain or QEMU is missing it says so and is skipped (exit 77); the test command
+# ./scripts/test.sh installs both and fails on any skipped test.
 foreach(config 2 3)
   if(NOT PHASESYNC_FIRMWARE_ARM)
     break()

@@ -42,8 +42,8 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_executable(phasesync_sim_tests tests/main.cpp ${PHASESYNC_SIM_TEST_SOURCES})
   target_link_libraries(phasesync_sim_tests PRIVATE phasesync_sim phasesync_project_options
     Catch2::Catch2 Threads::Threads)
-  include(Catch)
-  catch_discover_tests(phasesync_sim_tests)
+  target_include_directories(phasesync_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  phasesync_discover_catch_tests(phasesync_sim_tests)
 endif()
 
 # The evaluation program phasesync-sim (docs/protocols.md) and CTest smoke runs of its CLI: a
@@ -89,11 +89,30 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME sim_cli_derating COMMAND phasesync-sim derating --harness --quiet --duration 3
     --overwrite
     --starts 1 --derate-start 2.5 --derate-end 3.5 --out ${PHASESYNC_SIM_SMOKE}/derating)
+  # What the tiny runs measured, not only their exit codes: the grid's trials completed with a
+  # finite hip RMSE per condition; the misaligned onset makes FC reset jump (once, backwards)
+  # and HCA not; the derating run keeps walking and recovers.
+  set_tests_properties(sim_cli_grid PROPERTIES FIXTURES_SETUP sim_cli_grid)
+  set_tests_properties(sim_cli_reacquisition PROPERTIES FIXTURES_SETUP sim_cli_reacquisition)
+  set_tests_properties(sim_cli_derating PROPERTIES FIXTURES_SETUP sim_cli_derating)
+  phasesync_add_expect_test(NAME sim_cli_grid_summary EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_grid
+    MATCHES "\"trials\": 2,[^}]*\"completed\": 2,.*\"hip_rmse_deg\": [0-9]"
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/grid/summary.json)
+  phasesync_add_expect_test(NAME sim_cli_reacquisition_summary EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_reacquisition
+    MATCHES "\"FC-reset\": [{][^}]*\"onset_jumps\": 1,\n *\"backward_jumps\": 1,.*\"HCA\": [{][^}]*\"onset_jumps\": 0,"
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/reacquisition/summary.json)
+  phasesync_add_expect_test(NAME sim_cli_derating_summary EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_derating
+    MATCHES "\"derating\": [{].*\"walking_continues\": 1,\n *\"recovered\": 1,\n *\"recovery_time_s_mean\": [0-9]"
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/derating/summary.json)
   add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC --overwrite
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   set_tests_properties(sim_cli_rollout PROPERTIES FIXTURES_SETUP sim_cli_rollout)
   phasesync_add_expect_test(NAME sim_cli_bad_shard EXIT nonzero
-    MATCHES "--shard K/N needs 1 <= K <= N" COMMAND phasesync-sim consistency --shard 3/2)
+    MATCHES "--shard: expected K/N with integers 1 <= K <= N <= 100000, got .3/2."
+    COMMAND phasesync-sim consistency --shard 3/2)
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
@@ -122,12 +141,12 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   # second run into it without --overwrite is refused.
   add_test(NAME real_eval_cli_complete
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real/COMPLETE)
-  add_test(NAME real_eval_cli_refuses_earlier_run COMMAND phasesync-real-eval --quiet --no-chain
+  phasesync_add_expect_test(NAME real_eval_cli_refuses_earlier_run EXIT nonzero
+    MATCHES "--out [^\n]*real[^\n]*--overwrite" LABELS sim FIXTURES_REQUIRED sim_cli_real
+    COMMAND phasesync-real-eval --quiet --no-chain
     ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv --out ${PHASESYNC_SIM_SMOKE}/real)
   set_tests_properties(real_eval_cli_complete PROPERTIES FIXTURES_REQUIRED sim_cli_real LABELS sim
     PASS_REGULAR_EXPRESSION "phasesync-real-eval")
-  set_tests_properties(real_eval_cli_refuses_earlier_run PROPERTIES FIXTURES_REQUIRED sim_cli_real
-    LABELS sim PASS_REGULAR_EXPRESSION "--out [^\n]*real[^\n]*--overwrite")
   set(PHASESYNC_GAIT_BAD ${PROJECT_SOURCE_DIR}/tests/data/gait_signal)
   foreach(case_regex
       "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
@@ -137,10 +156,9 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     string(REPLACE "|" ";" parts "${case_regex}")
     list(GET parts 0 case)
     list(GET parts 1 regex)
-    add_test(NAME real_eval_bad_${case} COMMAND phasesync-real-eval --quiet
+    phasesync_add_expect_test(NAME real_eval_bad_${case} EXIT nonzero MATCHES "${regex}"
+      LABELS sim COMMAND phasesync-real-eval --quiet
       ${PHASESYNC_GAIT_BAD}/${case}.csv --out ${PHASESYNC_SIM_SMOKE}/real_bad_${case})
-    set_tests_properties(real_eval_bad_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}"
-      LABELS sim)
   endforeach()
   add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --overwrite --skip-s 0
     ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
@@ -160,14 +178,14 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/real_human/summary.json)
   set_tests_properties(sim_cli_real_human_config PROPERTIES FIXTURES_REQUIRED sim_cli_real_human
     LABELS sim PASS_REGULAR_EXPRESSION "real_human[^\n]*walk_5_left\\.csv")
-  add_test(NAME sim_cli_real_human_bad_path COMMAND phasesync-sim consistency --quiet
+  phasesync_add_expect_test(NAME sim_cli_real_human_bad_path EXIT nonzero
+    MATCHES "--real-human: [^\n]*no_such_walk\\.csv: field 'file': cannot open" LABELS sim
+    COMMAND phasesync-sim consistency --quiet
     --real-human ${PHASESYNC_SIM_SMOKE}/no_such_walk.csv --out ${PHASESYNC_SIM_SMOKE}/real_human_bad)
-  set_tests_properties(sim_cli_real_human_bad_path PROPERTIES LABELS sim
-    PASS_REGULAR_EXPRESSION "--real-human: [^\n]*no_such_walk\\.csv: field 'file': cannot open")
-  add_test(NAME imu_corpus_cli COMMAND phasesync-imu-corpus --overwrite
+  phasesync_add_expect_test(NAME imu_corpus_cli EXIT 0
+    MATCHES "test: [0-9]+ samples, [0-9]+ windows" LABELS sim
+    COMMAND phasesync-imu-corpus --overwrite
     --out ${PHASESYNC_SIM_SMOKE}/imu_corpus --recordings 2 --duration-s 5 --seed 3 --split)
-  set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
-    PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
   # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).
   add_test(NAME sim_cli_free_default_policy COMMAND phasesync-sim paper --quiet --duration 2
     --overwrite
@@ -184,16 +202,16 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   # must be reported as failed and missing (it exits 1, so only the output decides).
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
-    add_test(NAME check_acceptance_cli COMMAND ${Python3_EXECUTABLE}
+    phasesync_add_expect_test(NAME check_acceptance_cli EXIT 1
+      MATCHES "FAIL +grid +>= 350/357 trials complete: [0-9]+/2\n.*MISSING +derating"
+      FIXTURES_REQUIRED sim_cli_free LABELS sim COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/check_acceptance.py ${PHASESYNC_SIM_SMOKE}/free)
-    set_tests_properties(check_acceptance_cli PROPERTIES FIXTURES_REQUIRED sim_cli_free LABELS sim
-      PASS_REGULAR_EXPRESSION "FAIL +grid +>= 350/357 trials complete: [0-9]+/2\n(.|\n)*MISSING +derating")
     # Per-joint tracking of one rollout (tools/joint_tracking.py; docs/results.md).
-    add_test(NAME joint_tracking_cli COMMAND ${Python3_EXECUTABLE}
+    phasesync_add_expect_test(NAME joint_tracking_cli EXIT 0
+      MATCHES "\\| left hip \\| [0-9.]+ \\| [+-][0-9]+ \\|.*mean filtered robot-minus-delivered error: [+-][0-9.]+ cycle"
+      FIXTURES_REQUIRED sim_cli_rollout LABELS sim COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/rollouts/rollout_RRC.csv
       --from-s 1 --json ${PHASESYNC_SIM_SMOKE}/rollout/joint_tracking.json)
-    set_tests_properties(joint_tracking_cli PROPERTIES FIXTURES_REQUIRED sim_cli_rollout LABELS sim
-      PASS_REGULAR_EXPRESSION "\\| left hip \\| [0-9.]+ \\| [+-][0-9]+ \\|(.|\n)*mean filtered robot-minus-delivered error: [+-][0-9.]+ cycle")
     # The converter of the real TUM walks (tools/tum_walks.py, docs/real-data.md): its unit tests,
     # the committed data/real/ format, and, where ../shared holds the source, a byte-identical
     # re-conversion of walk_4 (skipped with a message otherwise; 77 = numpy/scipy missing).
@@ -203,19 +221,26 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
       ${PHASESYNC_TUM_WALKS_DIR})
     set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
-    # The TUM oscillator beside phasesync on one walk; without its source it says so and passes.
-    add_test(NAME tum_oscillator_baseline COMMAND ${Python3_EXECUTABLE}
+    # The TUM oscillator beside phasesync on one walk: both pooled RMSEs must be below 3 % of a
+    # cycle (measured: 1.13 % for the oscillator; a random phase gives 29 %). Without the
+    # oscillator's source (../shared) or numpy it exits 77: skipped, never passed.
+    phasesync_add_expect_test(NAME tum_oscillator_baseline EXIT 0 SKIP_RETURN_CODE 77
+      MATCHES "\\| walk_6_right \\| [0-9.]+ \\| [0-9.]+ \\|"
+      LABELS sim FIXTURES_REQUIRED sim_cli_real COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/tum_oscillator_baseline.py
-      ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv --summary ${PHASESYNC_SIM_SMOKE}/real/summary.json)
-    set_tests_properties(tum_oscillator_baseline PROPERTIES LABELS sim
-      FIXTURES_REQUIRED sim_cli_real
-      PASS_REGULAR_EXPRESSION "\\| walk_6_right \\| [0-9.—]+ \\| [0-9.]+ \\||SKIPPED")
+      ${PROJECT_SOURCE_DIR}/data/real/walk_6_right.csv --summary ${PHASESYNC_SIM_SMOKE}/real/summary.json
+      --max-rmse-pct 3)
+    # Three shards, merged, equal the unsharded run in every number (tools/compare_summaries.py).
+    add_test(NAME sim_cli_merge_equals_unsharded
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/merge_equals_unsharded_test.sh
+      $<TARGET_FILE:phasesync-sim> ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/compare_summaries.py
+      ${PHASESYNC_SIM_SMOKE}/merge_equals_unsharded)
+    set_tests_properties(sim_cli_merge_equals_unsharded PROPERTIES LABELS sim)
     # A file that is not a rollout time series is refused with its name and the reason.
-    add_test(NAME joint_tracking_rejects_other_csv COMMAND ${Python3_EXECUTABLE}
+    phasesync_add_expect_test(NAME joint_tracking_rejects_other_csv EXIT nonzero
+      MATCHES "trials.csv: not a phasesync-sim rollout CSV"
+      FIXTURES_REQUIRED sim_cli_rollout LABELS sim COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/trials.csv)
-    set_tests_properties(joint_tracking_rejects_other_csv PROPERTIES
-      FIXTURES_REQUIRED sim_cli_rollout LABELS sim
-      PASS_REGULAR_EXPRESSION "trials.csv: not a phasesync-sim rollout CSV")
   endif()
   set_tests_properties(sim_cli_consistency_shard1 sim_cli_consistency_shard2 sim_cli_merge
     sim_cli_merged_summary sim_cli_reacquisition sim_cli_grid sim_cli_derating sim_cli_rollout

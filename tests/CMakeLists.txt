@@ -9,7 +9,6 @@ target_link_libraries(phasesync_tests PRIVATE phasesync::phasesync phasesync_pro
 target_compile_definitions(phasesync_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}"
   PHASESYNC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-include(Catch)
-catch_discover_tests(phasesync_tests)
+phasesync_discover_catch_tests(phasesync_tests)
 
 include(consumer.cmake)

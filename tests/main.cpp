@@ -1,9 +1,9 @@
 // Catch2 main plus a global, counting replacement of operator new. The allocation tests read the
 // counter around real-time calls (see support/allocation_guard.hpp), after dm_robotics'
 // "DoesNotAllocateMemoryAfterConstruction" tests.
-#define CATCH_CONFIG_MAIN
 #include <malloc.h>
-#include <catch2/catch.hpp>
+
+#include "support/catch_main.hpp"
 
 #include <cstdlib>
 #include <new>

@@ -45,8 +45,8 @@ TEMPLATE_TEST_CASE("Eq. 7: clip the action, scale it around q0, clip to the join
 }
 
 TEMPLATE_TEST_CASE(
-    "gait controller = synchronizer + observation + actor + Eq. 7; errors commit "
-    "nothing; no allocation",
+    "gait controller = synchronizer + observation + actor + Eq. 7, errors commit "
+    "nothing, no allocation",
     "[gait_controller]", float, double) {
   using S = TestType;
   auto bank = phasesync_test::make_synthetic_bank<S>();
@@ -107,7 +107,7 @@ TEMPLATE_TEST_CASE(
 }
 
 TEMPLATE_TEST_CASE(
-    "gait controller split: prepare + the caller's actor + commit = step; a failed "
+    "gait controller split: prepare + the caller's actor + commit = step, and a failed "
     "prepare or a commit without one changes nothing",
     "[gait_controller]", float, double) {
   using S = TestType;

@@ -162,6 +162,8 @@ TEMPLATE_TEST_CASE("cursor never moves backward and advances within f_s dt s_ome
         in.joint_position_rad[j] = uniform<S>(rng, S(-1e3), S(1e3));
         in.joint_velocity_radps[j] = uniform<S>(rng, S(-1e4), S(1e4));
       }
+      CAPTURE(r, k, in.human_phase_cycles, in.human_phase_valid, in.cadence_scale, in.dt_s,
+              in.variant, in.joint_position_rad.transpose(), in.joint_velocity_radps.transpose());
       const double u0 = sync.cursor().unwrapped_frames(62);
       const Result res = sync.step(in, out);
       REQUIRE_FALSE(is_error(res));
@@ -186,7 +188,7 @@ TEMPLATE_TEST_CASE("cursor never moves backward and advances within f_s dt s_ome
   CHECK(jumps > 0);
 }
 
-TEMPLATE_TEST_CASE("HCA settles at e_h = -k_r c / k_h; RRC drifts at the rate of Eqs. 1-2",
+TEMPLATE_TEST_CASE("HCA settles at e_h = -k_r c / k_h, and RRC drifts at the rate of Eqs. 1-2",
                    "[phase_synchronizer]", float, double) {
   using S = TestType;
   auto bank = make_synthetic_bank<S>();

@@ -163,7 +163,7 @@ TEMPLATE_TEST_CASE("recurrent actor: act() does not allocate, also at the paper'
   CHECK(action.cwiseAbs().maxCoeff() <= S(1));
 }
 
-TEMPLATE_TEST_CASE("recurrent actor: bad input leaves the state untouched; reset zeroes it",
+TEMPLATE_TEST_CASE("recurrent actor: bad input leaves the state untouched, and reset zeroes it",
                    "[recurrent_actor]", float, double) {
   using S = TestType;
   RecurrentActor<S> actor;

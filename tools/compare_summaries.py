@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Compares two phasesync-sim output trees (for example ./scripts/run.sh's out/ before and after a
 change): every summary.json as parsed JSON (key order free; numbers compared by value; keys named
-like wall times ignored), every table.md as text (the "wall time N s" of its closing line masked),
-and every trials.csv / curves.csv as text (the "# wall_time_s=" preamble line ignored).
+like wall times ignored), every table.md as text (the "wall time N s" of its closing line masked,
+with a merge's "(sum over K shards)"), and every trials.csv / curves.csv as text (the
+"# wall_time_s=" preamble line ignored).
 
   python3 tools/compare_summaries.py BASELINE_DIR NEW_DIR [--ignore-key KEY ...] [--no-csv]
       [--alias BASELINE_TEXT=NEW_TEXT ...]
@@ -20,7 +21,7 @@ import re
 import sys
 
 DEFAULT_IGNORED_KEYS = ("wall_time_s",)
-WALL_TIME_IN_TABLE = re.compile(r"wall time [0-9.]+ s")
+WALL_TIME_IN_TABLE = re.compile(r"wall time [0-9.]+ s( \(sum over [0-9]+ shards\))?")
 WALL_TIME_IN_CSV = re.compile(r"^# wall_time_s=.*$", re.MULTILINE)
 
 

@@ -37,20 +37,20 @@ set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
 # The GRU sequence's hand-written backward against stepping torch::nn::GRU under autograd, in
 # double (outputs and all gradients to a relative 1e-10).
-add_test(NAME trainer_gru_backward COMMAND phasesync-train --check-gru)
-set_tests_properties(trainer_gru_backward PROPERTIES LABELS trainer TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "check-gru: OK")
+phasesync_add_expect_test(NAME trainer_gru_backward EXIT 0 MATCHES "check-gru: OK"
+  LABELS trainer COMMAND phasesync-train --check-gru)
+set_tests_properties(trainer_gru_backward PROPERTIES TIMEOUT 120)
 # An inverted jump range is refused before anything runs (perturbation_config_error).
-add_test(NAME trainer_rejects_inverted_shift_range
+phasesync_add_expect_test(NAME trainer_rejects_inverted_shift_range EXIT nonzero
+  MATCHES "phase_shift_min_cycles exceeds phase_shift_max_cycles" LABELS trainer
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh
     --phase-shift-prob 1 --phase-shift-min 0.30 --phase-shift-max 0.10)
-set_tests_properties(trainer_rejects_inverted_shift_range PROPERTIES LABELS trainer TIMEOUT 60
-  PASS_REGULAR_EXPRESSION "phase_shift_min_cycles exceeds phase_shift_max_cycles")
-add_test(NAME trainer_rejects_inverted_derating_range
+phasesync_add_expect_test(NAME trainer_rejects_inverted_derating_range EXIT nonzero
+  MATCHES "derating scales must satisfy" LABELS trainer
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh
     --derating-prob 1 --derating-min-scale 0.8 --derating-max-scale 0.4)
-set_tests_properties(trainer_rejects_inverted_derating_range PROPERTIES LABELS trainer TIMEOUT 60
-  PASS_REGULAR_EXPRESSION "derating scales must satisfy")
+set_tests_properties(trainer_rejects_inverted_shift_range trainer_rejects_inverted_derating_range
+  PROPERTIES TIMEOUT 60)
 
 # The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's

@@ -1,3 +1,2 @@
-// Catch2 main of the simulator tests.
-#define CATCH_CONFIG_MAIN
-#include <catch2/catch.hpp>
+// Catch2 main of the simulator tests: the project's strict main (tests/support/catch_main.hpp).
+#include "support/catch_main.hpp"

@@ -142,7 +142,7 @@ TEST_CASE("protocol trial counts", "[evaluations]") {
   CHECK_THROWS_AS(parse_rules("XYZ"), std::invalid_argument);
 }
 
-TEST_CASE("trial results do not depend on threads or sharding; merge equals the unsharded run",
+TEST_CASE("trial results do not depend on threads or sharding, and merge equals the unsharded run",
           "[evaluations]") {
   const PolicyFactory factory = make_policy_factory("feed-through");
   const std::string dir = temp_dir("shards");
