@@ -27,6 +27,33 @@ property_cases="${PHASESYNC_PROPERTY_CASES:-100000}"
 sanitized_property_cases="${PHASESYNC_SANITIZED_PROPERTY_CASES:-20000}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
 jobs="${PHASESYNC_JOBS:-2}"
+# Every stage uses the interpreter whose packages install-deps.sh installed (Debian's), never the
+# first python3 on PATH, which may lack numpy.
+python=/usr/bin/python3
+# A skip is not a pass: this script installs every test's precondition itself (numpy and scipy,
+# the ARM toolchain, QEMU), so any skipped test fails the run. The one exception is a source this
+# script cannot install: the TUM walks and their oscillator in ../shared (docs/real-data.md).
+tum_source=../shared/data/real/tum-aries-walks
+run_ctest() {
+  local log rc skipped
+  log=$(mktemp "${TMPDIR:-/tmp}/phasesync_ctest_$$.XXXXXX")
+  set +e
+  ctest "$@" 2>&1 | tee "$log"
+  rc=${PIPESTATUS[0]}
+  set -e
+  skipped=$(grep -E '\((Skipped|Disabled|Not Run)\)$' "$log" || true)
+  rm -f "$log"
+  [ "$rc" -eq 0 ] || return "$rc"
+  if [ ! -d "$tum_source" ]; then
+    echo "test.sh: $tum_source is absent, so the TUM converter and oscillator checks may skip"
+    skipped=$(grep -vE ' - (tum_walks_converter|tum_oscillator_baseline) ' <<<"$skipped" || true)
+  fi
+  if [ -n "$skipped" ]; then
+    echo "test.sh: these tests were skipped although their preconditions are installed:" >&2
+    echo "$skipped" >&2
+    return 1
+  fi
+}
 # Each stage prints its wall time, so a slow stage shows in the CI log.
 stage_start=$SECONDS
 stage_done() {
@@ -41,36 +68,36 @@ echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
 # The benchmarks are built and smoke-run once, in build-release, where their figures mean something.
 cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
   -DPHASESYNC_WERROR=ON -DPHASESYNC_SANITIZE=address,undefined -DPHASESYNC_FIRMWARE_ARM=OFF \
-  -DPHASESYNC_BUILD_BENCHMARKS=OFF
+  -DPHASESYNC_BUILD_BENCHMARKS=OFF "-DPython3_EXECUTABLE=$python"
 cmake --build build-test -j "$jobs"
 stage_done "build-test build"
 PHASESYNC_PROPERTY_CASES="$sanitized_property_cases" \
-  ctest --test-dir build-test --output-on-failure -j "$jobs"
+  run_ctest --test-dir build-test --output-on-failure -j "$jobs"
 stage_done "build-test tests"
 
 echo "== build-release: Release, -Werror, examples, benchmarks and trainers =="
 cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_WERROR=ON \
   -DPHASESYNC_SANITIZE= -DPHASESYNC_BUILD_TESTS=ON -DPHASESYNC_BUILD_EXAMPLES=ON \
   -DPHASESYNC_BUILD_BENCHMARKS=ON -DPHASESYNC_BUILD_TRAINER=ON \
-  -DPHASESYNC_BUILD_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
+  -DPHASESYNC_BUILD_PYTHON=ON "-DPython3_EXECUTABLE=$python"
 cmake --build build-release -j "$jobs"
 stage_done "build-release build"
 # The consumer builds do not depend on the build type and already ran in build-test; pytest
 # (label python) runs next, on its own.
 PHASESYNC_PROPERTY_CASES="$property_cases" \
-  ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude "consumer|python"
+  run_ctest --test-dir build-release --output-on-failure -j "$jobs" --label-exclude "consumer|python"
 stage_done "build-release tests"
 
 echo "== pytest: the Python module (docs/python.md) =="
 PYTHONPATH=build-release/python PHASESYNC_BUILD_DIR=build-release \
-  /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python
+  "$python" -m pytest -q -p no:cacheprovider -rs tests/python
 stage_done "pytest"
 
 echo "== build-fuzz: clang, libFuzzer, ASan + UBSan: the loader harnesses =="
 cmake -S tests/fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ \
   "-DPHASESYNC_FUZZ_SECONDS=${PHASESYNC_FUZZ_SECONDS:-8}"
 cmake --build build-fuzz -j "$jobs"
-ctest --test-dir build-fuzz --output-on-failure -j "$jobs"
+run_ctest --test-dir build-fuzz --output-on-failure -j "$jobs"
 stage_done "build-fuzz"
 
 echo "== all tests passed =="

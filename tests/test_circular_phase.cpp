@@ -35,6 +35,7 @@ TEMPLATE_TEST_CASE("wrap lands in range, exact edges included", "[circular_phase
     S x = i % 3 == 0 ? uniform<S>(rng, S(-1e4), S(1e4))
                      : S(std::floor(uniform<S>(rng, S(-50), S(50)))) * S(0.5);
     if (i % 3 == 2) x = std::nextafter(x, i % 2 ? S(1e9) : S(-1e9));
+    CAPTURE(i, x);
     const S s = wrap_signed_cycles(x);
     const S u = wrap_unit_cycles(x);
     REQUIRE(s >= S(-0.5));
@@ -57,6 +58,7 @@ TEMPLATE_TEST_CASE("circular difference is antisymmetric and shortest", "[circul
     const S b = uniform<S>(rng, S(-3), S(3));
     const S d = circular_difference_cycles(a, b);
     const S e = circular_difference_cycles(b, a);
+    CAPTURE(i, a, b);
     REQUIRE(d >= S(-0.5));
     REQUIRE(d < S(0.5));
     if (d != S(-0.5)) {

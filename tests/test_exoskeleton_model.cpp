@@ -87,6 +87,8 @@ TEMPLATE_TEST_CASE("FK velocities equal the time derivative of FK poses", "[exos
       q[j] = uniform<double>(rng, m.joint_lower_rad[j], m.joint_upper_rad[j]);
       qd[j] = uniform<double>(rng, -5, 5);
     }
+    CAPTURE(k, r.x_m, r.z_m, r.pitch_rad, r.x_velocity_mps, r.z_velocity_mps,
+            r.pitch_velocity_radps, q.transpose(), qd.transpose());
     const double h = 1e-6;
     RootState<double> rp = r, rm = r;
     rp.x_m += h * r.x_velocity_mps;

@@ -89,6 +89,7 @@ TEMPLATE_TEST_CASE("interpolated quaternions are unit and on the shortest path",
     for (long k = 0; k < n; ++k) {
       PhaseCursor<S> c;
       c.frame = uniform<S>(rng, S(0), S(61.999));
+      CAPTURE(k, int(mode), c.frame);
       ReferenceFrame<S> out;
       REQUIRE(query_frame(view, 0, c, S(1), out, mode) == Result::Ok);
       const int i = int(std::floor(c.frame));

@@ -354,6 +354,8 @@ TEMPLATE_TEST_CASE("human phase estimator never outputs NaN on arbitrary finite 
     in.thigh_angular_velocity_radps = phasesync_test::uniform<S>(rng, S(-50), S(50));
     in.has_thigh_angular_velocity = (k % 2) == 0;
     in.dt_s = phasesync_test::uniform<S>(rng, S(1e-4), S(0.3));
+    CAPTURE(k, in.hip_angle_rad, in.thigh_angular_velocity_radps, in.has_thigh_angular_velocity,
+            in.dt_s);
     REQUIRE(!is_error(est.step(in, out)));
     check_finite(out);
     REQUIRE(out.cadence_scale >= est.config().min_cadence_scale * S(0.999));

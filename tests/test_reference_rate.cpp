@@ -74,6 +74,7 @@ TEMPLATE_TEST_CASE("cursor advance stays within f_s dt s_omega (1 +- b) for any 
     const S e_r = uniform<S>(rng, S(-1e6), S(1e6));
     const S cadence = std::exp(uniform<S>(rng, S(-5), S(3)));
     const S dt = std::exp(uniform<S>(rng, S(-9), S(0)));
+    CAPTURE(i, c.bound, c.human_gain, c.robot_gain, c.rrc_gain, e_h, e_r, cadence, dt);
     const S fs = S(60);
     for (RateRule r : rules) {
       const S d = rate_correction(c, r, e_h, e_r);
@@ -114,6 +115,7 @@ TEMPLATE_TEST_CASE("phase cursor keeps a normalized frame and an exact cycle cou
   PhaseCursor<S> p;
   for (long i = 0; i < m; ++i) {
     const S d = uniform<S>(rng, S(-200), S(200));
+    CAPTURE(i, d, p.cycle, p.frame);
     const double before = p.unwrapped_frames(n);
     p.advance(d, n);
     REQUIRE(p.frame >= S(0));

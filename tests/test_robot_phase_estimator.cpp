@@ -54,6 +54,7 @@ TEMPLATE_TEST_CASE("estimator recovers a known robot offset at every cursor posi
                                 : uniform<S>(rng, S(0), S(61.999));
     const double truth = uniform<double>(rng, -0.21, 0.21);
     const double playback = uniform<double>(rng, 0.5, 1.6);
+    CAPTURE(k, variant, cursor.cycle, cursor.frame, truth, playback);
     MotionFrame<S> robot;
     g.state(double(cursor.frame) / 62.0 + truth, 60.0, robot);
     RobotPhaseEstimatorInput<S> in;
@@ -168,6 +169,7 @@ TEMPLATE_TEST_CASE("estimator recovers offsets on every variant of the paper ban
                                 : uniform<S>(rng, S(0), S(61.999));
     const double truth = uniform<double>(rng, -0.21, 0.21);
     const double playback = uniform<double>(rng, 0.5, 1.6);
+    CAPTURE(k, variant, cursor.frame, truth, playback);
     // The robot plays the same bank, `truth` cycles ahead, at the same rate.
     RobotPhaseEstimatorInput<S> in;
     in.variant = variant;

@@ -3,8 +3,9 @@
 
 Usage: test_tum_walks.py [SRC_DATA_DIR]
 With SRC_DATA_DIR (../shared/data/real/tum-aries-walks/data) present, it also converts walk_4
-and checks that the result is byte-identical to the committed data/real/walk_4_*.csv; without it
-that case says so and is skipped.
+and checks that the result is byte-identical to the committed data/real/walk_4_*.csv. Without it,
+or without numpy/scipy, it exits 77 after the tests it could run (CTest: skipped, not passed), so
+that a missing precondition never reads as a pass; ./scripts/test.sh fails on that skip.
 """
 import math
 import os
@@ -195,4 +196,7 @@ class CommittedData(unittest.TestCase):
 if __name__ == "__main__":
     if len(sys.argv) > 1 and not sys.argv[1].startswith("-"):
         SRC = sys.argv.pop(1)
-    unittest.main(verbosity=1)
+    result = unittest.main(verbosity=1, exit=False).result
+    if not result.wasSuccessful():
+        sys.exit(1)
+    sys.exit(77 if result.skipped else 0)  # 77: CTest's SKIP_RETURN_CODE

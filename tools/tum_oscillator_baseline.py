@@ -15,7 +15,9 @@ own time stamps; its phase is phi[0] / 2 pi. Scoring as in real_eval.hpp: from s
 error against phase_cycles with the offset fitted per recording (circular mean) and calibrated
 leave-one-out on the other recordings; it has no validity flag, so every sample counts.
 
-When the oscillator's source or numpy/scipy is missing it prints why and exits 0 (a skip).
+When the oscillator's source or numpy/scipy is missing it prints why and exits 77 (CTest's
+SKIP_RETURN_CODE: a skip, never a pass). --max-rmse-pct R fails (exit 1) when the oscillator's
+pooled RMSE is not below R, or phasesync's (from --summary) is missing or not below R.
 """
 import argparse
 import cmath
@@ -107,22 +109,24 @@ def main(argv=None):
     ap.add_argument("--tum-src", help="folder holding adaptive_oscillator/")
     ap.add_argument("--skip-s", type=float, default=15.0)
     ap.add_argument("--json", help="write the oscillator's figures here")
+    ap.add_argument("--max-rmse-pct", type=float,
+                    help="fail unless both pooled RMSEs (oscillator, phasesync) are below this")
     args = ap.parse_args(argv)
     src = find_source(args.tum_src)
     if src is None:
         print("tum_oscillator_baseline: SKIPPED: the TUM oscillator source "
               "(tum-aries-walks/src/adaptive_oscillator) was not found; set PHASESYNC_TUM_SRC")
-        return 0
+        return 77
     try:
         AdaptiveOscillator, AOParameters = import_oscillator(src)
     except ImportError as e:
         print(f"tum_oscillator_baseline: SKIPPED: cannot import the oscillator ({e}); "
               "it needs python3-numpy and python3-scipy")
-        return 0
+        return 77
     missing = [r for r in args.recordings if not os.path.isfile(r)]
     if missing:
-        print(f"tum_oscillator_baseline: SKIPPED: recordings not found: {', '.join(missing)}")
-        return 0
+        print(f"tum_oscillator_baseline: recordings not found: {', '.join(missing)}")
+        return 1
 
     runs = {}
     for path in args.recordings:
@@ -181,6 +185,14 @@ def main(argv=None):
         with open(args.json, "w") as f:
             json.dump({"source": src, "skip_s": args.skip_s, "recordings": results,
                        "pooled": pooled}, f, indent=2)
+    if args.max_rmse_pct is not None:
+        figures = {"oscillator": pooled["phase_rmse_pct"],
+                   "phasesync": op.get("phase_rmse_pct", float("nan"))}
+        bad = {k: v for k, v in figures.items() if not v < args.max_rmse_pct}
+        if bad:
+            print(f"tum_oscillator_baseline: FAIL: pooled RMSE not below {args.max_rmse_pct:g} %: "
+                  + ", ".join(f"{k} {v:.2f} %" for k, v in bad.items()))
+            return 1
     return 0
 
 

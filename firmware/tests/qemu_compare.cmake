@@ -1,6 +1,6 @@
 # Runs a firmware ELF under qemu-system-arm (mps2-an500, semihosting) and compares its output with
-# the host build of the same loop. Exit 77 (skipped) when the toolchain or QEMU is missing outside
-# CI; a failure in CI (the environment variable CI set).
+# the host build of the same loop. Exit 77 (skipped) when the toolchain or QEMU is missing:
+# ./scripts/test.sh installs both and fails on any skipped test.
 set(missing "")
 if(NOT ARM_CXX)
   list(APPEND missing "arm-none-eabi-g++ (gcc-arm-none-eabi, libnewlib-arm-none-eabi, libstdc++-arm-none-eabi-dev)")
@@ -10,9 +10,6 @@ if(NOT QEMU)
 endif()
 if(missing)
   string(REPLACE ";" ", " text "${missing}")
-  if(DEFINED ENV{CI})
-    message(FATAL_ERROR "firmware test: missing ${text} (CI is set, so this fails; ./scripts/install-deps.sh installs them)")
-  endif()
   message("firmware test SKIPPED: missing ${text}; ./scripts/install-deps.sh installs them")
   cmake_language(EXIT 77)
 endif()

@@ -2,6 +2,8 @@
 // on a clean hip curve and stops at a standstill, the profile has the events of example 03, and
 // the whole chain on the shipped reconstructor meets the bounds measured in docs/human-phase.md,
 // flags the standstill and is deterministic per seed.
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
@@ -162,7 +164,9 @@ TEST_CASE("Human eval: outputs written for the plumbing model", "[human_eval]") 
   o.repeats = 2;
   o.segment_s = 5.0;
   o.go_s = 5.0;
-  o.out_dir = (std::filesystem::temp_directory_path() / "phasesync_human_eval_test").string();
+  o.out_dir = (std::filesystem::temp_directory_path() /
+               ("phasesync_human_eval_test_" + std::to_string(::getpid())))
+                  .string();
   std::filesystem::remove_all(o.out_dir);
   const HumanEvalResult r = run_human_eval(o, bank().view());
   REQUIRE(r.repeats.size() == 2);

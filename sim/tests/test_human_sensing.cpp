@@ -97,3 +97,36 @@ TEST_CASE("Rollout with a sensed human reports the estimate metrics", "[human_se
                                               phasesync::wrap_unit_cycles(f * last.time_s)) ==
         Approx(0.0).margin(2e-3));
 }
+
+TEST_CASE("Sensed human with the shipped reconstructor: the estimate becomes valid and stays so",
+          "[human_sensing]") {
+  const std::string here = __FILE__;
+  HumanSensingConfig c;
+  c.enabled = true;
+  c.models = load_human_sensing_models(bank().view(),
+                                       here.substr(0, here.rfind("/sim/tests/")) +
+                                           "/data/models/joint_angle_reconstructor.safetensors");
+  RolloutConfig cfg;
+  cfg.sim.harness.enabled = true;
+  cfg.duration_s = 6.0;
+  cfg.human_sensing = c;  // the default IMU noise and the 12-s pre-roll
+  FeedThroughPolicy policy;
+  const RolloutResult r = run_rollout(bank().view(), policy, cfg);
+  REQUIRE(r.metrics.completed);
+  long first_valid = -1, valid = 0;
+  for (std::size_t k = 0; k < r.samples.size(); ++k) {
+    if (!r.samples[k].human_phase_valid) continue;
+    if (first_valid < 0) first_valid = long(k);
+    ++valid;
+  }
+  INFO("first valid sample " << first_valid << ", valid " << valid << " of " << r.samples.size()
+                             << ", evaluation-window share "
+                             << r.metrics.human_estimate_valid_fraction);
+  // After the 12-s pre-roll the estimator is locked from the first step on (measured: 480 of 480
+  // steps valid, estimate MAE 0.77 deg). Before the onset the rule gets the true clock, so the
+  // evaluation window's share is what tests the estimate.
+  CHECK(first_valid == 0);
+  CHECK(r.metrics.human_estimate_valid_fraction >= 0.95);
+  CHECK(double(valid) >= 0.95 * double(r.samples.size()));
+  CHECK(r.metrics.human_estimate_mae_deg < 5.0);
+}

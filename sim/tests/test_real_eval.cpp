@@ -2,6 +2,8 @@
 // loader accepts both formats and names file, line and field on bad input; the scoring recovers a
 // known offset and error; the leave-one-out calibration uses only the other recordings; the
 // output folder is complete; and the committed TUM walks load with truth.
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
@@ -18,7 +20,8 @@ using namespace phasesync_sim;
 namespace {
 
 std::string write_file(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "phasesync_test_real_eval";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("phasesync_test_real_eval_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / name).string();
   std::ofstream(path) << text;
@@ -158,7 +161,8 @@ TEST_CASE("real-data evaluation without truth reports no error figures", "[real_
 TEST_CASE("real-data outputs are complete", "[real_eval]") {
   const std::vector<GaitSignal> signals = {synthetic_walk(0.9, 0.2, 30, 5)};
   const RealEvalResult r = evaluate_real(signals, RealEvalConfig{});
-  const auto dir = std::filesystem::temp_directory_path() / "phasesync_test_real_eval_out";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("phasesync_test_real_eval_out_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   write_real_eval(r, signals, dir.string(), false);
   for (const char* f : {"summary.json", "table.md", "samples.csv", "synthetic_5.svg"}) {

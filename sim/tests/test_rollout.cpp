@@ -1,5 +1,7 @@
 // End-to-end rollouts in CI: harness mode with the reference feed-through policy must not fall,
 // and HCA's human-clock error must come out below RRC's (issue 3, Tests).
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
@@ -33,7 +35,7 @@ RolloutConfig harness_config(phasesync::RateRule rule) {
 }
 }  // namespace
 
-TEST_CASE("harness feed-through rollouts complete; HCA beats RRC on the human clock",
+TEST_CASE("harness feed-through rollouts complete and HCA beats RRC on the human clock",
           "[rollout][e2e]") {
   FeedThroughPolicy policy;
   const RolloutResult hca =
@@ -55,7 +57,7 @@ TEST_CASE("harness feed-through rollouts complete; HCA beats RRC on the human cl
   CHECK(hca.metrics.max_abs_delta <= 0.10 + 1e-12);
 }
 
-TEST_CASE("FC reset jumps once at a misaligned onset; HCA does not", "[rollout][e2e]") {
+TEST_CASE("FC reset jumps once at a misaligned onset, and HCA does not", "[rollout][e2e]") {
   FeedThroughPolicy policy;
   RolloutConfig c = harness_config(phasesync::RateRule::FixedClockReset);
   c.onset_common_shift_cycles = 0.0;
@@ -136,6 +138,13 @@ TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks
 }
 
 namespace {
+// A file name in the temporary folder that carries this process's id, so that two test runs at
+// once do not share it.
+std::string temp_file(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name))
+      .string();
+}
+
 // Copy of a safetensors file with `entry` ("key":"value") added to its __metadata__ object.
 std::string with_metadata(const std::string& from, const std::string& to,
                           const std::string& entry) {
@@ -165,21 +174,17 @@ TEST_CASE("the action bound travels with the policy (actuator.hpp, kActionClip)"
   CHECK(make_policy_factory(dir + "test_policy.safetensors")()->action_clip() == kLegacyActionClip);
   CHECK(make_policy_factory(dir + "wfc_policy.safetensors")()->action_clip() == kActionClip);
   const std::string four =
-      with_metadata(dir + "test_policy.safetensors",
-                    (std::filesystem::temp_directory_path() / "action_clip_4.safetensors").string(),
+      with_metadata(dir + "test_policy.safetensors", temp_file("action_clip_4.safetensors"),
                     "\"action_clip\":\"4\"");
   CHECK(make_policy_factory(four)()->action_clip() == 4.0);
   for (const char* bad : {"\"four\"", "\"4x\"", "\"\"", "\"0\"", "\"1e9\"", "\"nan\""}) {
     INFO(bad);
-    const std::string path = with_metadata(
-        dir + "test_policy.safetensors",
-        (std::filesystem::temp_directory_path() / "action_clip_bad.safetensors").string(),
-        std::string("\"action_clip\":") + bad);
-    CHECK_THROWS_WITH(
-        make_policy_factory(path),
-        Catch::Contains(
-            (std::filesystem::temp_directory_path() / "action_clip_bad.safetensors").string()) &&
-            Catch::Contains("__metadata__.action_clip"));
+    const std::string path =
+        with_metadata(dir + "test_policy.safetensors", temp_file("action_clip_bad.safetensors"),
+                      std::string("\"action_clip\":") + bad);
+    CHECK_THROWS_WITH(make_policy_factory(path),
+                      Catch::Contains(temp_file("action_clip_bad.safetensors")) &&
+                          Catch::Contains("__metadata__.action_clip"));
   }
   // The rollout clips to the policy's bound: the reference knee flexes to 62 deg, which needs
   // a = 2.17 from the upright pose; with the bound of 1 the action stops at 1.
