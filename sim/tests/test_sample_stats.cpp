@@ -201,7 +201,7 @@ TEST_CASE("real-data evaluation: a recording shorter than --skip-s has null figu
   fs::remove_all(dir);
 }
 
-TEST_CASE("--overwrite replaces an earlier run, never a folder without the COMPLETE mark",
+TEST_CASE("StagedOutput: --overwrite replaces an earlier run, never a folder without the mark",
           "[sample_stats][output_directory]") {
   const fs::path dir = fs::temp_directory_path() / "phasesync_test_out_folder";
   const std::string out = dir.string();
