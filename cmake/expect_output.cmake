@@ -4,8 +4,9 @@
 #   cmake -DEXPECT_EXIT=<code|nonzero> -DEXPECT_REGEX=<regex> [-DEXPECT_WORKDIR=<dir>]
 #         [-DEXPECT_SKIP_CODE=<code>] -P expect_output.cmake -- <command> [args...]
 # `nonzero` accepts any exit code from 1 to 125; a signal, or a sanitizer report, always fails.
-# EXPECT_SKIP_CODE: the command's "precondition missing" exit code, passed on as this script's exit
-# code (the test's SKIP_RETURN_CODE), so that a skip stays a skip.
+# EXPECT_SKIP_CODE: the command's "precondition missing" exit code. The script then prints
+# PHASESYNC_TEST_SKIPPED, which the test's SKIP_REGULAR_EXPRESSION turns into a skip (a script
+# cannot choose its own exit code before CMake 3.29's cmake_language(EXIT); Debian 12 has 3.25).
 cmake_minimum_required(VERSION 3.21)
 include("${CMAKE_CURRENT_LIST_DIR}/script_command.cmake")
 if(NOT DEFINED EXPECT_EXIT OR NOT DEFINED EXPECT_REGEX)
@@ -24,7 +25,7 @@ if(NOT rc MATCHES "^[0-9]+$")
   message(FATAL_ERROR "expect_output: the command did not exit normally: ${rc}")
 endif()
 if(DEFINED EXPECT_SKIP_CODE AND rc EQUAL EXPECT_SKIP_CODE)
-  cmake_language(EXIT ${EXPECT_SKIP_CODE})
+  message(FATAL_ERROR "PHASESYNC_TEST_SKIPPED: exit ${rc}, a precondition is missing")
 endif()
 if(output MATCHES "AddressSanitizer|LeakSanitizer|runtime error:")
   message(FATAL_ERROR "expect_output: a sanitizer reported an error")

@@ -7,7 +7,8 @@
 # matches MATCHES (cmake/expect_output.cmake). Use it for every bad-input test: a pass regex alone
 # ignores the exit code, and WILL_FAIL alone ignores the message. A test that must show a result
 # uses it too, with EXIT 0. SKIP_RETURN_CODE: the command's exit code for a missing precondition
-# (CTest then reports the test as skipped, and ./scripts/test.sh fails on it).
+# (CTest then reports the test as skipped, through SKIP_REGULAR_EXPRESSION, and ./scripts/test.sh
+# fails on it).
 set(PHASESYNC_EXPECT_OUTPUT_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/expect_output.cmake")
 set(PHASESYNC_CHECK_DISCOVERY_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/check_catch_discovery.cmake")
 
@@ -35,7 +36,7 @@ function(phasesync_add_expect_test)
     "-DEXPECT_REGEX=${arg_MATCHES}" "-DEXPECT_WORKDIR=${workdir}" ${skip}
     -P ${PHASESYNC_EXPECT_OUTPUT_SCRIPT} -- ${program} ${arg_COMMAND})
   if(skip)
-    set_tests_properties(${arg_NAME} PROPERTIES SKIP_RETURN_CODE ${arg_SKIP_RETURN_CODE})
+    set_tests_properties(${arg_NAME} PROPERTIES SKIP_REGULAR_EXPRESSION PHASESYNC_TEST_SKIPPED)
   endif()
   if(arg_LABELS)
     set_tests_properties(${arg_NAME} PROPERTIES LABELS "${arg_LABELS}")

@@ -126,7 +126,7 @@ if(ARM_CXX AND PHASESYNC_FIRMWARE_ARM)
 endif()
 
 # The CTest: runs configurations 2 and 3 under QEMU and compares every joint target with the host
-# build. Where the toolchain or QEMU is missing it says so and is skipped (exit 77); the test command
+# build. Where the toolchain or QEMU is missing it says so and is skipped; the test command
 # ./scripts/test.sh installs both and fails on any skipped test.
 foreach(config 2 3)
   if(NOT PHASESYNC_FIRMWARE_ARM)
@@ -138,6 +138,7 @@ foreach(config 2 3)
     -DHOST=$<TARGET_FILE:firmware-loop-host-${config}>
     -DOUT=${CMAKE_CURRENT_BINARY_DIR}/arm-config${config}/qemu_output.txt
     -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/qemu_compare.cmake)
-  set_tests_properties(firmware_qemu_matches_host_${config} PROPERTIES SKIP_RETURN_CODE 77
+  set_tests_properties(firmware_qemu_matches_host_${config} PROPERTIES
+    SKIP_REGULAR_EXPRESSION PHASESYNC_TEST_SKIPPED
     TIMEOUT 300 LABELS firmware)
 endforeach()

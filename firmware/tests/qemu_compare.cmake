@@ -1,6 +1,7 @@
 # Runs a firmware ELF under qemu-system-arm (mps2-an500, semihosting) and compares its output with
-# the host build of the same loop. Exit 77 (skipped) when the toolchain or QEMU is missing:
-# ./scripts/test.sh installs both and fails on any skipped test.
+# the host build of the same loop. Skipped (it prints PHASESYNC_TEST_SKIPPED, the test's
+# SKIP_REGULAR_EXPRESSION) when the toolchain or QEMU is missing: ./scripts/test.sh installs both
+# and fails on any skipped test.
 set(missing "")
 if(NOT ARM_CXX)
   list(APPEND missing "arm-none-eabi-g++ (gcc-arm-none-eabi, libnewlib-arm-none-eabi, libstdc++-arm-none-eabi-dev)")
@@ -10,8 +11,8 @@ if(NOT QEMU)
 endif()
 if(missing)
   string(REPLACE ";" ", " text "${missing}")
-  message("firmware test SKIPPED: missing ${text}; ./scripts/install-deps.sh installs them")
-  cmake_language(EXIT 77)
+  message(FATAL_ERROR "PHASESYNC_TEST_SKIPPED: firmware test: missing ${text}; "
+    "./scripts/install-deps.sh installs them")
 endif()
 if(NOT EXISTS "${ELF}")
   message(FATAL_ERROR "firmware test: ${ELF} was not built")
