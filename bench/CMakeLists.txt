@@ -42,3 +42,12 @@ target_compile_definitions(bench_step_instructions PRIVATE
   PHASESYNC_DATA_DIR="${PHASESYNC_DATA_DIR}")
 add_test(NAME bench_step_instructions_smoke COMMAND bench_step_instructions 2048)
 set_tests_properties(bench_step_instructions_smoke PROPERTIES LABELS bench TIMEOUT 120)
+
+# The simulator's benchmarks (bench/sim/, bench/README.md): raw Bullet physics steps and batched
+# closed-loop rollouts. Plain programs (no Google Benchmark), built when the simulator is.
+if(TARGET phasesync_sim)
+  add_executable(phasesync_sim_bench_physics sim/bench_physics.cpp)
+  target_link_libraries(phasesync_sim_bench_physics PRIVATE phasesync_sim phasesync_project_options)
+  add_executable(phasesync_sim_bench_rollout sim/bench_rollout.cpp)
+  target_link_libraries(phasesync_sim_bench_rollout PRIVATE phasesync_sim phasesync_project_options)
+endif()

@@ -8,7 +8,7 @@
 //     -> 70-D actor observation -> policy -> Eq. 7 -> PD in Bullet (sim)
 //
 // By default the exoskeleton walks on its own (free mode) with the shipped WFC policy
-// (sim/policies/wfc_policy.safetensors); --harness puts it on the test rig with the reference
+// (data/models/wfc_policy.safetensors); --harness puts it on the test rig with the reference
 // feed-through policy, and --policy picks any other actor.
 //
 // Scenario: the human walks at cadence 1.0, 0.2 cycle ahead of the exoskeleton, and steps to
@@ -29,11 +29,11 @@
 #include "phasesync/human_phase_estimator.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync/phase_synchronizer.hpp"
-#include "phasesync_sim/actuator.hpp"
-#include "phasesync_sim/exo_sim.hpp"
-#include "phasesync_sim/human_sensing.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace {
 constexpr double kRadToDeg = 180.0 / 3.141592653589793;

@@ -4,7 +4,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 set(PHASESYNC_FIRMWARE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 set(PHASESYNC_GAIT_CSV "${PHASESYNC_DATA_DIR}/nominal_gait_fukuchi2018.csv")
-set(PHASESYNC_FIRMWARE_POLICY "${PROJECT_SOURCE_DIR}/sim/policies/wfc_policy.safetensors")
+set(PHASESYNC_FIRMWARE_POLICY "${PROJECT_SOURCE_DIR}/data/models/wfc_policy.safetensors")
 set(PHASESYNC_FIRMWARE_RECONSTRUCTOR "${PHASESYNC_DATA_DIR}/models/joint_angle_reconstructor.safetensors")
 set(generated "${CMAKE_CURRENT_BINARY_DIR}/generated")
 file(MAKE_DIRECTORY "${generated}")
@@ -50,7 +50,7 @@ endforeach()
 # Generator and flash-view tests: a small bank subset, the test policy and the test
 # reconstructor, in float and double; bit-identity against the file loaders.
 if(PHASESYNC_BUILD_TESTS)
-  set(test_policy "${PROJECT_SOURCE_DIR}/sim/policies/test_policy.safetensors")
+  set(test_policy "${PROJECT_SOURCE_DIR}/data/models/test_policy.safetensors")
   set(test_reconstructor "${PROJECT_SOURCE_DIR}/tests/data/test_reconstructor.safetensors")
   phasesync_flash_header("${generated}/flash_test_float.hpp" flash_test_float float "0,5,16"
     "${test_policy}" "${test_reconstructor}")

@@ -2,7 +2,7 @@
 # The main job (README). On a fresh Debian 12 machine, as root:  ./scripts/run.sh [options]
 # Builds phasesync and its Bullet simulator in Release in build/, then runs the paper's
 # evaluations in free mode (no harness) with the shipped frozen WFC walking policy
-# (sim/policies/wfc_policy.safetensors, model card sim/policies/wfc_policy.md):
+# (data/models/wfc_policy.safetensors, model card data/models/wfc_policy.md):
 #   - the amplitude-frequency grid, 357 trials (Table III, Figs. 6-8);
 #   - FC, RRC and HCA on the 40 human-clock consistency conditions (Table IV);
 #   - FC continuation, FC reset and HCA on the 80 + 20 phase-reacquisition conditions (Table V);

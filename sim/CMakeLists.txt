@@ -10,17 +10,16 @@ set_target_properties(PkgConfig::BULLET64 PROPERTIES
 
 option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ON)
 
-# Every sim/src/*.cpp except main.cpp (reserved for the command-line program) and every study in
-# sim/src/studies/ joins the library.
-file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/src/studies/*.cpp")
-list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/main\\.cpp$")
+# Every source in a layer folder of sim/src/ joins the library, except the programs' main files in
+# sim/src/cli/, each named after its binary (docs/architecture.md, "sim/").
+file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp")
+list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/src/cli/phasesync-[^/]*\\.cpp$")
 add_library(phasesync_sim STATIC ${PHASESYNC_SIM_SOURCES})
 add_library(phasesync::sim ALIAS phasesync_sim)
 target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 # The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer; only
-# the internal exo_sim_impl.hpp, included by sim/src/exo_*.cpp alone, does), so Bullet is a private
-# dependency; CMake still links it into consumers of the static library.
+# the private sim/src/physics/exo_sim_impl.hpp, included by the physics sources alone, does), so
+# Bullet is a private dependency; CMake still links it into consumers of the static library.
 # The simulator's outputs use nlohmann/json (json_output.hpp) and its studies declare their
 # options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.
 find_package(CLI11 CONFIG REQUIRED)
@@ -28,11 +27,6 @@ find_package(nlohmann_json 3.9 REQUIRED)
 target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
   nlohmann_json::nlohmann_json phasesync_native_options PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
-
-add_executable(phasesync_sim_bench_physics tools/bench_physics.cpp)
-target_link_libraries(phasesync_sim_bench_physics PRIVATE phasesync_sim phasesync_project_options)
-add_executable(phasesync_sim_bench_rollout tools/bench_rollout.cpp)
-target_link_libraries(phasesync_sim_bench_rollout PRIVATE phasesync_sim phasesync_project_options)
 
 if(PHASESYNC_BUILD_SIM_TESTS)
   find_package(Catch2 2 REQUIRED)
@@ -50,18 +44,18 @@ endif()
 # 2-trial consistency run in two shards in harness mode, their merge, and tiny runs of the other
 # subcommands; each finishes in seconds.
 find_package(Threads REQUIRED)
-add_executable(phasesync-sim src/main.cpp)
+add_executable(phasesync-sim src/cli/phasesync-sim.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
   phasesync_project_options)
 target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
 # The human phase on real recordings (issue 13, docs/real-data.md).
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(phasesync_sim PRIVATE nlohmann_json::nlohmann_json)
-add_executable(phasesync-real-eval tools/real_eval.cpp)
+add_executable(phasesync-real-eval src/cli/phasesync-real-eval.cpp)
 target_link_libraries(phasesync-real-eval PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
 # The synthetic IMU corpus for the gait reconstruction (docs/imu-corpus.md).
-add_executable(phasesync-imu-corpus tools/imu_corpus.cpp)
+add_executable(phasesync-imu-corpus src/cli/phasesync-imu-corpus.cpp)
 target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
 if(PHASESYNC_BUILD_SIM_TESTS)
@@ -168,7 +162,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     --out ${PHASESYNC_SIM_SMOKE}/imu_corpus --recordings 2 --duration-s 5 --seed 3 --split)
   set_tests_properties(imu_corpus_cli PROPERTIES LABELS sim
     PASS_REGULAR_EXPRESSION "test: [0-9]+ samples, [0-9]+ windows")
-  # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).
+  # Free mode without --policy drives the shipped walking policy (data/models/wfc_policy.md).
   add_test(NAME sim_cli_free_default_policy COMMAND phasesync-sim paper --quiet --duration 2
     --overwrite
     --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/free)
@@ -177,7 +171,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_free_default_policy PROPERTIES FIXTURES_SETUP sim_cli_free)
   set_tests_properties(sim_cli_free_default_policy_summary PROPERTIES
     FIXTURES_REQUIRED sim_cli_free
-    PASS_REGULAR_EXPRESSION "\"policy\": \"[^\"]*sim/policies/wfc_policy.safetensors\"")
+    PASS_REGULAR_EXPRESSION "\"policy\": \"[^\"]*data/models/wfc_policy.safetensors\"")
   set_tests_properties(sim_cli_free_default_policy sim_cli_free_default_policy_summary
     PROPERTIES LABELS sim)
   # The acceptance checker of issue 4 on that output: 2 of 357 grid trials and no derating run

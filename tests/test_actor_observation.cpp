@@ -216,8 +216,7 @@ TEMPLATE_TEST_CASE(
   RecurrentActor<S> actor;
   std::string error;
   REQUIRE(actor.load(
-      std::string(PHASESYNC_TEST_DATA_DIR) + "/../../sim/policies/test_policy.safetensors",
-      &error));
+      std::string(PHASESYNC_TEST_DATA_DIR) + "/../../data/models/test_policy.safetensors", &error));
   const ExoskeletonModel<S> model;
 
   SynchronizerInput<S> sin;

@@ -16,7 +16,7 @@ using namespace phasesync;
 
 namespace {
 const std::string kPolicy =
-    std::string(PHASESYNC_TEST_DATA_DIR) + "/../../sim/policies/test_policy.safetensors";
+    std::string(PHASESYNC_TEST_DATA_DIR) + "/../../data/models/test_policy.safetensors";
 }
 
 TEMPLATE_TEST_CASE("Eq. 7: clip the action, scale it around q0, clip to the joint limits",

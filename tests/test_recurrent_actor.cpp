@@ -28,7 +28,7 @@ using phasesync_test::random_weights;
 namespace {
 
 const std::string kPolicy =
-    std::string(PHASESYNC_TEST_DATA_DIR) + "/../../sim/policies/test_policy.safetensors";
+    std::string(PHASESYNC_TEST_DATA_DIR) + "/../../data/models/test_policy.safetensors";
 const std::string kExpected = std::string(PHASESYNC_TEST_DATA_DIR) + "/test_policy_expected.json";
 
 struct ExpectedStep {

@@ -3,7 +3,7 @@
 
     python3 tools/make_test_policy.py            # writes the two files below
 
-  sim/policies/test_policy.safetensors   F32, rsl_rl ActorCriticRecurrent names (memory_a.rnn.*,
+  data/models/test_policy.safetensors   F32, rsl_rl ActorCriticRecurrent names (memory_a.rnn.*,
                                          actor.0/2/4.*, actor_obs_normalizer._mean/_std [1, 70])
   tests/data/test_policy_expected.json   five observations and, after each, the GRU state, the
                                          unclipped mean action and the clipped action
@@ -137,7 +137,7 @@ def main():
                       "action": [min(1.0, max(-1.0, v)) for v in y]})
     clipped = sum(1 for s in steps for v in s["mean_action"] if abs(v) > 1.0)
     expected = {
-        "policy": "sim/policies/test_policy.safetensors",
+        "policy": "data/models/test_policy.safetensors",
         "source": "tools/make_test_policy.py (pure-Python GRU + ELU MLP, double precision)",
         "observation_size": OBS, "hidden_size": HIDDEN, "action_size": ACTIONS,
         "steps": steps,

@@ -41,7 +41,7 @@
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/recurrent_actor.hpp"
 #include "phasesync/safetensors.hpp"
-#include "phasesync_sim/walk_env.hpp"
+#include "phasesync_sim/training/walk_env.hpp"
 
 namespace fs = std::filesystem;
 using phasesync_sim::WalkEnv;

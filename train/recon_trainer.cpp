@@ -38,8 +38,8 @@
 #include "phasesync/imu_recording.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync/safetensors.hpp"
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/svg_plot.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
 
 namespace fs = std::filesystem;
 using Dims = phasesync::ReconstructorDims;

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace {
 

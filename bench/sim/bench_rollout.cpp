@@ -23,10 +23,10 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync_sim/batch_policy.hpp"
-#include "phasesync_sim/batched_rollouts.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/rollout.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/batch_policy.hpp"
+#include "phasesync_sim/rollout/batched_rollouts.hpp"
+#include "phasesync_sim/rollout/rollout.hpp"
 
 namespace {
 

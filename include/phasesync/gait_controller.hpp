@@ -20,9 +20,9 @@
 // returns it. Real-time: noexcept, no heap, no I/O; float and double.
 //
 // The stages are public too (observe(), joint_targets()), for a training environment that takes
-// its action from outside the step (sim/src/walk_env.cpp), and the step itself splits into
+// its action from outside the step (sim/src/training/walk_env.cpp), and the step itself splits into
 // prepare() (synchronizer + observation, staged) and commit() (Eq. 7, state), for a caller that
-// steps many controllers' actors together (sim/src/batched_rollouts.cpp).
+// steps many controllers' actors together (sim/src/rollout/batched_rollouts.cpp).
 #pragma once
 
 #include <Eigen/Core>

@@ -6,7 +6,8 @@
 // bound the policy was trained with (paper::kActionClip; kLegacyActionClip for files that do not
 // record one) and [q_min, q_max] the joint limits. A non-finite action component maps to 0, i.e.
 // to q0 on that joint, so no NaN ever reaches the joint controller. Real-time: noexcept, no heap,
-// float and double. The simulator (sim/include/phasesync_sim/actuator.hpp) calls these functions.
+// float and double. The simulator (sim/include/phasesync_sim/physics/actuator.hpp) calls these
+// functions.
 #pragma once
 
 #include <cmath>

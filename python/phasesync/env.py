@@ -96,7 +96,7 @@ class WalkEnv:
 
 
 def feed_through_action(actor_obs, action_clip=_core.ACTION_CLIP):
-    """The feed-through policy of sim/include/phasesync_sim/policy.hpp: a = clip((q_ref - q0) /
+    """The feed-through policy of sim/include/phasesync_sim/control/policy.hpp: a = clip((q_ref - q0) /
     0.5, -bound, bound), read from the observation's first six entries (q_ref - q0)."""
     obs = np.asarray(actor_obs, dtype=np.float64)
     return np.clip(obs[..., :ACTION_DIM] / _core.ACTION_SCALE_RAD, -action_clip, action_clip)

@@ -1,13 +1,13 @@
-// The simulator's batched training environment (sim/include/phasesync_sim/walk_env.hpp) for
-// Python: phasesync._core.WalkEnv, wrapped Gymnasium-style by phasesync.env.WalkEnv
+// The simulator's batched training environment (sim/include/phasesync_sim/training/walk_env.hpp)
+// for Python: phasesync._core.WalkEnv, wrapped Gymnasium-style by phasesync.env.WalkEnv
 // (docs/python.md, "Environment").
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "common.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/walk_env.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/training/walk_env.hpp"
 
 namespace phasesync_python {
 

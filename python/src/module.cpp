@@ -3,7 +3,7 @@
 // enumerations, Eq. 7 and the model's constants are shared.
 #include "common.hpp"
 #include "phasesync/phasesync.hpp"
-#include "phasesync_sim/actuator.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
 
 namespace phasesync_python {
 

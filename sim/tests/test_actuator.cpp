@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "phasesync_sim/actuator.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
 
 using namespace phasesync_sim;
 

@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
-#include "phasesync_sim/batch_policy.hpp"
-#include "phasesync_sim/batched_rollouts.hpp"
-#include "phasesync_sim/evaluations.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/batch_policy.hpp"
+#include "phasesync_sim/rollout/batched_rollouts.hpp"
+#include "phasesync_sim/studies/study.hpp"
+#include "phasesync_sim/trials/trial.hpp"
 
 using namespace phasesync_sim;
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync_sim/cli.hpp"
+#include "phasesync_sim/cli/cli.hpp"
 
 namespace {
 

@@ -4,8 +4,8 @@
 
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/frame_query.hpp"
-#include "phasesync_sim/critic_observation.hpp"
-#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/training/critic_observation.hpp"
 
 using namespace phasesync_sim;
 

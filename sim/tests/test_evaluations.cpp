@@ -9,11 +9,11 @@
 #include <sstream>
 #include <string>
 
-#include "phasesync_sim/evaluations.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/report.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/svg_plot.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/report/report.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
+#include "phasesync_sim/studies/study.hpp"
+#include "phasesync_sim/trials/trial.hpp"
 
 using namespace phasesync_sim;
 

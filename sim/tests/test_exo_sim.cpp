@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 using namespace phasesync_sim;
 using phasesync::Body;

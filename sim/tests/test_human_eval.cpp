@@ -10,9 +10,9 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/frame_query.hpp"
-#include "phasesync_sim/human_eval.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/time_based_phase.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/human_eval.hpp"
+#include "phasesync_sim/human/time_based_phase.hpp"
 
 using namespace phasesync_sim;
 

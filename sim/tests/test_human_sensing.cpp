@@ -5,10 +5,10 @@
 #include <cmath>
 
 #include "phasesync/circular_phase.hpp"
-#include "phasesync_sim/evaluations.hpp"
-#include "phasesync_sim/human_sensing.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
+#include "phasesync_sim/trials/trial.hpp"
 
 using namespace phasesync_sim;
 

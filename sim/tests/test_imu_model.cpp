@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "phasesync/imu_recording.hpp"
-#include "phasesync_sim/imu_model.hpp"
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/imu_model.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
 
 using namespace phasesync_sim;
 

@@ -9,9 +9,9 @@
 #include <random>
 
 #include "phasesync/circular_phase.hpp"
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/real_eval.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
 
 using namespace phasesync_sim;
 

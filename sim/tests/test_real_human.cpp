@@ -6,9 +6,9 @@
 #include <stdexcept>
 
 #include "phasesync/circular_phase.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/real_eval.hpp"
-#include "phasesync_sim/real_human.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
+#include "phasesync_sim/human/real_human.hpp"
 
 using namespace phasesync_sim;
 

@@ -8,9 +8,9 @@
 #include <iterator>
 #include <string>
 
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/policy.hpp"
-#include "phasesync_sim/rollout.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/rollout/rollout.hpp"
 
 using namespace phasesync_sim;
 
@@ -89,7 +89,7 @@ TEST_CASE("the shipped safetensors GRU test policy loads and drives the exoskele
           "[rollout][policy]") {
   const std::string here = __FILE__;
   const std::string path =
-      here.substr(0, here.rfind("/tests/")) + "/policies/test_policy.safetensors";
+      here.substr(0, here.rfind("/sim/tests/")) + "/data/models/test_policy.safetensors";
   PolicyFactory factory = make_policy_factory(path);
   std::unique_ptr<Policy> policy = factory();
   RolloutConfig c = harness_config(phasesync::RateRule::HumanClockAnchored);
@@ -111,7 +111,7 @@ TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks
           "[rollout][policy]") {
   const std::string here = __FILE__;
   const std::string shipped =
-      here.substr(0, here.rfind("/tests/")) + "/policies/wfc_policy.safetensors";
+      here.substr(0, here.rfind("/sim/tests/")) + "/data/models/wfc_policy.safetensors";
   CHECK(shipped_policy_path() == shipped);
   CHECK(resolve_policy_spec("auto", true) == "feed-through");
   CHECK(resolve_policy_spec("auto", false) == shipped);
@@ -159,9 +159,9 @@ std::string with_metadata(const std::string& from, const std::string& to,
 TEST_CASE("the action bound travels with the policy (actuator.hpp, kActionClip)",
           "[rollout][policy]") {
   const std::string here = __FILE__;
-  const std::string dir = here.substr(0, here.rfind("/tests/")) + "/policies/";
+  const std::string dir = here.substr(0, here.rfind("/sim/tests/")) + "/data/models/";
   // Files without the key were trained with the legacy bound of 1; the shipped walking policy was
-  // trained with 4 and says so (sim/policies/wfc_policy.md).
+  // trained with 4 and says so (data/models/wfc_policy.md).
   CHECK(make_policy_factory(dir + "test_policy.safetensors")()->action_clip() == kLegacyActionClip);
   CHECK(make_policy_factory(dir + "wfc_policy.safetensors")()->action_clip() == kActionClip);
   const std::string four =

@@ -9,9 +9,9 @@
 #include <sstream>
 #include <string>
 
-#include "phasesync_sim/cli.hpp"
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/cli/cli.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 using namespace phasesync_sim;
 

@@ -8,8 +8,8 @@
 
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/frame_query.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/walk_env.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/training/walk_env.hpp"
 
 using namespace phasesync_sim;
 

@@ -27,9 +27,9 @@ enable_testing()
 add_test(NAME fuzz_seeds COMMAND write_seeds "${CMAKE_CURRENT_BINARY_DIR}/seeds")
 set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
 
-set(seeds_safetensors "${PHASESYNC_ROOT}/sim/policies/test_policy.safetensors"
+set(seeds_safetensors "${PHASESYNC_ROOT}/data/models/test_policy.safetensors"
   "${PHASESYNC_ROOT}/tests/data/test_reconstructor.safetensors")
-set(seeds_recurrent_actor "${PHASESYNC_ROOT}/sim/policies/test_policy.safetensors")
+set(seeds_recurrent_actor "${PHASESYNC_ROOT}/data/models/test_policy.safetensors")
 set(seeds_joint_angle_reconstructor "${PHASESYNC_ROOT}/tests/data/test_reconstructor.safetensors"
   "${PHASESYNC_ROOT}/data/models/joint_angle_reconstructor.safetensors"
   "${CMAKE_CURRENT_BINARY_DIR}/seeds/joint_angle_reconstructor")

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "phasesync/phasesync.hpp"
-#include "phasesync_sim/actuator.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
 
 using namespace phasesync;
 

@@ -71,7 +71,7 @@ def test_human_phase_unavailable_is_not_an_error(bank):
 
 def test_actor_rejection_keeps_the_hidden_state(bank):
     from conftest import REPO
-    actor = phasesync.RecurrentActor(str(REPO / "sim/policies/test_policy.safetensors"))
+    actor = phasesync.RecurrentActor(str(REPO / "data/models/test_policy.safetensors"))
     obs = np.linspace(-1, 1, actor.observation_size)
     actor.act(obs)
     h = actor.hidden_state.copy()

@@ -1,4 +1,4 @@
-#include "phasesync_sim/cli.hpp"
+#include "phasesync_sim/cli/cli.hpp"
 
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -8,11 +8,11 @@
 #include <memory>
 #include <vector>
 
-#include "phasesync_sim/figures.hpp"
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/trial_records.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/report/figures.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
+#include "phasesync_sim/report/trial_records.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

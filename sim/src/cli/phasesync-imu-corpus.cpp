@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <string>
 
-#include "phasesync_sim/imu_model.hpp"
-#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/imu_model.hpp"
 
 int main(int argc, char** argv) {
   phasesync_sim::ImuCorpusOptions o;

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "phasesync_sim/human_sensing.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/real_eval.hpp"
-#include "phasesync_sim/time_based_phase.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
+#include "phasesync_sim/human/time_based_phase.hpp"
 
 namespace {
 

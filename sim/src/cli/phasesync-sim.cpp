@@ -15,10 +15,10 @@
 // Every trial study writes trials.csv + curves.csv (machine-readable, one row per trial) and,
 // unless it is one shard of several, summary.json, table.md and the figures
 // (docs/summary-schema.md). The subcommands come from the study registry
-// (sim/src/studies/registry.cpp); the command line itself is sim/src/cli.cpp.
+// (sim/src/studies/registry.cpp); the command line itself is sim/src/cli/cli.cpp.
 #include <string>
 
-#include "phasesync_sim/cli.hpp"
+#include "phasesync_sim/cli/cli.hpp"
 
 #ifndef PHASESYNC_SIM_VERSION
 #define PHASESYNC_SIM_VERSION "0.1.0"

@@ -1,4 +1,4 @@
-#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
 
 #include "phasesync/motion_family_io.hpp"
 
@@ -9,7 +9,7 @@ namespace phasesync_sim {
 
 std::string default_data_dir() {
   if (const char* env = std::getenv("PHASESYNC_DATA_DIR")) return env;
-  // sim/src/paper_bank.cpp -> <repo>/data
+  // sim/src/common/paper_bank.cpp -> <repo>/data
   std::string here = __FILE__;
   const std::size_t cut = here.rfind("/sim/src/");
   return cut == std::string::npos ? std::string("data") : here.substr(0, cut) + "/data";

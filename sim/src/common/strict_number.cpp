@@ -1,4 +1,4 @@
-#include "phasesync_sim/strict_number.hpp"
+#include "phasesync_sim/common/strict_number.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/batch_policy.hpp"
+#include "phasesync_sim/control/batch_policy.hpp"
 
 #include <stdexcept>
 #include <string>

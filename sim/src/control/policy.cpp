@@ -1,10 +1,11 @@
-#include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/control/policy.hpp"
 
 #include <cstdlib>
 #include <stdexcept>
 #include <utility>
 
-#include "phasesync_sim/batch_policy.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/batch_policy.hpp"
 
 namespace phasesync_sim {
 
@@ -82,11 +83,8 @@ std::string shipped_policy_path() {
   if (const char* env = std::getenv("PHASESYNC_POLICY_DIR")) {
     return std::string(env) + "/wfc_policy.safetensors";
   }
-  // sim/src/policy.cpp -> <repo>/sim/policies
-  const std::string here = __FILE__;
-  const std::size_t cut = here.rfind("/src/policy.cpp");
-  return (cut == std::string::npos ? std::string("sim") : here.substr(0, cut)) +
-         "/policies/wfc_policy.safetensors";
+  // Shipped models live in data/models/, installed with data/.
+  return default_data_dir() + "/models/wfc_policy.safetensors";
 }
 
 std::string resolve_policy_spec(const std::string& spec, bool harness) {

@@ -1,4 +1,4 @@
-#include "phasesync_sim/gait_signal.hpp"
+#include "phasesync_sim/human/gait_signal.hpp"
 
 #include <algorithm>
 #include <utility>

@@ -1,4 +1,4 @@
-#include "phasesync_sim/human_eval.hpp"
+#include "phasesync_sim/human/human_eval.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -11,7 +11,7 @@
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/human_phase_estimator.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync_sim/time_based_phase.hpp"
+#include "phasesync_sim/human/time_based_phase.hpp"
 
 namespace phasesync_sim {
 

@@ -1,11 +1,11 @@
-#include "phasesync_sim/human_sensing.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/exoskeleton_model.hpp"
-#include "phasesync_sim/paper_bank.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
 
 namespace phasesync_sim {
 
@@ -65,8 +65,7 @@ SensedHuman::SensedHuman(const HumanSensingConfig& config, int variant, double p
   // initial value, so one correction puts rollout t = 0 exactly at phase_at_zero_cycles.
   const double miss = walk_->phase_cycles(config_.preroll_s) - phase_at_zero_cycles;
   if (std::fabs(miss) > 1e-12) {
-    walk_ = std::make_unique<HumanWalk>(human, script, phase0 - miss,
-                                        config_.imu.kinematic_step_s);
+    walk_ = std::make_unique<HumanWalk>(human, script, phase0 - miss, config_.imu.kinematic_step_s);
   }
 
   Rng rng(seed);

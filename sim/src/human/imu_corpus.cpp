@@ -6,9 +6,9 @@
 #include <optional>
 #include <utility>
 
-#include "phasesync_sim/imu_model.hpp"
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/output_directory.hpp"
+#include "phasesync_sim/human/imu_model.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/imu_model.hpp"
+#include "phasesync_sim/human/imu_model.hpp"
 
 #include <algorithm>
 #include <cmath>

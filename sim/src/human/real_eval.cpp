@@ -1,4 +1,4 @@
-#include "phasesync_sim/real_eval.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,10 +12,10 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/svg_plot.hpp"
-#include "phasesync_sim/time_based_phase.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/human/time_based_phase.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/real_human.hpp"
+#include "phasesync_sim/human/real_human.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "phasesync/circular_phase.hpp"
-#include "phasesync_sim/real_eval.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
 
 namespace phasesync_sim {
 

@@ -1,7 +1,7 @@
 // The btMultiBody and its world, built in code from ExoskeletonModel at every reset (exo_sim.hpp:
 // fixed base -> prismatic x -> prismatic z -> torso pitch -> hips -> knees -> ankles), with its
 // colliders and joint limits, and the setting of a state. See exo_sim_impl.hpp, docs/model.md.
-#include "phasesync_sim/exo_sim_impl.hpp"
+#include "exo_sim_impl.hpp"
 
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>

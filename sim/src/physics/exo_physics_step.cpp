@@ -1,6 +1,6 @@
 // One 240 Hz physics substep: PD torque on the motor-side angle, the torque-speed envelope
 // (actuator.hpp), speculative joint stops, the harness, then contacts and falls after the step.
-#include "phasesync_sim/exo_sim_impl.hpp"
+#include "exo_sim_impl.hpp"
 
 #include <algorithm>
 #include <cmath>

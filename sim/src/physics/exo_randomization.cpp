@@ -1,6 +1,6 @@
 // The episode's domain randomization (Section VII-B), sampled at reset from the simulator's seeded
 // Rng in a fixed order. See DomainRandomization in exo_sim.hpp and docs/model.md.
-#include "phasesync_sim/exo_sim_impl.hpp"
+#include "exo_sim_impl.hpp"
 
 #include <algorithm>
 

@@ -1,14 +1,14 @@
 // ExoSim: the simulator's interface (episodes, control, state, sensors, introspection) on top of
 // ExoSim::Impl, whose concerns live in exo_multibody, exo_randomization, exo_physics_step and
 // exo_state. See exo_sim.hpp and docs/model.md.
-#include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
 
-#include "phasesync_sim/exo_sim_impl.hpp"
+#include "exo_sim_impl.hpp"
 
 namespace phasesync_sim {
 

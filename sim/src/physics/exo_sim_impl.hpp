@@ -21,7 +21,7 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace phasesync_sim {
 namespace exo_detail {

@@ -1,7 +1,7 @@
 // The true state read back from Bullet (its link COM frames converted to the library's body frames
 // at the proximal joints) and the sensors a policy sees: encoders and torso IMU with the episode's
 // bias, per-reading noise and delay.
-#include "phasesync_sim/exo_sim_impl.hpp"
+#include "exo_sim_impl.hpp"
 
 #include <cstddef>
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/figures.hpp"
+#include "phasesync_sim/report/figures.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/frame_query.hpp"
-#include "phasesync_sim/svg_plot.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/json_output.hpp"
+#include "phasesync_sim/report/json_output.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "phasesync_sim/output_directory.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
 
 #include <filesystem>
 #include <fstream>

@@ -1,10 +1,10 @@
-#include "phasesync_sim/report.hpp"
+#include "phasesync_sim/report/report.hpp"
 
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

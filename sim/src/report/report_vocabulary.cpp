@@ -1,4 +1,4 @@
-#include "phasesync_sim/report_vocabulary.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,10 +1,10 @@
-#include "phasesync_sim/summary.hpp"
+#include "phasesync_sim/report/summary.hpp"
 
 #include <cmath>
 #include <initializer_list>
 #include <string>
 
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/svg_plot.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
 
 #include <algorithm>
 #include <cmath>

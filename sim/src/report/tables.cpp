@@ -1,4 +1,4 @@
-#include "phasesync_sim/tables.hpp"
+#include "phasesync_sim/report/tables.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/trial_records.hpp"
+#include "phasesync_sim/report/trial_records.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -11,7 +11,7 @@
 #include <string>
 #include <type_traits>
 
-#include "phasesync_sim/strict_number.hpp"
+#include "phasesync_sim/common/strict_number.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/batched_rollouts.hpp"
+#include "phasesync_sim/rollout/batched_rollouts.hpp"
 
 #include <memory>
 #include <utility>

@@ -1,4 +1,4 @@
-#include "phasesync_sim/hip_phase_observer.hpp"
+#include "phasesync_sim/rollout/hip_phase_observer.hpp"
 
 #include <algorithm>
 #include <cmath>

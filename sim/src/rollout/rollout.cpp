@@ -1,4 +1,4 @@
-#include "phasesync_sim/rollout.hpp"
+#include "phasesync_sim/rollout/rollout.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/frame_query.hpp"
 #include "phasesync/gait_controller.hpp"
-#include "phasesync_sim/hip_phase_observer.hpp"
+#include "phasesync_sim/rollout/hip_phase_observer.hpp"
 
 namespace phasesync_sim {
 

@@ -6,9 +6,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "phasesync_sim/strict_number.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/tables.hpp"
+#include "phasesync_sim/common/strict_number.hpp"
+#include "phasesync_sim/report/tables.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

@@ -9,11 +9,11 @@
 
 #include "phasesync/motion_family.hpp"
 #include "phasesync/paper_defaults.hpp"
-#include "phasesync_sim/figures.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/summary.hpp"
-#include "phasesync_sim/svg_plot.hpp"
-#include "phasesync_sim/tables.hpp"
+#include "phasesync_sim/report/figures.hpp"
+#include "phasesync_sim/report/summary.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
+#include "phasesync_sim/report/tables.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

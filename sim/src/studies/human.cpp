@@ -13,13 +13,13 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync_sim/human_eval.hpp"
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/report_vocabulary.hpp"
-#include "phasesync_sim/strict_number.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/svg_plot.hpp"
+#include "phasesync_sim/common/strict_number.hpp"
+#include "phasesync_sim/human/human_eval.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
+#include "phasesync_sim/report/svg_plot.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

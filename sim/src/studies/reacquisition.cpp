@@ -4,9 +4,9 @@
 // 2 s warm-up + 20 s. Rules are compared pairwise on the same conditions.
 #include <sstream>
 
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/summary.hpp"
-#include "phasesync_sim/tables.hpp"
+#include "phasesync_sim/report/summary.hpp"
+#include "phasesync_sim/report/tables.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

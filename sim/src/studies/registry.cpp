@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

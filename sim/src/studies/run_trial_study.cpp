@@ -6,10 +6,10 @@
 #include <filesystem>
 #include <memory>
 
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/report.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/trial_records.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
+#include "phasesync_sim/report/report.hpp"
+#include "phasesync_sim/report/trial_records.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

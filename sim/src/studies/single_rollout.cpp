@@ -7,10 +7,10 @@
 #include <optional>
 #include <sstream>
 
-#include "phasesync_sim/figures.hpp"
-#include "phasesync_sim/strict_number.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/tables.hpp"
+#include "phasesync_sim/common/strict_number.hpp"
+#include "phasesync_sim/report/figures.hpp"
+#include "phasesync_sim/report/tables.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
 

@@ -1,6 +1,6 @@
 // The machinery every trial study shares: its trial list, its common options and its
 // configuration entries (study.hpp).
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -9,8 +9,8 @@
 #include <stdexcept>
 
 #include "phasesync/paper_defaults.hpp"
-#include "phasesync_sim/figures.hpp"
-#include "phasesync_sim/strict_number.hpp"
+#include "phasesync_sim/common/strict_number.hpp"
+#include "phasesync_sim/report/figures.hpp"
 
 namespace phasesync_sim {
 
@@ -92,7 +92,7 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
   o.policy = "auto";
   app.add_option("--policy", o.policy,
                  "auto (feed-through with --harness, else the shipped walking policy), wfc (the "
-                 "shipped sim/policies/wfc_policy.safetensors), feed-through, or a .safetensors "
+                 "shipped data/models/wfc_policy.safetensors), feed-through, or a .safetensors "
                  "actor file")
       ->capture_default_str();
   app.add_option_function<std::string>(

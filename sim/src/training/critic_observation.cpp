@@ -1,4 +1,4 @@
-#include "phasesync_sim/critic_observation.hpp"
+#include "phasesync_sim/training/critic_observation.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/walk_env.hpp"
+#include "phasesync_sim/training/walk_env.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -14,10 +14,10 @@
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/frame_query.hpp"
 #include "phasesync/gait_controller.hpp"
-#include "phasesync_sim/actuator.hpp"
-#include "phasesync_sim/critic_observation.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
+#include "phasesync_sim/training/critic_observation.hpp"
 
 namespace phasesync_sim {
 

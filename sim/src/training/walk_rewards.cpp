@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "phasesync_sim/walk_env.hpp"
+#include "phasesync_sim/training/walk_env.hpp"
 
 namespace phasesync_sim {
 

@@ -1,4 +1,4 @@
-#include "phasesync_sim/evaluations.hpp"
+#include "phasesync_sim/trials/trial.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -15,8 +15,8 @@
 
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/paper_defaults.hpp"
-#include "phasesync_sim/batched_rollouts.hpp"
-#include "phasesync_sim/real_eval.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
+#include "phasesync_sim/rollout/batched_rollouts.hpp"
 
 namespace phasesync_sim {
 

@@ -1,7 +1,7 @@
-// A policy for a lockstep batch of rollouts (issue 17, sim/src/batched_rollouts.cpp): `capacity`
-// slots, each with its own recurrent state, stepped together so that the actor's layers run as
-// matrix-matrix products over the batch (linear_layer_batch): every weight read from memory then
-// serves the whole batch instead of one rollout step, which is where the single-rollout actor
+// A policy for a lockstep batch of rollouts (issue 17, sim/src/rollout/batched_rollouts.cpp):
+// `capacity` slots, each with its own recurrent state, stepped together so that the actor's layers
+// run as matrix-matrix products over the batch (linear_layer_batch): every weight read from memory
+// then serves the whole batch instead of one rollout step, which is where the single-rollout actor
 // spent its time (0.55 M multiply-adds and ~4.4 MB of double weights per step, Section VI-E).
 //
 // The per-column rule (recurrent_actor_forward_batch): a slot's actions depend on its own
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "phasesync/recurrent_actor.hpp"
-#include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/control/policy.hpp"
 
 namespace phasesync_sim {
 

@@ -21,7 +21,7 @@
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/gait_controller.hpp"
 #include "phasesync/recurrent_actor.hpp"
-#include "phasesync_sim/actuator.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
 
 namespace phasesync_sim {
 
@@ -115,8 +115,8 @@ class PolicyActor {
 // Makes a fresh policy per rollout worker (policies hold recurrent state, so workers never share).
 using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
 
-// The shipped frozen WFC walking policy (issue 4; sim/policies/wfc_policy.md): sim/policies/
-// wfc_policy.safetensors of the source tree, or $PHASESYNC_POLICY_DIR/wfc_policy.safetensors.
+// The shipped frozen WFC walking policy (data/models/wfc_policy.md): models/wfc_policy.safetensors
+// in default_data_dir() (paper_bank.hpp), or $PHASESYNC_POLICY_DIR/wfc_policy.safetensors.
 std::string shipped_policy_path();
 
 // Resolves a --policy value: "auto" is "feed-through" on the harness rig and the shipped walking

@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
-#include "phasesync_sim/human_sensing.hpp"
-#include "phasesync_sim/imu_model.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
+#include "phasesync_sim/human/imu_model.hpp"
 
 namespace phasesync_sim {
 

@@ -24,7 +24,7 @@
 #include "phasesync/human_phase_estimator.hpp"
 #include "phasesync/imu_recording.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync_sim/imu_model.hpp"
+#include "phasesync_sim/human/imu_model.hpp"
 
 namespace phasesync_sim {
 

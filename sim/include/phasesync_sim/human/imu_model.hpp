@@ -20,7 +20,7 @@
 #include "phasesync/imu_recording.hpp"
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/result.hpp"
-#include "phasesync_sim/random.hpp"
+#include "phasesync_sim/common/random.hpp"
 
 namespace phasesync_sim {
 

@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "phasesync/human_phase_estimator.hpp"
-#include "phasesync_sim/gait_signal.hpp"
+#include "phasesync_sim/human/gait_signal.hpp"
 
 namespace phasesync_sim {
 

@@ -29,8 +29,8 @@
 #include <vector>
 
 #include "phasesync/human_phase_estimator.hpp"
-#include "phasesync_sim/gait_signal.hpp"
-#include "phasesync_sim/human_sensing.hpp"
+#include "phasesync_sim/human/gait_signal.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
 
 namespace phasesync_sim {
 

@@ -33,8 +33,8 @@
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/frame_query.hpp"
 #include "phasesync/paper_defaults.hpp"
-#include "phasesync_sim/actuator.hpp"
-#include "phasesync_sim/random.hpp"
+#include "phasesync_sim/common/random.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
 
 namespace phasesync_sim {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
-#include "phasesync_sim/report_vocabulary.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
 
 namespace phasesync_sim {
 

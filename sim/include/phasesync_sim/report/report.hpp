@@ -9,11 +9,11 @@
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
-#include "phasesync_sim/figures.hpp"
-#include "phasesync_sim/report_vocabulary.hpp"
-#include "phasesync_sim/summary.hpp"
-#include "phasesync_sim/tables.hpp"
-#include "phasesync_sim/trial_records.hpp"
+#include "phasesync_sim/report/figures.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
+#include "phasesync_sim/report/summary.hpp"
+#include "phasesync_sim/report/tables.hpp"
+#include "phasesync_sim/report/trial_records.hpp"
 
 namespace phasesync_sim {
 

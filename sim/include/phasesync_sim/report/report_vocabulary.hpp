@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync_sim/evaluations.hpp"
+#include "phasesync_sim/trials/trial.hpp"
 
 namespace phasesync_sim {
 

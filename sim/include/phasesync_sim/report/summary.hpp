@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/report_vocabulary.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
 
 namespace phasesync_sim {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync_sim/report_vocabulary.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
 
 namespace phasesync_sim {
 

@@ -14,8 +14,8 @@
 #include <functional>
 
 #include "phasesync/motion_bank.hpp"
-#include "phasesync_sim/batch_policy.hpp"
-#include "phasesync_sim/rollout.hpp"
+#include "phasesync_sim/control/batch_policy.hpp"
+#include "phasesync_sim/rollout/rollout.hpp"
 
 namespace phasesync_sim {
 

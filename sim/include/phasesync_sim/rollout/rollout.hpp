@@ -23,10 +23,10 @@
 
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/phase_synchronizer.hpp"
-#include "phasesync_sim/exo_sim.hpp"
-#include "phasesync_sim/human_sensing.hpp"
-#include "phasesync_sim/policy.hpp"
-#include "phasesync_sim/real_human.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
+#include "phasesync_sim/human/real_human.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace phasesync_sim {
 

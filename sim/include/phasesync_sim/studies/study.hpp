@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
-#include "phasesync_sim/evaluations.hpp"
-#include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/report_vocabulary.hpp"
+#include "phasesync_sim/report/json_output.hpp"
+#include "phasesync_sim/report/report_vocabulary.hpp"
+#include "phasesync_sim/trials/trial.hpp"
 
 namespace CLI {
 class App;
@@ -100,7 +100,7 @@ class TrialStudy : public Study {
   explicit TrialStudy(std::string name) : name_(std::move(name)) {}
   const std::string& name() const { return name_; }
 
-  // The common options (sim/src/study.cpp) and then add_study_options().
+  // The common options (sim/src/studies/trial_study.cpp) and then add_study_options().
   void add_options(CLI::App& command) final;
   // Runs the trials into options().out_dir and writes the run's outputs (run_trial_study).
   void run(const StudyContext& context) final;

@@ -22,8 +22,8 @@
 
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync/phase_synchronizer.hpp"
-#include "phasesync_sim/exo_sim.hpp"
-#include "phasesync_sim/policy.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace phasesync_sim {
 

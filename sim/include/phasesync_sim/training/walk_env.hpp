@@ -32,8 +32,8 @@
 
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/phase_synchronizer.hpp"
-#include "phasesync_sim/actuator.hpp"
-#include "phasesync_sim/exo_sim.hpp"
+#include "phasesync_sim/physics/actuator.hpp"
+#include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace phasesync_sim {
 

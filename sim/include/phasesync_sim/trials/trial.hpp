@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
-#include "phasesync_sim/policy.hpp"
-#include "phasesync_sim/rollout.hpp"
+#include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/rollout/rollout.hpp"
 
 namespace phasesync_sim {
 
@@ -41,8 +41,9 @@ struct GainOverrides {
 // The lockstep batch of a worker when --batch is not given (docs/decisions.md, measured).
 inline constexpr int kDefaultBatch = 8;
 
-// The options every trial study shares (sim/src/study.cpp declares them on the command line); a
-// study's own options are members of its study object (sim/src/studies/<name>.cpp).
+// The options every trial study shares (sim/src/studies/trial_study.cpp declares them on the
+// command line); a study's own options are members of its study object
+// (sim/src/studies/<name>.cpp).
 struct EvaluationOptions {
   std::string policy = "feed-through";  // resolved (resolve_policy_spec) before a run
   std::string rules;                    // empty: the study's default_rules()
