@@ -12,6 +12,7 @@
 #include "phasesync_sim/rollout/batched_rollouts.hpp"
 #include "phasesync_sim/studies/study.hpp"
 #include "phasesync_sim/trials/trial.hpp"
+#include "phasesync_sim/trials/trial_pool.hpp"
 
 using namespace phasesync_sim;
 

@@ -14,6 +14,7 @@
 #include "phasesync_sim/report/svg_plot.hpp"
 #include "phasesync_sim/studies/study.hpp"
 #include "phasesync_sim/trials/trial.hpp"
+#include "phasesync_sim/trials/trial_pool.hpp"
 
 using namespace phasesync_sim;
 

@@ -10,6 +10,7 @@
 #include "phasesync_sim/report/report.hpp"
 #include "phasesync_sim/report/trial_records.hpp"
 #include "phasesync_sim/studies/study.hpp"
+#include "phasesync_sim/trials/trial_pool.hpp"
 
 namespace phasesync_sim {
 

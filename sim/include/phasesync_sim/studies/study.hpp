@@ -18,6 +18,7 @@
 #include "phasesync/motion_bank.hpp"
 #include "phasesync_sim/report/json_output.hpp"
 #include "phasesync_sim/report/report_vocabulary.hpp"
+#include "phasesync_sim/trials/rule_list.hpp"
 #include "phasesync_sim/trials/trial.hpp"
 
 namespace CLI {

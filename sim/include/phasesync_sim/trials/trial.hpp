@@ -1,90 +1,23 @@
-// The trials of the paper's evaluations (Sections VII-VIII, Tables III-V, Figs. 6-9) and a thread
-// pool that runs them (docs/protocols.md fixes every parameter and metric). The studies that make
-// the trial lists are in sim/src/studies/ (study.hpp).
+// The trials of the paper's evaluations (Sections VII-VIII, Tables III-V, Figs. 6-9): one trial's
+// specification and record, its seed and the selection of a run's trials (docs/protocols.md fixes
+// every parameter and metric). The studies that make the trial lists are in sim/src/studies/
+// (study.hpp); the thread pool that runs them is trial_pool.hpp.
 //
 // Trials are numbered 0..N-1 in a fixed order (condition-major: all rules of condition 0 first),
 // and each trial's seed derives from (seed, index) only, so the same seed gives the same numbers
 // for any thread count or sharding. --shard K/N keeps the trials with index % N == K - 1.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
-#include <functional>
-#include <memory>
-#include <optional>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "phasesync/motion_bank.hpp"
 #include "phasesync_sim/control/policy.hpp"
 #include "phasesync_sim/rollout/rollout.hpp"
+#include "phasesync_sim/trials/evaluation_options.hpp"
 
 namespace phasesync_sim {
-
-// A rate rule under test: its table label ("FC", "FC-reset", "RRC", "HCA") and the library rule.
-struct RuleSpec {
-  std::string label;
-  phasesync::RateRule rule = phasesync::RateRule::HumanClockAnchored;
-};
-// Parses a comma-separated list of labels (case-insensitive; "FC-cont" = "FC"); throws
-// std::invalid_argument on an unknown label or an empty list.
-std::vector<RuleSpec> parse_rules(const std::string& list);
-// The items of a comma-separated list, trimmed of blanks; empty items are dropped.
-std::vector<std::string> split_list(const std::string& list);
-std::string lowercase(std::string text);
-
-struct GainOverrides {
-  std::optional<double> kh, kr, krrc, bound;
-};
-
-// The lockstep batch of a worker when --batch is not given (docs/decisions.md, measured).
-inline constexpr int kDefaultBatch = 8;
-
-// The options every trial study shares (sim/src/studies/trial_study.cpp declares them on the
-// command line); a study's own options are members of its study object
-// (sim/src/studies/<name>.cpp).
-struct EvaluationOptions {
-  std::string policy = "feed-through";  // resolved (resolve_policy_spec) before a run
-  std::string rules;                    // empty: the study's default_rules()
-  GainOverrides gains;
-  bool harness = false;
-  std::uint64_t seed = 0;
-  int threads = 2;
-  // Rollouts each worker steps in lockstep (batched_rollouts.hpp): time only, never the numbers.
-  int batch = kDefaultBatch;
-  // The recurrent actor's arithmetic (policy.hpp): float, whose tables stay within the tolerance
-  // of docs/decisions.md ("The simulator's actor in float") and which runs the batched actor about
-  // 1.35x faster than double on this SSE2 build; summaries record it.
-  ActorPrecision actor_precision = ActorPrecision::Float;
-  int shard_index = 1;               // K of --shard K/N (1-based)
-  int shard_count = 1;               // N
-  long trials_limit = -1;            // keep the first L trials of the list (before sharding)
-  std::optional<double> duration_s;  // overrides the evaluation window length
-  bool write_csv = true;             // per-rollout CSVs (figure trials are always written)
-  bool quiet = false;
-  std::string out_dir = "phasesync-sim-out";
-  bool overwrite = false;  // replace an earlier run in out_dir (output_directory.hpp)
-  // End to end (issue 5): the rule under test gets phi_h from IMU -> reconstruction -> estimator
-  // (human_sensing.hpp) instead of the true clock. `reconstructor` is the weights file; the
-  // models are loaded once by load_sensing_models() before the trial list is made.
-  bool sensed_human = false;
-  std::string reconstructor;  // empty: default_reconstructor_path()
-  HumanSensingModels human_sensing_models;
-  // A real human clock (issue 13, real_human.hpp): recordings replayed through the chain
-  // (`reconstructor`, default the real-data model), the offset calibrated on the other
-  // recordings next to the first (or given), the rollout starting `real_human_start_s` into the
-  // recording. Loaded by load_sensing_models().
-  std::vector<std::string> real_human;
-  std::optional<double> real_human_offset_cycles;
-  double real_human_start_s = 15.0;
-  std::vector<std::shared_ptr<const RealHumanReplay>> real_human_replays;
-};
-
-// Loads options.human_sensing_models when options.sensed_human, and options.real_human_replays
-// when options.real_human is set (throws std::runtime_error with the loader's message naming the
-// file).
-void load_sensing_models(EvaluationOptions& options, const phasesync::MotionBankView<double>& bank);
 
 // One rollout of an evaluation and the condition it belongs to.
 struct TrialSpec {
@@ -128,18 +61,6 @@ std::uint64_t trial_seed(std::uint64_t seed, long index) noexcept;
 // Applies --trials-limit, then --shard.
 std::vector<TrialSpec> select_trials(std::vector<TrialSpec> trials,
                                      const EvaluationOptions& options);
-
-// Called from the main thread about every 0.2 s and once at the end: (done, total, elapsed s).
-using ProgressFn = std::function<void(long, long, double)>;
-
-// Runs the trials on `options.threads` std::thread workers (each with its own policy from the
-// factory, in lockstep batches of `options.batch` rollouts) pulling indices from an atomic counter;
-// writes rollouts/<name>.csv into out_dir when options.write_csv or spec.figure. Returns records in
-// the order of `trials`. Rethrows the first worker exception.
-std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
-                                    const phasesync::MotionBankView<double>& bank,
-                                    const PolicyFactory& factory, const EvaluationOptions& options,
-                                    const ProgressFn& progress = {});
 
 // The record of a finished rollout of `spec`; its samples go to samples_out when given.
 TrialRecord record_trial(const TrialSpec& spec, RolloutResult&& result,
