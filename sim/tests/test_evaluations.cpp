@@ -12,6 +12,7 @@
 #include "phasesync_sim/common/paper_bank.hpp"
 #include "phasesync_sim/report/report.hpp"
 #include "phasesync_sim/report/svg_plot.hpp"
+#include "phasesync_sim/studies/derating.hpp"
 #include "phasesync_sim/studies/study.hpp"
 #include "phasesync_sim/trials/trial.hpp"
 #include "phasesync_sim/trials/trial_pool.hpp"

@@ -69,13 +69,8 @@ struct Column {
     name, [](const TrialRecord& r) { return r.member; },           \
         [](TrialRecord& r, const std::string& s) { r.member = s; } \
   }
-#define PS_COL_WINDOW(prefix, w)                                               \
-  PS_COL_L(prefix "_samples", derating.w.samples),                             \
-      PS_COL_D(prefix "_phase_mae_deg", derating.w.phase_mae_deg),             \
-      PS_COL_D(prefix "_hip_rmse_to_ref_deg", derating.w.hip_rmse_to_ref_deg), \
-      PS_COL_D(prefix "_hip_rmse_to_human_deg", derating.w.hip_rmse_to_human_deg)
-
-const std::vector<Column>& columns() {
+// The columns every trial has: its spec and its rollout metrics.
+const std::vector<Column>& generic_columns() {
   static const std::vector<Column> cols = {
       PS_COL_L("index", spec.index),
       PS_COL_L("condition", spec.condition),
@@ -116,14 +111,42 @@ const std::vector<Column>& columns() {
       PS_COL_D("human_estimate_mae_deg", metrics.human_estimate_mae_deg),
       PS_COL_D("human_estimate_valid_fraction", metrics.human_estimate_valid_fraction),
       PS_COL_D("reconstructed_hip_rmse_deg", metrics.reconstructed_hip_rmse_deg),
-      PS_COL_WINDOW("derating_before", before),
-      PS_COL_WINDOW("derating_during", during),
-      PS_COL_WINDOW("derating_after", after),
-      PS_COL_D("derating_pre_level_deg", derating.pre_level_deg),
-      PS_COL_D("derating_threshold_deg", derating.threshold_deg),
-      PS_COL_D("derating_recovery_time_s", derating.recovery_time_s),
-      PS_COL_B("derating_walking_continues", derating.walking_continues),
   };
+  return cols;
+}
+
+// A study's own column (study_columns()): its value, or `unset` when the study did not set it.
+Column study_column(const StudyColumn& c) {
+  using Kind = StudyColumn::Kind;
+  return {c.name.c_str(),
+          [c](const TrialRecord& r) {
+            const auto it = r.study_values.find(c.name);
+            const double v = it == r.study_values.end() ? c.unset : it->second;
+            if (c.kind == Kind::Count) return std::to_string(long(v));
+            if (c.kind == Kind::Flag) return std::string(v != 0 ? "1" : "0");
+            return g17(v);
+          },
+          [c](TrialRecord& r, const std::string& s) {
+            double& v = r.study_values[c.name];
+            if (c.kind == Kind::Count) {
+              long n = 0;
+              parse_integer(s, n);
+              v = double(n);
+            } else if (c.kind == Kind::Flag) {
+              v = parse_bool(s) ? 1.0 : 0.0;
+            } else {
+              v = parse_real<double>(s);
+            }
+          }};
+}
+
+// Every column: the trial and its rollout metrics, then every study's own (study_columns()).
+const std::vector<Column>& columns() {
+  static const std::vector<Column> cols = [] {
+    std::vector<Column> all = generic_columns();
+    for (const StudyColumn& c : study_columns()) all.push_back(study_column(c));
+    return all;
+  }();
   return cols;
 }
 
@@ -131,7 +154,6 @@ const std::vector<Column>& columns() {
 #undef PS_COL_L
 #undef PS_COL_B
 #undef PS_COL_S
-#undef PS_COL_WINDOW
 
 }  // namespace
 

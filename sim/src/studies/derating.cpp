@@ -2,15 +2,135 @@
 // capability of some joints drops for a while mid-walk (by default all joints to 50 % from 8 s to
 // 12 s, HCA, 5 start phases); reported per window before, during and after the drop, with the time
 // the hip tracking takes to recover.
+#include "phasesync_sim/studies/derating.hpp"
+
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
+#include "phasesync/paper_defaults.hpp"
 #include "phasesync_sim/common/strict_number.hpp"
 #include "phasesync_sim/report/tables.hpp"
 #include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
+
+DeratingResult analyse_derating(const std::vector<RolloutSample>& samples, const RolloutConfig& c,
+                                bool completed) {
+  DeratingResult d;
+  const double t_end = c.warmup_s + c.duration_s;
+  const double pre_start = std::max(c.warmup_s, c.derating.start_s - 5.0);
+  d.before = window_metrics(samples, pre_start, c.derating.start_s);
+  d.during = window_metrics(samples, c.derating.start_s, c.derating.end_s);
+  d.after = window_metrics(samples, c.derating.end_s, t_end);
+  d.walking_continues = completed;
+  d.pre_level_deg = d.before.hip_rmse_to_ref_deg;
+  d.threshold_deg = std::max(1.10 * d.pre_level_deg, d.pre_level_deg + 1.0);
+  // Trailing 1-s window of the bilateral hip error, from prefix sums over the samples.
+  const long w = std::lround(1.0 / kControlDt);
+  std::vector<double> prefix(samples.size() + 1, 0.0);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    double e2 = 0;
+    for (int side = 0; side < 2; ++side) {
+      const int j = phasesync::joint_index(phasesync::JointGroup::Hip, phasesync::Side(side));
+      const double e = samples[i].q_robot[j] - samples[i].q_ref[j];
+      e2 += e * e;
+    }
+    prefix[i + 1] = prefix[i] + e2;
+  }
+  constexpr double kRadToDeg = 180.0 / kPi;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double t_window_end = samples[i].time_s + kControlDt;  // window [t_end - 1 s, t_end)
+    if (t_window_end < c.derating.end_s - 1e-9 || long(i) + 1 < w) continue;
+    const double rmse =
+        std::sqrt((prefix[i + 1] - prefix[i + 1 - std::size_t(w)]) / (2.0 * w)) * kRadToDeg;
+    if (rmse <= d.threshold_deg) {
+      d.recovery_time_s = std::max(0.0, t_window_end - c.derating.end_s);
+      break;
+    }
+  }
+  return d;
+}
+
+namespace {
+
+WindowMetrics DeratingResult::*const kWindows[3] = {
+    &DeratingResult::before, &DeratingResult::during, &DeratingResult::after};
+
+// One trials.csv column of the analysis and where it lives in a DeratingResult.
+struct DeratingField {
+  StudyColumn column;
+  std::function<double(const DeratingResult&)> get;
+  std::function<void(DeratingResult&, double)> set;
+};
+
+// In trials.csv order: the three windows, then the recovery figures.
+const std::vector<DeratingField>& derating_fields() {
+  static const std::vector<DeratingField> fields = [] {
+    using Kind = StudyColumn::Kind;
+    std::vector<DeratingField> f;
+    const char* names[3] = {"before", "during", "after"};
+    for (int w = 0; w < 3; ++w) {
+      const auto m = kWindows[w];
+      const std::string prefix = std::string("derating_") + names[w];
+      f.push_back({{prefix + "_samples", Kind::Count},
+                   [m](const DeratingResult& d) { return double((d.*m).samples); },
+                   [m](DeratingResult& d, double v) { (d.*m).samples = long(v); }});
+      const std::pair<const char*, double WindowMetrics::*> reals[3] = {
+          {"_phase_mae_deg", &WindowMetrics::phase_mae_deg},
+          {"_hip_rmse_to_ref_deg", &WindowMetrics::hip_rmse_to_ref_deg},
+          {"_hip_rmse_to_human_deg", &WindowMetrics::hip_rmse_to_human_deg}};
+      for (const auto& real : reals) {
+        const auto field = real.second;
+        f.push_back({{prefix + real.first, Kind::Real},
+                     [m, field](const DeratingResult& d) { return (d.*m).*field; },
+                     [m, field](DeratingResult& d, double v) { (d.*m).*field = v; }});
+      }
+    }
+    f.push_back({{"derating_pre_level_deg", Kind::Real},
+                 [](const DeratingResult& d) { return d.pre_level_deg; },
+                 [](DeratingResult& d, double v) { d.pre_level_deg = v; }});
+    f.push_back({{"derating_threshold_deg", Kind::Real},
+                 [](const DeratingResult& d) { return d.threshold_deg; },
+                 [](DeratingResult& d, double v) { d.threshold_deg = v; }});
+    f.push_back({{"derating_recovery_time_s", Kind::Real},
+                 [](const DeratingResult& d) { return d.recovery_time_s; },
+                 [](DeratingResult& d, double v) { d.recovery_time_s = v; }});
+    f.push_back({{"derating_walking_continues", Kind::Flag},
+                 [](const DeratingResult& d) { return d.walking_continues ? 1.0 : 0.0; },
+                 [](DeratingResult& d, double v) { d.walking_continues = v != 0; }});
+    // A trial the analysis did not see reads as a default DeratingResult.
+    for (DeratingField& field : f) field.column.unset = field.get(DeratingResult{});
+    return f;
+  }();
+  return fields;
+}
+
+}  // namespace
+
+std::vector<StudyColumn> derating_columns() {
+  std::vector<StudyColumn> columns;
+  for (const DeratingField& f : derating_fields()) columns.push_back(f.column);
+  return columns;
+}
+
+void store_derating(const DeratingResult& result, StudyValues& values) {
+  for (const DeratingField& f : derating_fields()) values[f.column.name] = f.get(result);
+}
+
+DeratingResult derating_of(const TrialRecord& record) {
+  DeratingResult d;
+  for (const DeratingField& f : derating_fields()) {
+    const auto it = record.study_values.find(f.column.name);
+    if (it != record.study_values.end()) f.set(d, it->second);
+  }
+  return d;
+}
 
 namespace {
 
@@ -63,10 +183,10 @@ std::string derating_table(const RunInfo& info, const std::vector<TrialRecord>& 
     long walking = 0, recovered = 0;
     double rec_sum = 0;
     for (const TrialRecord* r : t) {
-      walking += r->derating.walking_continues;
-      if (r->derating.recovery_time_s >= 0) {
+      walking += derating_of(*r).walking_continues;
+      if (derating_of(*r).recovery_time_s >= 0) {
         ++recovered;
-        rec_sum += r->derating.recovery_time_s;
+        rec_sum += derating_of(*r).recovery_time_s;
       }
     }
     auto three = [&](const std::function<double(const TrialRecord&)>& f0,
@@ -76,17 +196,17 @@ std::string derating_table(const RunInfo& info, const std::vector<TrialRecord>& 
              fixed(mean_of(t, f2, false), 2);
     };
     md << "| " << rule << " | " << t.size() << " | " << walking << "/" << t.size() << " | "
-       << three([](const TrialRecord& r) { return r.derating.before.phase_mae_deg; },
-                [](const TrialRecord& r) { return r.derating.during.phase_mae_deg; },
-                [](const TrialRecord& r) { return r.derating.after.phase_mae_deg; })
+       << three([](const TrialRecord& r) { return derating_of(r).before.phase_mae_deg; },
+                [](const TrialRecord& r) { return derating_of(r).during.phase_mae_deg; },
+                [](const TrialRecord& r) { return derating_of(r).after.phase_mae_deg; })
        << " | "
-       << three([](const TrialRecord& r) { return r.derating.before.hip_rmse_to_ref_deg; },
-                [](const TrialRecord& r) { return r.derating.during.hip_rmse_to_ref_deg; },
-                [](const TrialRecord& r) { return r.derating.after.hip_rmse_to_ref_deg; })
+       << three([](const TrialRecord& r) { return derating_of(r).before.hip_rmse_to_ref_deg; },
+                [](const TrialRecord& r) { return derating_of(r).during.hip_rmse_to_ref_deg; },
+                [](const TrialRecord& r) { return derating_of(r).after.hip_rmse_to_ref_deg; })
        << " | "
-       << three([](const TrialRecord& r) { return r.derating.before.hip_rmse_to_human_deg; },
-                [](const TrialRecord& r) { return r.derating.during.hip_rmse_to_human_deg; },
-                [](const TrialRecord& r) { return r.derating.after.hip_rmse_to_human_deg; })
+       << three([](const TrialRecord& r) { return derating_of(r).before.hip_rmse_to_human_deg; },
+                [](const TrialRecord& r) { return derating_of(r).during.hip_rmse_to_human_deg; },
+                [](const TrialRecord& r) { return derating_of(r).after.hip_rmse_to_human_deg; })
        << " | " << recovered << "/" << t.size() << " | "
        << (recovered ? fixed(rec_sum / double(recovered), 2) : std::string("—")) << " |\n";
   }
@@ -97,8 +217,6 @@ std::string derating_table(const RunInfo& info, const std::vector<TrialRecord>& 
 
 // The mean over the trials of one window's figure, formatted.
 using WindowField = double WindowMetrics::*;
-const WindowMetrics DeratingResult::*const kWindows[3] = {
-    &DeratingResult::before, &DeratingResult::during, &DeratingResult::after};
 
 class DeratingStudy final : public TrialStudy {
  public:
@@ -150,6 +268,13 @@ class DeratingStudy final : public TrialStudy {
     return derating_table(info, records);
   }
 
+  void analyse_trial(const TrialSpec& spec, const std::vector<RolloutSample>& samples,
+                     bool completed, StudyValues& values) const override {
+    if (spec.config.derating.enabled) {
+      store_derating(analyse_derating(samples, spec.config, completed), values);
+    }
+  }
+
  protected:
   void add_study_options(CLI::App& sub) override {
     add_number_option(sub, "--derate-scale", d_.scale, 0.0, 1.0,
@@ -166,8 +291,8 @@ class DeratingStudy final : public TrialStudy {
   static Json rule_summary(const std::vector<const TrialRecord*>& t) {
     long walking = 0, recovered = 0;
     for (const TrialRecord* r : t) {
-      walking += r->derating.walking_continues;
-      recovered += r->derating.recovery_time_s >= 0;
+      walking += derating_of(*r).walking_continues;
+      recovered += derating_of(*r).recovery_time_s >= 0;
     }
     Json j = {{"trials", long(t.size())},
               {"walking_continues", walking},
@@ -175,8 +300,8 @@ class DeratingStudy final : public TrialStudy {
               {"recovery_time_s_mean", json_number(mean_of(
                                            t,
                                            [](const TrialRecord& r) {
-                                             return r.derating.recovery_time_s >= 0
-                                                        ? r.derating.recovery_time_s
+                                             return derating_of(r).recovery_time_s >= 0
+                                                        ? derating_of(r).recovery_time_s
                                                         : kNaN;
                                            },
                                            false))}};
@@ -185,7 +310,7 @@ class DeratingStudy final : public TrialStudy {
       const auto m = kWindows[w];
       auto mean = [&](WindowField field) {
         return json_number(mean_of(
-            t, [m, field](const TrialRecord& r) { return (r.derating.*m).*field; }, false));
+            t, [m, field](const TrialRecord& r) { return (derating_of(r).*m).*field; }, false));
       };
       j[names[w]] = {{"phase_mae_deg", mean(&WindowMetrics::phase_mae_deg)},
                      {"hip_rmse_to_ref_deg", mean(&WindowMetrics::hip_rmse_to_ref_deg)},

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "phasesync_sim/studies/derating.hpp"
 #include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
@@ -35,6 +36,13 @@ std::vector<StudyEntry>& registry() {
 }
 
 }  // namespace
+
+const std::vector<StudyColumn>& study_columns() {
+  // Only the derating study analyses its trials; another study with per-trial figures of its own
+  // appends its columns here, so every trials.csv keeps one layout.
+  static const std::vector<StudyColumn> columns = derating_columns();
+  return columns;
+}
 
 const std::vector<StudyEntry>& study_registry() {
   return registry();

@@ -70,8 +70,10 @@ std::vector<TrialRecord> run_trial_study(const TrialStudy& study, const Evaluati
   const long total =
       o.trials_limit >= 0 ? std::min<long>(long(all.size()), o.trials_limit) : long(all.size());
   const std::vector<TrialSpec> trials = select_trials(std::move(all), o);
-  std::vector<TrialRecord> records =
-      run_trials(trials, context.bank, factory, with_models, progress_bar(study.name(), o.quiet));
+  std::vector<TrialRecord> records = run_trials(
+      trials, context.bank, factory, with_models, progress_bar(study.name(), o.quiet),
+      [&study](const TrialSpec& spec, const std::vector<RolloutSample>& samples, bool completed,
+               StudyValues& values) { study.analyse_trial(spec, samples, completed, values); });
   info.study = study.name();
   info.config = describe_options(study, o);
   info.version = context.version;

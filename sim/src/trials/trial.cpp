@@ -32,45 +32,8 @@ std::vector<TrialSpec> select_trials(std::vector<TrialSpec> trials, const Evalua
   return kept;
 }
 
-DeratingResult analyse_derating(const std::vector<RolloutSample>& samples, const RolloutConfig& c,
-                                bool completed) {
-  DeratingResult d;
-  const double t_end = c.warmup_s + c.duration_s;
-  const double pre_start = std::max(c.warmup_s, c.derating.start_s - 5.0);
-  d.before = window_metrics(samples, pre_start, c.derating.start_s);
-  d.during = window_metrics(samples, c.derating.start_s, c.derating.end_s);
-  d.after = window_metrics(samples, c.derating.end_s, t_end);
-  d.walking_continues = completed;
-  d.pre_level_deg = d.before.hip_rmse_to_ref_deg;
-  d.threshold_deg = std::max(1.10 * d.pre_level_deg, d.pre_level_deg + 1.0);
-  // Trailing 1-s window of the bilateral hip error, from prefix sums over the samples.
-  const long w = std::lround(1.0 / kControlDt);
-  std::vector<double> prefix(samples.size() + 1, 0.0);
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    double e2 = 0;
-    for (int side = 0; side < 2; ++side) {
-      const int j = phasesync::joint_index(phasesync::JointGroup::Hip, phasesync::Side(side));
-      const double e = samples[i].q_robot[j] - samples[i].q_ref[j];
-      e2 += e * e;
-    }
-    prefix[i + 1] = prefix[i] + e2;
-  }
-  constexpr double kRadToDeg = 180.0 / kPi;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const double t_window_end = samples[i].time_s + kControlDt;  // window [t_end - 1 s, t_end)
-    if (t_window_end < c.derating.end_s - 1e-9 || long(i) + 1 < w) continue;
-    const double rmse =
-        std::sqrt((prefix[i + 1] - prefix[i + 1 - std::size_t(w)]) / (2.0 * w)) * kRadToDeg;
-    if (rmse <= d.threshold_deg) {
-      d.recovery_time_s = std::max(0.0, t_window_end - c.derating.end_s);
-      break;
-    }
-  }
-  return d;
-}
-
 TrialRecord record_trial(const TrialSpec& spec, RolloutResult&& r,
-                         std::vector<RolloutSample>* samples_out) {
+                         std::vector<RolloutSample>* samples_out, const TrialAnalysis& analyse) {
   TrialRecord rec;
   rec.spec = spec;
   rec.metrics = r.metrics;
@@ -84,16 +47,15 @@ TrialRecord record_trial(const TrialSpec& spec, RolloutResult&& r,
     const double e = phasesync::wrap_signed_cycles(s.robot_phase_observer - s.human_phase);
     rec.phase_error_curve_deg[k - std::size_t(onset)] = float(std::fabs(e) * 360.0);
   }
-  if (spec.config.derating.enabled) {
-    rec.derating = analyse_derating(r.samples, spec.config, r.metrics.completed);
-  }
+  if (analyse) analyse(spec, r.samples, r.metrics.completed, rec.study_values);
   if (samples_out) *samples_out = std::move(r.samples);
   return rec;
 }
 
 TrialRecord run_trial(const TrialSpec& spec, const phasesync::MotionBankView<double>& bank,
-                      Policy& policy, std::vector<RolloutSample>* samples_out) {
-  return record_trial(spec, run_rollout(bank, policy, spec.config), samples_out);
+                      Policy& policy, std::vector<RolloutSample>* samples_out,
+                      const TrialAnalysis& analyse) {
+  return record_trial(spec, run_rollout(bank, policy, spec.config), samples_out, analyse);
 }
 
 }  // namespace phasesync_sim

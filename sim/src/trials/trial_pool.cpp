@@ -19,15 +19,17 @@ namespace {
 // The shared state of a run's worker threads: the trial counter, the records and the first error.
 struct TrialPool {
   TrialPool(const std::vector<TrialSpec>& trials_in, std::vector<TrialRecord>& records_in,
-            const EvaluationOptions& options_in)
+            const EvaluationOptions& options_in, const TrialAnalysis& analyse_in)
       : trials(trials_in),
         records(records_in),
         options(options_in),
+        analyse(analyse_in),
         rollout_dir(options_in.out_dir + "/rollouts") {}
 
   const std::vector<TrialSpec>& trials;
   std::vector<TrialRecord>& records;
   const EvaluationOptions& options;
+  const TrialAnalysis& analyse;
   std::string rollout_dir;
   std::atomic<std::size_t> next{0};
   std::atomic<long> done{0};
@@ -44,11 +46,11 @@ struct TrialPool {
   void finish(std::size_t i, RolloutResult&& r) {
     const TrialSpec& spec = trials[i];
     if (!(options.write_csv || spec.figure)) {
-      records[i] = record_trial(spec, std::move(r), nullptr);
+      records[i] = record_trial(spec, std::move(r), nullptr, analyse);
     } else {
       RolloutResult csv;
       csv.config = spec.config;
-      records[i] = record_trial(spec, std::move(r), &csv.samples);
+      records[i] = record_trial(spec, std::move(r), &csv.samples, analyse);
       csv.metrics = records[i].metrics;
       write_rollout_csv(rollout_dir + "/" + spec.name + ".csv", csv);
     }
@@ -75,10 +77,10 @@ struct TrialPool {
 std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
                                     const phasesync::MotionBankView<double>& bank,
                                     const PolicyFactory& factory, const EvaluationOptions& o,
-                                    const ProgressFn& progress) {
+                                    const ProgressFn& progress, const TrialAnalysis& analyse) {
   if (o.batch < 1) throw std::invalid_argument("--batch must be >= 1");
   std::vector<TrialRecord> records(trials.size());
-  TrialPool pool_state(trials, records, o);
+  TrialPool pool_state(trials, records, o, analyse);
   bool need_dir = false;
   for (const TrialSpec& t : trials) need_dir = need_dir || o.write_csv || t.figure;
   if (need_dir) std::filesystem::create_directories(pool_state.rollout_dir);

@@ -129,6 +129,12 @@ class TrialStudy : public Study {
   // The title of the study's Fig. 9 panel (its own and the combined one of `paper` and `merge`);
   // empty: the study has no Fig. 9.
   virtual std::string phase_error_panel() const { return ""; }
+  // The study's own analysis of a finished trial, into the record's study values under the
+  // study's trials.csv columns (study_columns()); none by default.
+  virtual void analyse_trial(const TrialSpec& spec, const std::vector<RolloutSample>& samples,
+                             bool completed, StudyValues& values) const {
+    (void)spec, (void)samples, (void)completed, (void)values;
+  }
 
  protected:
   virtual void add_study_options(CLI::App& command) { (void)command; }

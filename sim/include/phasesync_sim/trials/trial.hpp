@@ -9,6 +9,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -38,19 +40,25 @@ struct TrialSpec {
   RolloutConfig config;  // not persisted in trials files
 };
 
-// Derating analysis of one rollout (docs/protocols.md, "Actuator derating").
-struct DeratingResult {
-  WindowMetrics before, during, after;
-  double pre_level_deg = 0.0;     // hip RMSE to ref over `before`
-  double threshold_deg = 0.0;     // max(1.10 * pre_level, pre_level + 1 deg)
-  double recovery_time_s = -1.0;  // -1: not recovered before the end
-  bool walking_continues = false;
+// A per-trial figure that a study's own analysis (TrialStudy::analyse_trial) adds to a record.
+// Every trials.csv carries the columns of every study, so all trials files share one layout and
+// read back into any study; a trial its study did not analyse holds `unset` there.
+struct StudyColumn {
+  enum class Kind { Count, Real, Flag };
+  std::string name;
+  Kind kind = Kind::Real;
+  double unset = 0.0;
 };
+// The columns of the built-in studies, in trials.csv order (sim/src/studies/registry.cpp).
+const std::vector<StudyColumn>& study_columns();
+
+// A study's per-trial figures by column name (counts and flags as exact doubles).
+using StudyValues = std::map<std::string, double>;
 
 struct TrialRecord {
   TrialSpec spec;
   RolloutMetrics metrics;
-  DeratingResult derating;  // derating evaluation only
+  StudyValues study_values;  // the study's own analysis (TrialStudy::analyse_trial), if any
   // |wrap(observer - human)| in degrees at every control step from the onset on (60 Hz grid, time
   // since onset k / 60 s); NaN where the observer has no estimate or after a fall.
   std::vector<float> phase_error_curve_deg;
@@ -62,16 +70,20 @@ std::uint64_t trial_seed(std::uint64_t seed, long index) noexcept;
 std::vector<TrialSpec> select_trials(std::vector<TrialSpec> trials,
                                      const EvaluationOptions& options);
 
-// The record of a finished rollout of `spec`; its samples go to samples_out when given.
+// A study's own analysis of one finished rollout: its spec, its samples and whether it completed,
+// into the record's study values.
+using TrialAnalysis = std::function<void(const TrialSpec&, const std::vector<RolloutSample>&,
+                                         bool completed, StudyValues&)>;
+
+// The record of a finished rollout of `spec`, with `analyse` applied when given; its samples go to
+// samples_out when given.
 TrialRecord record_trial(const TrialSpec& spec, RolloutResult&& result,
-                         std::vector<RolloutSample>* samples_out = nullptr);
+                         std::vector<RolloutSample>* samples_out = nullptr,
+                         const TrialAnalysis& analyse = {});
 
 // Runs one trial in the calling thread (no CSV).
 TrialRecord run_trial(const TrialSpec& spec, const phasesync::MotionBankView<double>& bank,
-                      Policy& policy, std::vector<RolloutSample>* samples_out = nullptr);
-
-// Derating analysis of a recorded rollout (exposed for tests).
-DeratingResult analyse_derating(const std::vector<RolloutSample>& samples,
-                                const RolloutConfig& config, bool completed);
+                      Policy& policy, std::vector<RolloutSample>* samples_out = nullptr,
+                      const TrialAnalysis& analyse = {});
 
 }  // namespace phasesync_sim

@@ -18,10 +18,12 @@ using ProgressFn = std::function<void(long, long, double)>;
 // Runs the trials on `options.threads` std::thread workers (each with its own policy from the
 // factory, in lockstep batches of `options.batch` rollouts) pulling indices from an atomic counter;
 // writes rollouts/<name>.csv into out_dir when options.write_csv or spec.figure. Returns records in
-// the order of `trials`. Rethrows the first worker exception.
+// the order of `trials`, each with `analyse` applied when given. Rethrows the first worker
+// exception.
 std::vector<TrialRecord> run_trials(const std::vector<TrialSpec>& trials,
                                     const phasesync::MotionBankView<double>& bank,
                                     const PolicyFactory& factory, const EvaluationOptions& options,
-                                    const ProgressFn& progress = {});
+                                    const ProgressFn& progress = {},
+                                    const TrialAnalysis& analyse = {});
 
 }  // namespace phasesync_sim
