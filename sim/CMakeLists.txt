@@ -1,4 +1,4 @@
-# Bullet reference simulator (issue 3): the static library phasesync_sim, its Catch2 tests and a
+# Bullet reference simulator (docs/model.md): the static library phasesync_sim, its Catch2 tests and a
 # raw physics benchmark. Bullet must be the double-precision build: CMake's FindBullet picks the
 # single-precision libraries, so use pkg-config's bullet-float64 (it adds -DBT_USE_DOUBLE_PRECISION).
 find_package(PkgConfig REQUIRED)
@@ -48,7 +48,7 @@ add_executable(phasesync-sim src/cli/phasesync-sim.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
   phasesync_project_options)
 target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
-# The human phase on real recordings (issue 13, docs/real-data.md).
+# The human phase on real recordings (docs/real-data.md).
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(phasesync_sim PRIVATE nlohmann_json::nlohmann_json)
 add_executable(phasesync-real-eval src/cli/phasesync-real-eval.cpp)
@@ -139,7 +139,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --overwrite --skip-s 0
     ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
   set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
-  # The timing study on a real human clock (issue 13, docs/real-data.md): a short free-mode
+  # The timing study on a real human clock (docs/real-data.md): a short free-mode
   # consistency run with walk_5_left replayed through the chain, and a bad --real-human path.
   add_test(NAME sim_cli_real_human COMMAND phasesync-sim consistency --quiet --duration 2
     --overwrite --trials-limit 3 --no-csv --real-human ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv
@@ -174,7 +174,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     PASS_REGULAR_EXPRESSION "\"policy\": \"[^\"]*data/models/wfc_policy.safetensors\"")
   set_tests_properties(sim_cli_free_default_policy sim_cli_free_default_policy_summary
     PROPERTIES LABELS sim)
-  # The acceptance checker of issue 4 on that output: 2 of 357 grid trials and no derating run
+  # The acceptance checker (tools/check_acceptance.py) on that output: 2 of 357 grid trials and no derating run
   # must be reported as failed and missing (it exits 1, so only the output decides).
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)

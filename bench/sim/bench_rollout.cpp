@@ -2,7 +2,7 @@
 // the reference feed-through policy and a recurrent actor of the paper's size (70-D -> GRU 256 ->
 // ELU 512-256-128 -> 6, random weights: the cost does not depend on the values), 2 s warm-up +
 // 20 s evaluation, harness mode, one thread. The actor runs one rollout at a time (run_rollout) and
-// in lockstep batches (batched_rollouts.hpp, issue 17) in double and in float. Two more rows
+// in lockstep batches (batched_rollouts.hpp) in double and in float. Two more rows
 // separate the actor's arithmetic from what its actions do to the physics: random weights make
 // actions that drive the harnessed robot into more contacts, and Bullet's contact solver then costs
 // more than the actor (docs/results.md):

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Complete or absent (issue 15; sim/include/phasesync_sim/report/output_directory.hpp): interrupts a run
+# Complete or absent (docs/summary-schema.md; sim/include/phasesync_sim/report/output_directory.hpp): interrupts a run
 # with SIGINT and with SIGKILL at several points and checks that
 #  - no --out exists afterwards unless the run had finished (then it is marked complete),
 #  - `merge` refuses what the interrupted run left (the staging directory),

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# merge reads only complete shards and every number in full (issue 15): each damaged copy of a
+# merge reads only complete shards and every number in full (docs/summary-schema.md): each damaged copy of a
 # good run is refused with a one-line message, and the refused merge leaves no --out.
 #   merge_refusals_test.sh <phasesync-sim> <work dir>
 set -euo pipefail

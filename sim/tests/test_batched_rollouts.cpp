@@ -1,4 +1,4 @@
-// Lockstep batches of rollouts (batched_rollouts.hpp, issue 17): a rollout in a batch gives bit for
+// Lockstep batches of rollouts (batched_rollouts.hpp): a rollout in a batch gives bit for
 // bit what it gives alone, in double and in float, and a study's trial records do not depend on the
 // batch size, the thread count or the shard.
 #include <catch2/catch.hpp>

@@ -1,5 +1,6 @@
-// The strict command line (issue 15): every bad value in this table is refused with exit code
-// nonzero and one line that names the option and what it accepts, before anything runs.
+// The strict command line (docs/decisions.md, "Ranges of the CLI's numbers"): every bad value in
+// this table is refused with exit code nonzero and one line that names the option and what it
+// accepts, before anything runs.
 #include <unistd.h>
 
 #include <catch2/catch.hpp>

@@ -1,5 +1,5 @@
 // End-to-end rollouts in CI: harness mode with the reference feed-through policy must not fall,
-// and HCA's human-clock error must come out below RRC's (issue 3, Tests).
+// and HCA's human-clock error must come out below RRC's (docs/protocols.md).
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>

@@ -1,4 +1,4 @@
-// WalkEnv (issue 4, docs/training.md): dimensions, determinism across thread counts, falls end
+// WalkEnv (docs/training.md): dimensions, determinism across thread counts, falls end
 // and auto-reset episodes, reward terms bounded and maximal at the reference, curriculum ranges.
 #include <algorithm>
 #include <catch2/catch.hpp>

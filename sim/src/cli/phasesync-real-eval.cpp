@@ -1,6 +1,6 @@
 // phasesync-real-eval: the human-phase estimator, the reconstruction chain and the time-based
-// baseline on recordings from people, scored against their heel-strike truth (issue 13,
-// docs/real-data.md). Writes summary.json, table.md, samples.csv and one SVG per recording.
+// baseline on recordings from people, scored against their heel-strike truth
+// (docs/real-data.md). Writes summary.json, table.md, samples.csv and one SVG per recording.
 //
 //   phasesync-real-eval data/real/*.csv --out out/real            (the committed TUM walks)
 //   phasesync-real-eval my_walk.csv --out /tmp/mine                (a user's gait-signal CSV)

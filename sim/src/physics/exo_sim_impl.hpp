@@ -1,5 +1,5 @@
 // ExoSim's private state (ExoSim::Impl), shared by the files that implement it, one concern each:
-//   exo_multibody.cpp      the btMultiBody and world built from ExoskeletonModel (issue 3)
+//   exo_multibody.cpp      the btMultiBody and world built from ExoskeletonModel (docs/model.md)
 //   exo_randomization.cpp  the episode's domain randomization (Section VII-B)
 //   exo_physics_step.cpp   one substep: PD torque, envelope, joint stops, harness, contacts, falls
 //   exo_state.cpp          the true state read back from Bullet; the sensors (bias, noise, delay)

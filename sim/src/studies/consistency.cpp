@@ -2,9 +2,10 @@
 // (10 start phases x a common shift of -0.15/+0.15 cycle x a cadence step 1.0 -> 0.9/1.1 at the
 // onset) with initially coincident clocks; 2 s warm-up + 20 s.
 //
-// With --real-human (issue 13, real_human.hpp) the human clock is a real recording's heel-strike
-// truth and the rules get the chain's estimate from its IMUs. The start phases and the cadence
-// step do not apply to a person's clock (it has its own phase and cadence); the conditions become
+// With --real-human (real_human.hpp, docs/real-data.md) the human clock is a real recording's
+// heel-strike truth and the rules get the chain's estimate from its IMUs. The start phases and the
+// cadence step do not apply to a person's clock (it has its own phase and cadence); the conditions
+// become
 // --real-starts start instants in the recording, 1.1 median strides apart from --real-human-start
 // (so the start phase advances about 0.1 cycle per start, as the 10 start phases do, and the
 // rollouts see different stretches of the walk), times the common shift -0.15/+0.15 cycle.

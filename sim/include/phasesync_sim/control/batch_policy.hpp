@@ -1,4 +1,4 @@
-// A policy for a lockstep batch of rollouts (issue 17, sim/src/rollout/batched_rollouts.cpp):
+// A policy for a lockstep batch of rollouts (sim/src/rollout/batched_rollouts.cpp):
 // `capacity` slots, each with its own recurrent state, stepped together so that the actor's layers
 // run as matrix-matrix products over the batch (linear_layer_batch): every weight read from memory
 // then serves the whole batch instead of one rollout step, which is where the single-rollout actor

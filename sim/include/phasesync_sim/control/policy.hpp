@@ -1,5 +1,5 @@
 // Policies that drive the simulated exoskeleton: reset() at the start of an episode, act(obs) ->
-// a once per 60 Hz control step (issue 3, "Policy interface"). The caller clips a to
+// a once per 60 Hz control step (docs/protocols.md). The caller clips a to
 // [-action_clip(), action_clip()] before Eq. 7 and feeds the clipped a back as the previous action.
 //
 //  - FeedThroughPolicy: a = clip((q_ref - q0) / 0.5, -bound, bound), the inverse of Eq. 7 applied

@@ -1,4 +1,4 @@
-// The whole human-side chain measured against the true clock, without an exoskeleton (issue 5;
+// The whole human-side chain measured against the true clock, without an exoskeleton (
 // `phasesync-sim human`, docs/human-phase.md "In the simulator: the whole chain"):
 //
 //   kinematic human walking a scripted profile (HumanWalk) -> two-IMU model (noise, bias, drift,

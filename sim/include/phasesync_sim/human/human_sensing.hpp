@@ -1,4 +1,4 @@
-// The sensed human of the end-to-end run (issue 5, "End to end"): instead of handing the
+// The sensed human of the end-to-end run (docs/human-phase.md): instead of handing the
 // synchronizer the true human clock, the rollout walks a kinematic human, straps the two IMUs of
 // Section IV to its left thigh and shank (imu_model.hpp), reconstructs the hip, knee and ankle
 // angles from their 18 channels with the causal CNN-Transformer (joint_angle_reconstructor.hpp),

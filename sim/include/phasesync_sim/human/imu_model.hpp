@@ -1,7 +1,8 @@
-// Synthetic IMU data for the gait kinematics reconstruction (paper Section IV, VIII-A; issue 5):
-// a kinematic human that walks the paper motion bank under a time-varying cadence and amplitude
-// script, two IMUs strapped to its LEFT thigh and LEFT shank, and the corpus of recordings the
-// CNN-Transformer trains on. Equations, defaults and their reasons: docs/imu-corpus.md.
+// Synthetic IMU data for the gait kinematics reconstruction (paper Section IV, VIII-A;
+// docs/imu-corpus.md): a kinematic human that walks the paper motion bank under a time-varying
+// cadence and amplitude script, two IMUs strapped to its LEFT thigh and LEFT shank, and the corpus
+// of recordings the CNN-Transformer trains on. Equations, defaults and their reasons:
+// docs/imu-corpus.md.
 //
 // Pipeline of one recording:
 //   GaitScript (cadence segments, variant changes, stop-go)  -> HumanWalk (phase phi(t) and root

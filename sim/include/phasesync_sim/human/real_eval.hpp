@@ -1,4 +1,4 @@
-// The human side on recordings from people (issue 13, docs/real-data.md): the human-phase
+// The human side on recordings from people (docs/real-data.md): the human-phase
 // estimator run on a recording, scored against a truth phase the estimator never sees.
 //
 // Per recording, three estimates of the phase:
@@ -33,7 +33,7 @@ struct RealEvalConfig {
   // Feed the thigh's sagittal rate to the estimator's phase portrait when the file has one (as
   // the sensed chain does, HumanSensingConfig::use_thigh_gyro).
   bool use_thigh_rate = true;
-  double skip_s = 15.0;                      // the issue's scoring start
+  double skip_s = 15.0;                      // scoring starts 15 s in (docs/real-data.md)
   double converged_tolerance_cycles = 0.05;  // docs/human-phase.md's convergence criterion
   std::string reconstructor_path;            // empty: no chain
   // The baseline's event phase and running-mean time constant (time_based_phase.hpp).

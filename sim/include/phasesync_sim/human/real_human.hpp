@@ -1,4 +1,4 @@
-// The human of a timing study taken from a real recording (issue 13, item 7; docs/real-data.md,
+// The human of a timing study taken from a real recording (docs/real-data.md,
 // "The timing study on a real human clock"): instead of the rollout's own clock, the human clock is
 // a person's, the recording's heel-strike truth phase (its cadence follows the person), and the
 // rule under test gets what the chain estimates from that person's IMU stream:

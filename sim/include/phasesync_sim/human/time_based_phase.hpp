@@ -1,5 +1,5 @@
 // A plain time-based phase estimate, the baseline the human-phase estimator is measured against
-// (issue 5; docs/human-phase.md, "Baseline"): the phase of the last upward crossing of the hip
+// (docs/human-phase.md, "Baseline"): the phase of the last upward crossing of the hip
 // angle through its running mean, plus the time since that crossing over the last cycle duration,
 //
 //   phi(t) = phi_event + min((t - t_event) / T_last, 0.999),

@@ -1,5 +1,5 @@
 // ExoSim: the Bullet (btMultiBody, double precision) reference simulator of the six-joint
-// sagittal exoskeleton (issue 3, "Model"; docs/model.md and docs/actuation.md).
+// sagittal exoskeleton (docs/model.md and docs/actuation.md).
 //
 // The multibody is built in code from phasesync::ExoskeletonModel<double>, the library's single
 // source of geometry and mass:

@@ -1,8 +1,9 @@
-// Lockstep batches of rollouts (issue 17): one worker thread steps up to `capacity` rollouts
-// together, one control step at a time: every rollout's begin_step() (synchronizer + observation),
-// then one batched actor step over all their observations (BatchPolicy::act, matrix-matrix
-// products), then every rollout's finish_step() (Eq. 7, physics, metrics). A rollout that ends
-// leaves the batch, its result goes to the caller, and the next trial takes its slot.
+// Lockstep batches of rollouts (docs/decisions.md, "Lockstep batch size"): one worker thread steps
+// up to `capacity` rollouts together, one control step at a time: every rollout's begin_step()
+// (synchronizer + observation), then one batched actor step over all their observations
+// (BatchPolicy::act, matrix-matrix products), then every rollout's finish_step() (Eq. 7, physics,
+// metrics). A rollout that ends leaves the batch, its result goes to the caller, and the next trial
+// takes its slot.
 //
 // A rollout's numbers depend on its own configuration only, bit for bit: the physics, the
 // synchronizer and the metrics of a rollout never see another, and the batched actor's columns are

@@ -64,11 +64,11 @@ struct RolloutConfig {
   // Run the independent hip phase observer (the timing studies' phase metrics need it; the
   // grid's tracking metrics do not).
   bool observe_robot_phase = true;
-  // End to end (issue 5): from the onset on, the rule under test gets the phi_h, cadence and
-  // validity estimated by IMU -> reconstruction -> human-phase estimator from a kinematic human
+  // End to end (human_sensing.hpp): from the onset on, the rule under test gets the phi_h, cadence
+  // and validity estimated by IMU -> reconstruction -> human-phase estimator from a kinematic human
   // (human_sensing.hpp) instead of the true clock. The metrics still use the true human phase.
   HumanSensingConfig human_sensing{};
-  // A real human clock (issue 13, real_human.hpp): when set, the human clock is the recording's
+  // A real human clock (real_human.hpp): when set, the human clock is the recording's
   // heel-strike truth phase from t = 0 on (less the onset's shift and offset before the onset, so
   // that they displace the robot and the delivered cursor from the person, who never jumps), and
   // from the onset on the rule gets the chain's estimate from the recording's IMUs.
@@ -135,7 +135,7 @@ struct RolloutResult {
 };
 
 // One rollout as a stepper, so that a caller can run the actor of many rollouts together
-// (batched_rollouts.hpp, issue 17). A control step is two stages around the actor:
+// (batched_rollouts.hpp). A control step is two stages around the actor:
 //   begin_step():  the onset (if it is this step), the human input, the synchronizer and the 70-D
 //                  observation, staged in the controller (GaitController::prepare). True when the
 //                  actor is to act on observation(); false when a stage failed (the step then takes

@@ -1,4 +1,4 @@
-// WalkEnv: the batched training environment of issue 4 (docs/training.md). N independent ExoSim
+// WalkEnv: the batched training environment (docs/training.md). N independent ExoSim
 // instances, each running the paper's closed loop (Section VI, the same one as rollout.hpp):
 //
 //   human clock (cadence of the episode) -> PhaseSynchronizer -> 70-D actor obs (sensors, with

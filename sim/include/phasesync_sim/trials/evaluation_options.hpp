@@ -46,13 +46,13 @@ struct EvaluationOptions {
   bool quiet = false;
   std::string out_dir = "phasesync-sim-out";
   bool overwrite = false;  // replace an earlier run in out_dir (output_directory.hpp)
-  // End to end (issue 5): the rule under test gets phi_h from IMU -> reconstruction -> estimator
-  // (human_sensing.hpp) instead of the true clock. `reconstructor` is the weights file; the
-  // models are loaded once by load_sensing_models() before the trial list is made.
+  // End to end (human_sensing.hpp): the rule under test gets phi_h from IMU -> reconstruction ->
+  // estimator (human_sensing.hpp) instead of the true clock. `reconstructor` is the weights file;
+  // the models are loaded once by load_sensing_models() before the trial list is made.
   bool sensed_human = false;
   std::string reconstructor;  // empty: default_reconstructor_path()
   HumanSensingModels human_sensing_models;
-  // A real human clock (issue 13, real_human.hpp): recordings replayed through the chain
+  // A real human clock (real_human.hpp): recordings replayed through the chain
   // (`reconstructor`, default the real-data model), the offset calibrated on the other
   // recordings next to the first (or given), the rollout starting `real_human_start_s` into the
   // recording. Loaded by load_sensing_models().
