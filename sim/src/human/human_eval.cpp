@@ -120,6 +120,39 @@ HumanEvalProfile make_human_eval_profile(const HumanEvalOptions& o) {
   return p;
 }
 
+namespace {
+
+// The scripted walk of `o`, checked against the human's bank and with the IMU options.
+HumanEvalProfile checked_profile(const HumanEvalOptions& o, const KinematicHuman& human) {
+  HumanEvalProfile profile = make_human_eval_profile(o);
+  if (const phasesync::Validation v = profile.script.validate(human.num_variants()); !v) {
+    throw std::invalid_argument(std::string("human eval: ") + v.message);
+  }
+  if (const phasesync::Validation v = o.imu.validate(); !v) {
+    throw std::invalid_argument(std::string("human eval: ") + v.message);
+  }
+  return profile;
+}
+
+// Per reconstructed joint, the RMSE and MAE in degrees from the sums of squared and absolute
+// errors over recon_n valid samples (NaN without any).
+std::vector<JointErrorMetrics> reconstruction_errors(
+    const std::array<double, phasesync::kReconstructedJoints>& sq,
+    const std::array<double, phasesync::kReconstructedJoints>& ab, long recon_n) {
+  std::vector<JointErrorMetrics> out;
+  for (int j = 0; j < phasesync::kReconstructedJoints; ++j) {
+    JointErrorMetrics m;
+    m.joint = kJointNames[j];
+    m.rmse_deg =
+        recon_n ? phasesync::rad_to_deg(std::sqrt(sq[std::size_t(j)] / double(recon_n))) : kNaN;
+    m.mae_deg = recon_n ? phasesync::rad_to_deg(ab[std::size_t(j)] / double(recon_n)) : kNaN;
+    out.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::uint64_t human_eval_repeat_seed(std::uint64_t seed, int repeat) {
   return seed * 0x9E3779B97F4A7C15ull + std::uint64_t(repeat) * 0xD1B54A32D192ED03ull + 7;
 }
@@ -130,13 +163,7 @@ HumanEvalRepeat run_human_eval_repeat(const HumanEvalOptions& o, const HumanSens
     throw std::invalid_argument("human eval: models not loaded");
   }
   const KinematicHuman& human = *models.human;
-  const HumanEvalProfile profile = make_human_eval_profile(o);
-  if (const phasesync::Validation v = profile.script.validate(human.num_variants()); !v) {
-    throw std::invalid_argument(std::string("human eval: ") + v.message);
-  }
-  if (const phasesync::Validation v = o.imu.validate(); !v) {
-    throw std::invalid_argument(std::string("human eval: ") + v.message);
-  }
+  const HumanEvalProfile profile = checked_profile(o, human);
 
   HumanEvalRepeat rep;
   rep.imu_seed = human_eval_repeat_seed(o.seed, repeat);
@@ -227,14 +254,7 @@ HumanEvalRepeat run_human_eval_repeat(const HumanEvalOptions& o, const HumanSens
   }
   rep.estimator = est_score.finish();
   rep.time_based = tb_score.finish();
-  for (int j = 0; j < phasesync::kReconstructedJoints; ++j) {
-    JointErrorMetrics m;
-    m.joint = kJointNames[j];
-    m.rmse_deg =
-        recon_n ? phasesync::rad_to_deg(std::sqrt(sq[std::size_t(j)] / double(recon_n))) : kNaN;
-    m.mae_deg = recon_n ? phasesync::rad_to_deg(ab[std::size_t(j)] / double(recon_n)) : kNaN;
-    rep.reconstruction.push_back(m);
-  }
+  rep.reconstruction = reconstruction_errors(sq, ab, recon_n);
   return rep;
 }
 

@@ -194,6 +194,50 @@ void write_trials_files(const std::string& dir, const RunInfo& info,
   }
 }
 
+namespace {
+
+// curves.csv into the records read from trials.csv: one row per trial, in the trials' order (the
+// writer's), every value a number or nan.
+void read_curves_file(const std::string& dir, std::vector<TrialRecord>& records) {
+  std::string line;
+  const std::string cpath = dir + "/curves.csv";
+  std::ifstream c(cpath);
+  if (!c) throw std::runtime_error("cannot read " + cpath);
+  std::size_t row = 0;
+  long cline = 0;
+  while (std::getline(c, line)) {
+    ++cline;
+    if (line.empty() || line[0] == '#' || line.rfind("index,", 0) == 0) continue;
+    const auto cfail = [&](const std::string& what) {
+      throw std::runtime_error(cpath + ":" + std::to_string(cline) + ": " + what);
+    };
+    const std::vector<std::string> v = split_csv(line);
+    if (v.size() < 3) cfail("short row (index, rule, sham, values...)");
+    if (row >= records.size()) cfail("more rows than trials.csv has trials");
+    TrialRecord& r = records[row++];
+    long index = -1;
+    if (!parse_number(std::string_view(v[0]), index) || index != r.spec.index ||
+        v[1] != r.spec.rule || v[2] != (r.spec.sham ? "1" : "0")) {
+      cfail("row for trial '" + v[0].substr(0, 20) + "' where trials.csv has trial " +
+            std::to_string(r.spec.index) + " (" + r.spec.rule + ")");
+    }
+    r.phase_error_curve_deg.clear();
+    for (std::size_t i = 3; i < v.size(); ++i) {
+      try {
+        r.phase_error_curve_deg.push_back(parse_real<float>(v[i]));
+      } catch (const std::exception& e) {
+        cfail("value " + std::to_string(i - 2) + ": not a number: " + e.what());
+      }
+    }
+  }
+  if (row != records.size()) {
+    throw std::runtime_error(cpath + ": " + std::to_string(row) + " curve rows for " +
+                             std::to_string(records.size()) + " trials (file cut short?)");
+  }
+}
+
+}  // namespace
+
 void read_trials_files(const std::string& dir, RunInfo& info, std::vector<TrialRecord>& records) {
   const std::string path = dir + "/trials.csv";
   std::ifstream f(path);
@@ -260,42 +304,7 @@ void read_trials_files(const std::string& dir, RunInfo& info, std::vector<TrialR
   if (info.study.empty() || info.shard_count < 1 || info.total_trials < 0) {
     throw std::runtime_error(path + ": the # kind, # shard or # total_trials line is missing");
   }
-  // Curves.
-  const std::string cpath = dir + "/curves.csv";
-  std::ifstream c(cpath);
-  if (!c) throw std::runtime_error("cannot read " + cpath);
-  // One row per trial, in the trials' order (the writer's), every value a number or nan.
-  std::size_t row = 0;
-  long cline = 0;
-  while (std::getline(c, line)) {
-    ++cline;
-    if (line.empty() || line[0] == '#' || line.rfind("index,", 0) == 0) continue;
-    const auto cfail = [&](const std::string& what) {
-      throw std::runtime_error(cpath + ":" + std::to_string(cline) + ": " + what);
-    };
-    const std::vector<std::string> v = split_csv(line);
-    if (v.size() < 3) cfail("short row (index, rule, sham, values...)");
-    if (row >= records.size()) cfail("more rows than trials.csv has trials");
-    TrialRecord& r = records[row++];
-    long index = -1;
-    if (!parse_number(std::string_view(v[0]), index) || index != r.spec.index ||
-        v[1] != r.spec.rule || v[2] != (r.spec.sham ? "1" : "0")) {
-      cfail("row for trial '" + v[0].substr(0, 20) + "' where trials.csv has trial " +
-            std::to_string(r.spec.index) + " (" + r.spec.rule + ")");
-    }
-    r.phase_error_curve_deg.clear();
-    for (std::size_t i = 3; i < v.size(); ++i) {
-      try {
-        r.phase_error_curve_deg.push_back(parse_real<float>(v[i]));
-      } catch (const std::exception& e) {
-        cfail("value " + std::to_string(i - 2) + ": not a number: " + e.what());
-      }
-    }
-  }
-  if (row != records.size()) {
-    throw std::runtime_error(cpath + ": " + std::to_string(row) + " curve rows for " +
-                             std::to_string(records.size()) + " trials (file cut short?)");
-  }
+  read_curves_file(dir, records);
 }
 
 std::vector<TrialRecord> merge_shards(const std::vector<std::string>& dirs, RunInfo& merged) {
