@@ -1,9 +1,10 @@
 // A study of phasesync-sim and the registry of studies (docs/architecture.md, "sim/").
 //
-// A study is one file in sim/src/studies/<name>.cpp and one line in sim/src/studies/registry.cpp:
-// its name and help text (a StudyEntry), its options, and either
-//  - a TrialStudy: the rules it runs by default, its trial list, and the study-specific parts of
-//    its summary.json, its table.md and its figures; the shared machinery (common options, the
+// A study is one file in sim/src/studies/ (<name>.cpp; the `rollout` study is single_rollout.cpp,
+// apart from the rollout layer's rollout.cpp) and one line in sim/src/studies/registry.cpp: its
+// name and help text (a StudyEntry), its options, and either
+//  - a TrialStudy: the rules it runs by default, its trial list, its own per-trial analysis, and
+//    the study-specific parts of its summary.json, its table.md and its figures; the shared machinery (common options, the
 //    thread pool, trials files, shards and merge, the output directory) does the rest; or
 //  - any other Study, which runs itself (the human-side chain: `human`).
 // phasesync-sim builds one subcommand per registry entry; `paper` runs the entries marked
