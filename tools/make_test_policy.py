@@ -123,7 +123,7 @@ def main():
         else:
             shape, flat = [len(value)], value
         tensors.append((name, "F32", shape, flat))
-    policy = os.path.join(root, "sim", "policies", "test_policy.safetensors")
+    policy = os.path.join(root, "data", "models", "test_policy.safetensors")
     os.makedirs(os.path.dirname(policy), exist_ok=True)
     write_safetensors(policy, tensors, {"generator": "tools/make_test_policy.py"})
 

@@ -11,7 +11,7 @@ import pytest
 import phasesync
 from conftest import FIXTURES, REPO
 
-TEST_POLICY = str(REPO / "sim" / "policies" / "test_policy.safetensors")
+TEST_POLICY = str(REPO / "data" / "models" / "test_policy.safetensors")
 
 
 def run_reference(exe, text):
