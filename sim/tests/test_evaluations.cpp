@@ -297,6 +297,63 @@ TEST_CASE("derating analysis: recovery time from the trailing 1-s hip RMSE", "[e
   CHECK(d.during.hip_rmse_to_ref_deg == Approx(20.0 / std::sqrt(2.0)));
 }
 
+TEST_CASE("derating values live in the study's trials.csv columns and read back in full",
+          "[evaluations]") {
+  DeratingResult d;
+  d.before = {300, 1.25, 2.5, 3.75};
+  d.during = {240, 4.0 / 3.0, 0.1, 7.0};
+  d.after = {0, 0.0, 0.0, 0.0};
+  d.pre_level_deg = 2.5;
+  d.threshold_deg = 3.5;
+  d.recovery_time_s = 1.0 / 60.0;
+  d.walking_continues = true;
+  TrialRecord analysed;
+  analysed.spec.index = 0;
+  analysed.spec.rule = "HCA";
+  store_derating(d, analysed.study_values);
+  TrialRecord other;  // a trial of a study without its own analysis
+  other.spec.index = 1;
+  other.spec.rule = "HCA";
+  RunInfo info;
+  info.study = "derating";
+  info.version = "test";
+  info.total_trials = 2;
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("phasesync_derating_columns_" + std::to_string(::getpid())))
+                              .string();
+  write_trials_files(dir, info, {analysed, other});
+  std::ifstream header_in(dir + "/trials.csv");
+  std::string line, header;
+  while (std::getline(header_in, line)) {
+    if (!line.empty() && line[0] != '#') {
+      header = line;
+      break;
+    }
+  }
+  // Every study column is in the one layout, after the rollout metrics.
+  for (const StudyColumn& c : study_columns())
+    CHECK(header.find("," + c.name) != std::string::npos);
+
+  RunInfo read_info;
+  std::vector<TrialRecord> back;
+  read_trials_files(dir, read_info, back);
+  REQUIRE(back.size() == 2);
+  const DeratingResult r = derating_of(back[0]);
+  CHECK(r.before.samples == 300);
+  CHECK(r.before.phase_mae_deg == 1.25);
+  CHECK(r.during.phase_mae_deg == 4.0 / 3.0);  // every bit (g17)
+  CHECK(r.during.hip_rmse_to_human_deg == 7.0);
+  CHECK(r.threshold_deg == 3.5);
+  CHECK(r.recovery_time_s == 1.0 / 60.0);
+  CHECK(r.walking_continues);
+  // The trial without the analysis reads back as a default result: -1 = not recovered.
+  const DeratingResult unset = derating_of(back[1]);
+  CHECK(unset.before.samples == 0);
+  CHECK(unset.recovery_time_s == -1.0);
+  CHECK_FALSE(unset.walking_continues);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("svg helpers", "[evaluations]") {
   const auto ticks = svg::nice_ticks(0.0, 1.0, 5);
   REQUIRE(ticks.size() >= 5);
