@@ -1,6 +1,7 @@
-# Bullet reference simulator (docs/model.md): the static library phasesync_sim, its Catch2 tests and a
-# raw physics benchmark. Bullet must be the double-precision build: CMake's FindBullet picks the
-# single-precision libraries, so use pkg-config's bullet-float64 (it adds -DBT_USE_DOUBLE_PRECISION).
+# Bullet reference simulator (docs/model.md): the static library phasesync_sim, its programs and
+# their tests (the benchmarks are in bench/sim/). Bullet must be the double-precision build:
+# CMake's FindBullet picks the single-precision libraries, so use pkg-config's bullet-float64 (it
+# adds -DBT_USE_DOUBLE_PRECISION).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
 # Bullet's headers warn under -Wpedantic; mark them SYSTEM so -Werror builds stay clean.
