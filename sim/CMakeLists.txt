@@ -1,6 +1,7 @@
-# Bullet reference simulator (issue 3): the static library phasesync_sim, its Catch2 tests and a
-# raw physics benchmark. Bullet must be the double-precision build: CMake's FindBullet picks the
-# single-precision libraries, so use pkg-config's bullet-float64 (it adds -DBT_USE_DOUBLE_PRECISION).
+# Bullet reference simulator (docs/model.md): the static library phasesync_sim, its programs and
+# their tests (the benchmarks are in bench/sim/). Bullet must be the double-precision build:
+# CMake's FindBullet picks the single-precision libraries, so use pkg-config's bullet-float64 (it
+# adds -DBT_USE_DOUBLE_PRECISION).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
 # Bullet's headers warn under -Wpedantic; mark them SYSTEM so -Werror builds stay clean.
@@ -10,17 +11,16 @@ set_target_properties(PkgConfig::BULLET64 PROPERTIES
 
 option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ON)
 
-# Every sim/src/*.cpp except main.cpp (reserved for the command-line program) and every study in
-# sim/src/studies/ joins the library.
-file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/src/studies/*.cpp")
-list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/main\\.cpp$")
+# Every source in a layer folder of sim/src/ joins the library, except the programs' main files in
+# sim/src/cli/, each named after its binary (docs/architecture.md, "sim/").
+file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp")
+list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/src/cli/phasesync-[^/]*\\.cpp$")
 add_library(phasesync_sim STATIC ${PHASESYNC_SIM_SOURCES})
 add_library(phasesync::sim ALIAS phasesync_sim)
 target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 # The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer; only
-# the internal exo_sim_impl.hpp, included by sim/src/exo_*.cpp alone, does), so Bullet is a private
-# dependency; CMake still links it into consumers of the static library.
+# the private sim/src/physics/exo_sim_impl.hpp, included by the physics sources alone, does), so
+# Bullet is a private dependency; CMake still links it into consumers of the static library.
 # The simulator's outputs use nlohmann/json (json_output.hpp) and its studies declare their
 # options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.
 find_package(CLI11 CONFIG REQUIRED)
@@ -28,11 +28,6 @@ find_package(nlohmann_json 3.9 REQUIRED)
 target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
   nlohmann_json::nlohmann_json phasesync_native_options PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
-
-add_executable(phasesync_sim_bench_physics tools/bench_physics.cpp)
-target_link_libraries(phasesync_sim_bench_physics PRIVATE phasesync_sim phasesync_project_options)
-add_executable(phasesync_sim_bench_rollout tools/bench_rollout.cpp)
-target_link_libraries(phasesync_sim_bench_rollout PRIVATE phasesync_sim phasesync_project_options)
 
 if(PHASESYNC_BUILD_SIM_TESTS)
   find_package(Catch2 2 REQUIRED)
@@ -50,18 +45,18 @@ endif()
 # 2-trial consistency run in two shards in harness mode, their merge, and tiny runs of the other
 # subcommands; each finishes in seconds.
 find_package(Threads REQUIRED)
-add_executable(phasesync-sim src/main.cpp)
+add_executable(phasesync-sim src/cli/phasesync-sim.cpp)
 target_link_libraries(phasesync-sim PRIVATE phasesync_sim CLI11::CLI11 Threads::Threads
   phasesync_project_options)
 target_compile_definitions(phasesync-sim PRIVATE PHASESYNC_SIM_VERSION="${phasesync_VERSION}")
-# The human phase on real recordings (issue 13, docs/real-data.md).
+# The human phase on real recordings (docs/real-data.md).
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(phasesync_sim PRIVATE nlohmann_json::nlohmann_json)
-add_executable(phasesync-real-eval tools/real_eval.cpp)
+add_executable(phasesync-real-eval src/cli/phasesync-real-eval.cpp)
 target_link_libraries(phasesync-real-eval PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
 # The synthetic IMU corpus for the gait reconstruction (docs/imu-corpus.md).
-add_executable(phasesync-imu-corpus tools/imu_corpus.cpp)
+add_executable(phasesync-imu-corpus src/cli/phasesync-imu-corpus.cpp)
 target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
 if(PHASESYNC_BUILD_SIM_TESTS)
@@ -163,7 +158,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --overwrite --skip-s 0
     ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
   set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
-  # The timing study on a real human clock (issue 13, docs/real-data.md): a short free-mode
+  # The timing study on a real human clock (docs/real-data.md): a short free-mode
   # consistency run with walk_5_left replayed through the chain, and a bad --real-human path.
   add_test(NAME sim_cli_real_human COMMAND phasesync-sim consistency --quiet --duration 2
     --overwrite --trials-limit 3 --no-csv --real-human ${PROJECT_SOURCE_DIR}/data/real/walk_5_left.csv
@@ -211,7 +206,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     set_tests_properties(${name} PROPERTIES LABELS sim)
   endforeach()
   set_tests_properties(sim_cli_merge_out_foreign PROPERTIES FIXTURES_REQUIRED sim_cli_shards)
-  # Free mode without --policy drives the shipped walking policy (sim/policies/wfc_policy.md).
+  # Free mode without --policy drives the shipped walking policy (data/models/wfc_policy.md).
   add_test(NAME sim_cli_free_default_policy COMMAND phasesync-sim paper --quiet --duration 2
     --overwrite
     --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/free)
@@ -220,10 +215,10 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_free_default_policy PROPERTIES FIXTURES_SETUP sim_cli_free)
   set_tests_properties(sim_cli_free_default_policy_summary PROPERTIES
     FIXTURES_REQUIRED sim_cli_free
-    PASS_REGULAR_EXPRESSION "\"policy\": \"[^\"]*sim/policies/wfc_policy.safetensors\"")
+    PASS_REGULAR_EXPRESSION "\"policy\": \"[^\"]*data/models/wfc_policy.safetensors\"")
   set_tests_properties(sim_cli_free_default_policy sim_cli_free_default_policy_summary
     PROPERTIES LABELS sim)
-  # The acceptance checker of issue 4 on that output: 2 of 357 grid trials and no derating run
+  # The acceptance checker (tools/check_acceptance.py) on that output: 2 of 357 grid trials and no derating run
   # must be reported as failed and missing (it exits 1, so only the output decides).
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)

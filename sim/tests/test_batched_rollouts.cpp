@@ -1,4 +1,4 @@
-// Lockstep batches of rollouts (batched_rollouts.hpp, issue 17): a rollout in a batch gives bit for
+// Lockstep batches of rollouts (batched_rollouts.hpp): a rollout in a batch gives bit for
 // bit what it gives alone, in double and in float, and a study's trial records do not depend on the
 // batch size, the thread count or the shard.
 #include <catch2/catch.hpp>
@@ -7,11 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "phasesync_sim/batch_policy.hpp"
-#include "phasesync_sim/batched_rollouts.hpp"
-#include "phasesync_sim/evaluations.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/study.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/control/batch_policy.hpp"
+#include "phasesync_sim/rollout/batched_rollouts.hpp"
+#include "phasesync_sim/studies/study.hpp"
+#include "phasesync_sim/trials/trial.hpp"
+#include "phasesync_sim/trials/trial_pool.hpp"
 
 using namespace phasesync_sim;
 

@@ -9,13 +9,13 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "phasesync_sim/output_directory.hpp"
-#include "phasesync_sim/real_eval.hpp"
-#include "phasesync_sim/report.hpp"
-#include "phasesync_sim/rollout.hpp"
-#include "phasesync_sim/sample_stats.hpp"
-#include "phasesync_sim/study.hpp"
-#include "phasesync_sim/tables.hpp"
+#include "phasesync_sim/common/sample_stats.hpp"
+#include "phasesync_sim/human/real_eval.hpp"
+#include "phasesync_sim/report/output_directory.hpp"
+#include "phasesync_sim/report/report.hpp"
+#include "phasesync_sim/report/tables.hpp"
+#include "phasesync_sim/rollout/rollout.hpp"
+#include "phasesync_sim/studies/study.hpp"
 
 using namespace phasesync_sim;
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-// WalkEnv (issue 4, docs/training.md): dimensions, determinism across thread counts, falls end
+// WalkEnv (docs/training.md): dimensions, determinism across thread counts, falls end
 // and auto-reset episodes, reward terms bounded and maximal at the reference, curriculum ranges.
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -8,8 +8,8 @@
 
 #include "phasesync/actor_observation.hpp"
 #include "phasesync/frame_query.hpp"
-#include "phasesync_sim/paper_bank.hpp"
-#include "phasesync_sim/walk_env.hpp"
+#include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/training/walk_env.hpp"
 
 using namespace phasesync_sim;
 
