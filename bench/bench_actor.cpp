@@ -20,7 +20,7 @@
 #include <random>
 #include <vector>
 
-#include "phasesync/recurrent_actor.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
 
 namespace {
 

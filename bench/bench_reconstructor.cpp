@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
 
 #ifndef PHASESYNC_RECONSTRUCTOR_MODEL
 #define PHASESYNC_RECONSTRUCTOR_MODEL "tests/data/test_reconstructor.safetensors"

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "phasesync/io/source_gait.hpp"
 #include "phasesync/motion_family.hpp"
-#include "phasesync/nominal_gait.hpp"
 #include "phasesync/phasesync.hpp"
 
 #ifndef PHASESYNC_DATA_DIR

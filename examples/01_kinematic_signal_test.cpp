@@ -49,8 +49,8 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/motion_family_io.hpp"
-#include "phasesync/nominal_gait.hpp"
+#include "phasesync/io/motion_family.hpp"
+#include "phasesync/io/source_gait.hpp"
 #include "phasesync/phasesync.hpp"
 
 #ifndef PHASESYNC_DATA_DIR

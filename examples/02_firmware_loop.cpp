@@ -23,8 +23,8 @@
 #include <new>
 #include <string>
 
+#include "phasesync/io/source_gait.hpp"
 #include "phasesync/motion_family.hpp"
-#include "phasesync/nominal_gait.hpp"
 #include "phasesync/phasesync.hpp"
 
 #ifndef PHASESYNC_DATA_DIR

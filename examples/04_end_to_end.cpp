@@ -27,7 +27,7 @@
 
 #include "phasesync/gait_controller.hpp"
 #include "phasesync/human_phase_estimator.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
 #include "phasesync/phase_synchronizer.hpp"
 #include "phasesync_sim/actuator.hpp"
 #include "phasesync_sim/exo_sim.hpp"

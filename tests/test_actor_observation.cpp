@@ -10,8 +10,8 @@
 #include <string>
 
 #include "phasesync/actor_observation.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
 #include "phasesync/phase_synchronizer.hpp"
-#include "phasesync/recurrent_actor.hpp"
 #include "support/synthetic_bank.hpp"
 
 using namespace phasesync;

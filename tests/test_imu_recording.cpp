@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/imu_recording.hpp"
+#include "phasesync/io/imu_recording.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;

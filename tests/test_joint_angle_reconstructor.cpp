@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
+#include "phasesync/io/safetensors.hpp"
 #include "support/safetensors_files.hpp"
 #include "support/test_files.hpp"
 

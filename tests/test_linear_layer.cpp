@@ -12,8 +12,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "phasesync/io/recurrent_actor.hpp"
 #include "phasesync/linear_layer.hpp"
-#include "phasesync/recurrent_actor.hpp"
 #include "support/random_actor_weights.hpp"
 
 using namespace phasesync;

@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/imu_recording.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync/motion_bank_io.hpp"
-#include "phasesync/nominal_gait.hpp"
-#include "phasesync/recurrent_actor.hpp"
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/imu_recording.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
+#include "phasesync/io/motion_bank.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
+#include "phasesync/io/safetensors.hpp"
+#include "phasesync/io/source_gait.hpp"
 #include "support/peak_bytes.hpp"
 #include "support/test_files.hpp"
 

@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/motion_bank_io.hpp"
+#include "phasesync/io/motion_bank.hpp"
+#include "phasesync/io/motion_family.hpp"
+#include "phasesync/io/source_gait.hpp"
 #include "phasesync/motion_family.hpp"
-#include "phasesync/motion_family_io.hpp"
-#include "phasesync/nominal_gait.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;

@@ -11,9 +11,9 @@
 #include <string>
 #include <type_traits>
 
+#include "phasesync/io/motion_family.hpp"
+#include "phasesync/io/source_gait.hpp"
 #include "phasesync/motion_family.hpp"
-#include "phasesync/motion_family_io.hpp"
-#include "phasesync/nominal_gait.hpp"
 
 using namespace phasesync;
 

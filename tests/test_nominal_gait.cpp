@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/nominal_gait.hpp"
+#include "phasesync/io/source_gait.hpp"
 #include "support/test_files.hpp"
 
 using phasesync::joint_index;

@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync/recurrent_actor.hpp"
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
+#include "phasesync/io/safetensors.hpp"
 #include "support/random_actor_weights.hpp"
 #include "support/safetensors_files.hpp"
 #include "support/test_files.hpp"

@@ -13,8 +13,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "phasesync/recurrent_actor.hpp"
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
+#include "phasesync/io/safetensors.hpp"
 #include "support/safetensors_files.hpp"
 #include "support/test_files.hpp"
 

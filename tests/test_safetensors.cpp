@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/safetensors.hpp"
 #include "support/test_files.hpp"
 
 using namespace phasesync;

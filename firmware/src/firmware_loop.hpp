@@ -5,7 +5,7 @@
 // bench/README.md:
 //   1  the synchronizer alone                 (PhaseSynchronizer<float>, bank in flash)
 //   2  the synchronizer with the actor        (GaitController + FixedRecurrentActor, Eq. 7)
-//   3  the whole chain                        (2 + JointAngleReconstructor on synthetic IMU
+//   3  the whole chain                        (2 + JointAngleReconstructorView on synthetic IMU
 //                                              samples + HumanPhaseEstimator feeding phi_h)
 // The inputs are built from + and * only (no libm), so both builds see bit-identical inputs; the
 // robot reaches each command one step later (as in example 02), which closes the loop through the
@@ -23,25 +23,25 @@
 #include <cstdint>
 #include <cstring>
 
+// Everything outside phasesync/io/ (the realtime_umbrella_headers test checks that the Cortex-M7
+// build reads no io/ header): the reconstructor is the view over flash weights.
 #include "phasesync/realtime.hpp"
-#if PHASESYNC_FIRMWARE_CONFIG >= 3
-#include "phasesync/joint_angle_reconstructor.hpp"
-#endif
+
 #include "firmware_data.hpp"
 
 namespace firmware {
 
 using S = float;
-inline constexpr int kSteps = 600;        // 10 s at 60 Hz, through the human-phase loss window
-inline constexpr int kFaultStep = 300;    // NaN encoder sample
-inline constexpr int kLossBegin = 420;    // human phase flagged invalid for 1 s
+inline constexpr int kSteps = 600;      // 10 s at 60 Hz, through the human-phase loss window
+inline constexpr int kFaultStep = 300;  // NaN encoder sample
+inline constexpr int kLossBegin = 420;  // human phase flagged invalid for 1 s
 inline constexpr int kLossEnd = 480;
-inline constexpr int kImuEvery = 3;       // one IMU sample per 3 control steps (20 Hz)
+inline constexpr int kImuEvery = 3;  // one IMU sample per 3 control steps (20 Hz)
 
 // What the program needs from its platform.
 struct Platform {
-  void (*write)(const char* text);    // one line of output
-  std::uint32_t (*ticks)();           // a down-counting timer, or null
+  void (*write)(const char* text);  // one line of output
+  std::uint32_t (*ticks)();         // a down-counting timer, or null
 };
 
 namespace detail {
@@ -98,8 +98,8 @@ struct State {
   phasesync::GaitControllerOutput<S> out;
 #endif
 #if PHASESYNC_FIRMWARE_CONFIG >= 3
-  phasesync::JointAngleReconstructor<S> reconstructor;
-  phasesync::JointAngleReconstructor<S>::Scratch reconstructor_scratch;
+  phasesync::JointAngleReconstructorView<S> reconstructor;
+  phasesync::JointAngleReconstructorView<S>::Scratch reconstructor_scratch;
   phasesync::HumanPhaseEstimator<S> human;
   phasesync::HumanPhaseEstimatorOutput<S> human_out;
 #endif
@@ -187,8 +187,10 @@ inline int run(State& st, const Platform& platform) {
       ++errors;
       if (k == kFaultStep && r == Result::ErrorNonFinite) ++fault_refused;
     } else {
-      if (r == Result::Ok) ++ok;
-      else ++degraded;
+      if (r == Result::Ok)
+        ++ok;
+      else
+        ++degraded;
       q_sensed = q_out;  // the robot reaches this command by the next step
       qd_sensed = qd_out;
     }

@@ -10,8 +10,8 @@
 
 #include "flash_test_double.hpp"
 #include "flash_test_float.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync/motion_family_io.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
+#include "phasesync/io/motion_family.hpp"
 #include "phasesync/phasesync.hpp"
 #include "support/property.hpp"
 
@@ -87,7 +87,8 @@ TEST_CASE("flash bank, float subset: frames bit-identical to the loaded bank", "
       REQUIRE(same_bits_matrix(f.torso_orientation.coeffs(), g.torso_orientation.coeffs()));
       for (std::size_t b = 0; b < f.bodies.size(); ++b) {
         REQUIRE(same_bits_matrix(f.bodies[b].position_m, g.bodies[b].position_m));
-        REQUIRE(same_bits_matrix(f.bodies[b].orientation.coeffs(), g.bodies[b].orientation.coeffs()));
+        REQUIRE(
+            same_bits_matrix(f.bodies[b].orientation.coeffs(), g.bodies[b].orientation.coeffs()));
         REQUIRE(same_bits_matrix(f.bodies[b].linear_velocity_mps, g.bodies[b].linear_velocity_mps));
       }
     }
@@ -159,8 +160,8 @@ TEST_CASE("flash reconstructor: bit-identical angles to the file-loaded one, no 
   JointAngleReconstructor<float> file_rec;
   std::string error;
   REQUIRE(file_rec.load(PHASESYNC_TEST_RECONSTRUCTOR, &error));
-  auto scratch = std::make_unique<JointAngleReconstructor<float>::Scratch>();
-  JointAngleReconstructor<float> flash_rec;
+  auto scratch = std::make_unique<JointAngleReconstructorView<float>::Scratch>();
+  JointAngleReconstructorView<float> flash_rec;
   {
     phasesync_test::NoAllocationScope guard;
     REQUIRE(flash_rec.bind(flash_test_float::reconstructor_weights(), *scratch) == Result::Ok);

@@ -9,7 +9,8 @@
 // phasesync/flash_data.hpp:
 //   NS::bank()                  -> MotionBankView<S>
 //   NS::actor()                 -> RecurrentActorView<S>   (bind a FixedRecurrentActor to it)
-//   NS::reconstructor_weights() -> const ReconstructorWeights<S>&  (bind a JointAngleReconstructor)
+//   NS::reconstructor_weights() -> const ReconstructorWeights<S>&  (bind a
+//   JointAngleReconstructorView)
 // The output file is written to a temporary name and renamed, so it is complete or absent.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -24,9 +25,9 @@
 #include <vector>
 
 #include "phasesync/flash_data.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync/motion_family_io.hpp"
-#include "phasesync/recurrent_actor.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
+#include "phasesync/io/motion_family.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
 
 namespace {
 
@@ -278,7 +279,9 @@ bool generate(const Options& opt, const std::string& header_name, std::string& h
        "not edit.\n// Scalar: "
     << scalar_name<S>() << ". Bind with phasesync/flash_data.hpp.\n#pragma once\n\n"
     << "#include \"phasesync/flash_data.hpp\"\n";
-  if (!opt.reconstructor.empty()) o << "#include \"phasesync/joint_angle_reconstructor.hpp\"\n";
+  if (!opt.reconstructor.empty()) {
+    o << "#include \"phasesync/joint_angle_reconstructor_view.hpp\"\n";
+  }
   o << "\nnamespace " << opt.name_space << " {\n";
   if (!opt.gait_csv.empty() && !write_bank<S>(out, opt, error)) return false;
   if (!opt.policy.empty() && !write_actor<S>(out, opt, error)) return false;

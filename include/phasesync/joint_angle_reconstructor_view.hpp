@@ -1,4 +1,4 @@
-// Human gait kinematics reconstruction (Section IV, contribution 1; issue 5): a causal
+// Human gait kinematics reconstruction (Section IV, contribution 1): a causal
 // CNN-Transformer that maps a trailing window of two-IMU samples (thigh and shank; 3-axis
 // acceleration, angular velocity and orientation each: 18 channels) to the sagittal hip, knee and
 // ankle angles at the window's last sample. The paper fixes only "CNN-Transformer, causal, trailing
@@ -22,7 +22,11 @@
 // are the same computation. Nothing after the window's last sample is used (no look-ahead); the
 // causal mask additionally makes every token's features a function of the samples at or before it.
 //
-// Weights: a safetensors file (safetensors.hpp) with exactly these tensors (F32 or F64; PyTorch
+// This header is the computation, JointAngleReconstructorView over weights and a scratch block the
+// caller owns (bind(); a firmware binds flash weights). The owning JointAngleReconstructor that
+// reads the weights file (load()) and the exporters are in io/joint_angle_reconstructor.hpp.
+//
+// Weights: a safetensors file (io/safetensors.hpp) with exactly these tensors (F32 or F64; PyTorch
 // names, so a torch nn.TransformerEncoderLayer(norm_first=True, batch_first=True) state dict maps
 // onto layers.<l>.*):
 //   input_mean [C], input_std [C], target_mean [J], target_std [J]
@@ -36,31 +40,23 @@
 // plus optional string metadata: "format" (must be kReconstructorFormat when present) and
 // "layer_norm_eps" (default ReconstructorDims::layer_norm_eps). docs/reconstruction.md lists it.
 //
-// Real-time rules: load() allocates everything once (the weights and the scratch live in two
-// heap blocks, so the object itself is small and can sit on a stack); step(), reconstruct_window()
+// Real-time rules: bind() copies nothing and allocates nothing; step(), reconstruct_window()
 // and reset() are noexcept, allocation-free (fixed-size Eigen types, products with .noalias()) and
 // do a fixed amount of work per call (no data-dependent loop). Builds with -fno-exceptions
 // -fno-rtti.
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
-#include <memory>
-#include <string>
-#include <system_error>
-#include <utility>
 #include <vector>
 
 #include "phasesync/result.hpp"
-#include "phasesync/safetensors.hpp"
 
 namespace phasesync {
-
-// The value of the optional "format" metadata entry of a reconstructor file.
-inline constexpr const char* kReconstructorFormat = "phasesync.joint_angle_reconstructor.v1";
 
 // Compile-time architecture. Every figure is a default: define another struct with the same members
 // to build a different size (the trainer takes the same figures on its command line).
@@ -97,6 +93,40 @@ struct ReconstructorOutput {
   S knee_rad() const noexcept { return angles_rad[1]; }
   S ankle_rad() const noexcept { return angles_rad[2]; }
 };
+
+namespace detail {
+
+// "layers.<l>.<suffix>" in a fixed buffer (this header uses no std::string): the tensor names of
+// encoder layer l, PyTorch's state-dict naming.
+class LayerTensorName {
+ public:
+  explicit LayerTensorName(int layer) noexcept {
+    const char* prefix = "layers.";
+    while (*prefix != '\0') buf_[n_++] = *prefix++;
+    char digits[12];
+    int d = 0;
+    unsigned v = layer < 0 ? 0u : static_cast<unsigned>(layer);
+    do {
+      digits[d++] = static_cast<char>('0' + v % 10);
+      v /= 10;
+    } while (v != 0);
+    while (d > 0) buf_[n_++] = digits[--d];
+    buf_[n_++] = '.';
+  }
+  // The full name with `suffix` (cut to fit the buffer; every suffix above is far shorter).
+  const char* operator()(const char* suffix) noexcept {
+    std::size_t i = n_;
+    while (*suffix != '\0' && i + 1 < sizeof buf_) buf_[i++] = *suffix++;
+    buf_[i] = '\0';
+    return buf_;
+  }
+
+ private:
+  char buf_[80] = {};
+  std::size_t n_ = 0;
+};
+
+}  // namespace detail
 
 // The weights in memory, row-major in the file's (PyTorch's) layout. Large: allocate on the heap.
 template <typename S, typename Dims = ReconstructorDims>
@@ -135,11 +165,13 @@ struct ReconstructorWeights {
   Row<J> target_mean, target_std;
   S layer_norm_eps = S(Dims::layer_norm_eps);
 
-  // Calls f(name, shape, data, count) for every tensor in file order; data is row-major.
+  // Calls f(name, shape, data, count) for every tensor in file order; data is row-major and name
+  // a NUL-terminated string valid during the call. Set-up, not real-time (each shape is a small
+  // vector): the loader, the exporters and the flash generator walk the layout with it.
   template <typename Fn>
   void for_each_tensor(Fn&& f) {
     using Shape = std::vector<std::int64_t>;
-    auto v = [&](const std::string& name, auto& m, Shape shape) {
+    auto v = [&](const char* name, auto& m, Shape shape) {
       f(name, shape, m.data(), std::size_t(m.size()));
     };
     v("input_mean", input_mean, {C});
@@ -151,19 +183,19 @@ struct ReconstructorWeights {
     v("pos_embedding", pos_embedding, {W, D});
     for (int l = 0; l < Dims::layers; ++l) {
       Layer& L = layers[std::size_t(l)];
-      const std::string p = "layers." + std::to_string(l) + ".";
-      v(p + "norm1.weight", L.norm1_weight, {D});
-      v(p + "norm1.bias", L.norm1_bias, {D});
-      v(p + "self_attn.in_proj_weight", L.in_proj_weight, {3 * D, D});
-      v(p + "self_attn.in_proj_bias", L.in_proj_bias, {3 * D});
-      v(p + "self_attn.out_proj.weight", L.out_proj_weight, {D, D});
-      v(p + "self_attn.out_proj.bias", L.out_proj_bias, {D});
-      v(p + "norm2.weight", L.norm2_weight, {D});
-      v(p + "norm2.bias", L.norm2_bias, {D});
-      v(p + "linear1.weight", L.linear1_weight, {F, D});
-      v(p + "linear1.bias", L.linear1_bias, {F});
-      v(p + "linear2.weight", L.linear2_weight, {D, F});
-      v(p + "linear2.bias", L.linear2_bias, {D});
+      detail::LayerTensorName p(l);
+      v(p("norm1.weight"), L.norm1_weight, {D});
+      v(p("norm1.bias"), L.norm1_bias, {D});
+      v(p("self_attn.in_proj_weight"), L.in_proj_weight, {3 * D, D});
+      v(p("self_attn.in_proj_bias"), L.in_proj_bias, {3 * D});
+      v(p("self_attn.out_proj.weight"), L.out_proj_weight, {D, D});
+      v(p("self_attn.out_proj.bias"), L.out_proj_bias, {D});
+      v(p("norm2.weight"), L.norm2_weight, {D});
+      v(p("norm2.bias"), L.norm2_bias, {D});
+      v(p("linear1.weight"), L.linear1_weight, {F, D});
+      v(p("linear1.bias"), L.linear1_bias, {F});
+      v(p("linear2.weight"), L.linear2_weight, {D, F});
+      v(p("linear2.bias"), L.linear2_bias, {D});
     }
     v("final_norm.weight", final_norm_weight, {D});
     v("final_norm.bias", final_norm_bias, {D});
@@ -175,39 +207,14 @@ struct ReconstructorWeights {
   template <typename Fn>
   void for_each_tensor(Fn&& f) const {
     const_cast<ReconstructorWeights*>(this)->for_each_tensor(
-        [&](const std::string& name, const std::vector<std::int64_t>& shape, S* data,
-            std::size_t n) { f(name, shape, static_cast<const S*>(data), n); });
+        [&](const char* name, const std::vector<std::int64_t>& shape, S* data, std::size_t n) {
+          f(name, shape, static_cast<const S*>(data), n);
+        });
   }
 };
 
-// The tensors and metadata of `w` in the file layout above, for save_safetensors() (the trainer and
-// the tests write files with it).
-template <typename S, typename Dims>
-std::vector<TensorToSave> reconstructor_tensors(const ReconstructorWeights<S, Dims>& w,
-                                                TensorDType dtype = TensorDType::F32) {
-  std::vector<TensorToSave> out;
-  w.for_each_tensor([&](const std::string& name, const std::vector<std::int64_t>& shape,
-                        const S* data, std::size_t n) {
-    out.push_back({name, shape, std::vector<double>(data, data + n), dtype});
-  });
-  return out;
-}
-
-template <typename Dims = ReconstructorDims>
-std::vector<std::pair<std::string, std::string>> reconstructor_metadata(double layer_norm_eps) {
-  char eps[32];
-  const auto r = std::to_chars(eps, eps + sizeof eps, layer_norm_eps);
-  return {{"format", kReconstructorFormat},
-          {"layer_norm_eps", std::string(eps, r.ptr)},
-          {"window", std::to_string(Dims::window)},
-          {"inputs",
-           "thigh_acc_xyz[m/s^2],thigh_gyro_xyz[rad/s],thigh_rpy[rad],shank_acc_xyz,"
-           "shank_gyro_xyz,shank_rpy"},
-          {"outputs", "hip_rad,knee_rad,ankle_rad"}};
-}
-
 template <typename S, typename Dims = ReconstructorDims>
-class JointAngleReconstructor {
+class JointAngleReconstructorView {
  public:
   using Weights = ReconstructorWeights<S, Dims>;
   using Input = ReconstructorInput<S, Dims>;
@@ -226,107 +233,6 @@ class JointAngleReconstructor {
   // A raw window, one sample per row, oldest first.
   using Window = Mat<W, C>;
 
-  JointAngleReconstructor() = default;
-  JointAngleReconstructor(const JointAngleReconstructor& o) { *this = o; }
-  JointAngleReconstructor& operator=(const JointAngleReconstructor& o) {
-    if (this == &o) return *this;
-    w_ = o.w_ ? std::make_unique<Weights>(*o.w_) : nullptr;
-    s_ = o.s_ ? std::make_unique<Scratch>(*o.s_) : nullptr;
-    // A bound copy (bind()) shares the caller's weights and scratch, as the original does.
-    wp_ = o.w_ ? w_.get() : o.wp_;
-    sp_ = o.s_ ? s_.get() : o.sp_;
-    return *this;
-  }
-  JointAngleReconstructor(JointAngleReconstructor&&) noexcept = default;
-  JointAngleReconstructor& operator=(JointAngleReconstructor&&) noexcept = default;
-
-  // Reads a safetensors file and checks every tensor (name, dtype, shape, finite values, positive
-  // standard deviations) and the metadata against Dims. Not real-time. On failure the object is
-  // left unloaded and `error` says "<file>: <where>: <reason>".
-  bool load(const std::string& path, std::string* error) {
-    SafetensorsFile file;
-    if (!file.load(path, error)) {
-      unload();
-      return false;
-    }
-    return load(file, error);
-  }
-
-  bool load(const SafetensorsFile& f, std::string* error) {
-    unload();
-    auto fail = [&](const std::string& where, const std::string& reason) {
-      if (error != nullptr) *error = detail::one_line(f.path() + ": " + where + ": " + reason);
-      return false;
-    };
-    auto w = std::make_unique<Weights>();
-    for (const auto& [key, value] : f.metadata()) {
-      if (key == "format" && value != kReconstructorFormat) {
-        return fail("metadata 'format'",
-                    "'" + value.substr(0, 64) + "', expected '" + kReconstructorFormat + "'");
-      }
-      if (key == "layer_norm_eps") {
-        double eps = 0;
-        const char* end = value.data() + value.size();
-        const auto r = std::from_chars(value.data(), end, eps);
-        if (r.ec != std::errc() || r.ptr != end || !(eps > 0) || !std::isfinite(eps)) {
-          return fail("metadata 'layer_norm_eps'",
-                      "'" + value.substr(0, 32) + "' is not a positive number");
-        }
-        w->layer_norm_eps = S(eps);
-      }
-    }
-    // Every tensor of the architecture, with its exact shape and a floating dtype.
-    std::vector<std::string> known;
-    bool ok = true;
-    std::vector<S> values;
-    w->for_each_tensor([&](const std::string& name, const std::vector<std::int64_t>& shape, S* data,
-                           std::size_t n) {
-      if (!ok) return;
-      known.push_back(name);
-      const TensorInfo* t = f.find(name);
-      if (t == nullptr) {
-        ok = fail("tensor '" + name + "'", "missing (expected shape " + shape_to_string(shape) +
-                                               "; docs/reconstruction.md lists the layout)");
-        return;
-      }
-      if (t->dtype != TensorDType::F32 && t->dtype != TensorDType::F64) {
-        ok = fail("tensor '" + name + "'",
-                  std::string("dtype ") + to_string(t->dtype) + ", expected F32 or F64");
-        return;
-      }
-      if (t->shape != shape) {
-        ok = fail("tensor '" + name + "'", "shape " + shape_to_string(t->shape) + ", expected " +
-                                               shape_to_string(shape) +
-                                               " for this architecture (ReconstructorDims)");
-        return;
-      }
-      std::string why;
-      if (!f.read_tensor(name, shape, values, &why)) {
-        ok = fail("tensor '" + name + "'", why);
-        return;
-      }
-      for (std::size_t i = 0; i < n; ++i) data[i] = values[i];
-    });
-    if (!ok) return false;
-    for (const TensorInfo& t : f.tensors()) {
-      bool found = false;
-      for (const std::string& k : known) found = found || k == t.name;
-      if (!found) {
-        return fail("tensor '" + t.name + "'",
-                    "unexpected for this architecture (ReconstructorDims with " +
-                        std::to_string(L) + " layers; docs/reconstruction.md lists the layout)");
-      }
-    }
-    return install(std::move(w), error, f.path());
-  }
-
-  // Takes weights built in memory (tests, the trainer's self-check); `label` prefixes errors.
-  bool load_weights(const Weights& w, std::string* error,
-                    const std::string& label = "in-memory weights") {
-    unload();
-    return install(std::make_unique<Weights>(w), error, label);
-  }
-
   // The scratch and streaming state of one reconstructor (about 80 kB in float): put it in static
   // storage for bind().
   struct Scratch;
@@ -336,7 +242,7 @@ class JointAngleReconstructor {
   // and epsilon (every value was checked for NaN/Inf when the generator loaded the file). Both must
   // outlive the reconstructor. ErrorInvalidConfig leaves it unloaded.
   Result bind(const Weights& weights, Scratch& scratch) noexcept {
-    unload();
+    unbind();
     for (int c = 0; c < C; ++c) {
       if (!(weights.input_std[c] > S(0))) return Result::ErrorInvalidConfig;
     }
@@ -344,10 +250,7 @@ class JointAngleReconstructor {
       if (!(weights.target_std[j] > S(0))) return Result::ErrorInvalidConfig;
     }
     if (!(weights.layer_norm_eps > S(0))) return Result::ErrorInvalidConfig;
-    wp_ = &weights;
-    sp_ = &scratch;
-    sp_->x0.setZero();
-    reset();
+    attach(&weights, &scratch);
     return Result::Ok;
   }
 
@@ -427,54 +330,26 @@ class JointAngleReconstructor {
     Eigen::Matrix<S, J, 1> angles;
   };
 
- private:
-  void unload() noexcept {
-    w_.reset();
-    s_.reset();
+ protected:
+  void unbind() noexcept {
     wp_ = nullptr;
     sp_ = nullptr;
   }
 
-  bool install(std::unique_ptr<Weights> w, std::string* error, const std::string& label) {
-    auto fail = [&](const std::string& where, const std::string& reason) {
-      if (error != nullptr) *error = detail::one_line(label + ": " + where + ": " + reason);
-      return false;
-    };
-    std::string bad;
-    w->for_each_tensor(
-        [&](const std::string& name, const std::vector<std::int64_t>&, S* data, std::size_t n) {
-          for (std::size_t i = 0; bad.empty() && i < n; ++i) {
-            if (!std::isfinite(data[i])) {
-              bad = "tensor '" + name + "': element " + std::to_string(i) +
-                    " (row-major) is NaN or Inf (or out of range for the scalar type)";
-            }
-          }
-        });
-    if (!bad.empty()) {
-      if (error != nullptr) *error = detail::one_line(label + ": " + bad);
-      return false;
-    }
-    for (int c = 0; c < C; ++c) {
-      if (!(w->input_std[c] > S(0))) {
-        return fail("tensor 'input_std'",
-                    "element " + std::to_string(c) + " is not positive (a constant channel?)");
-      }
-    }
-    for (int j = 0; j < J; ++j) {
-      if (!(w->target_std[j] > S(0))) {
-        return fail("tensor 'target_std'", "element " + std::to_string(j) + " is not positive");
-      }
-    }
-    if (!(w->layer_norm_eps > S(0))) return fail("layer_norm_eps", "must be positive");
-    w_ = std::move(w);
-    s_ = std::make_unique<Scratch>();
-    wp_ = w_.get();
-    sp_ = s_.get();
+  // Points the computation at checked weights and a scratch block and starts a new warm-up.
+  void attach(const Weights* weights, Scratch* scratch) noexcept {
+    wp_ = weights;
+    sp_ = scratch;
     sp_->x0.setZero();
     reset();
-    return true;
   }
 
+  // What the computation reads: the caller's (bind()) or an owning loader's storage
+  // (io/joint_angle_reconstructor.hpp), which sets them through attach().
+  const Weights* wp_ = nullptr;
+  Scratch* sp_ = nullptr;
+
+ private:
   template <typename Rows>
   static void layer_norm(const Rows& in, Rows& out, const Row<D>& g, const Row<D>& b,
                          S eps) noexcept {
@@ -579,11 +454,6 @@ class JointAngleReconstructor {
     s.angles = (s.y_out.cwiseProduct(w.target_std) + w.target_mean).transpose();
     return s.angles.allFinite();
   }
-
-  std::unique_ptr<Weights> w_;  // owned by load()/load_weights(), or null after bind()
-  std::unique_ptr<Scratch> s_;
-  const Weights* wp_ = nullptr;  // what the computation reads: w_.get() or the bound weights
-  Scratch* sp_ = nullptr;
 };
 
 }  // namespace phasesync

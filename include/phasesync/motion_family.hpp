@@ -23,9 +23,9 @@
 
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync/motion_bank.hpp"
-#include "phasesync/source_gait.hpp"
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync/result.hpp"
+#include "phasesync/source_gait.hpp"
 
 namespace phasesync {
 

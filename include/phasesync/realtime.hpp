@@ -1,14 +1,15 @@
-// phasesync's real-time umbrella: everything one control step needs, and nothing that reads a
-// file. For firmware and controller loops; desktop users who also load files include
-// phasesync.hpp (this header plus the loaders).
+// phasesync's real-time umbrella: every header outside phasesync/io/, i.e. everything one control
+// step needs and nothing that reads a file. For firmware and controller loops; desktop users who
+// also load files include phasesync.hpp (this header plus phasesync/io/).
 //
-// None of the headers below includes <fstream>, <iostream> or <string> (checked by the
-// realtime_umbrella test, which lists every phasesync header this one pulls in). Eigen/Core itself
-// includes <string> and <sstream>; only its declarations are used, so nothing of them is linked.
-// The loaders live apart: nominal_gait.hpp, motion_family_io.hpp, motion_bank_io.hpp,
-// imu_recording.hpp, safetensors.hpp, recurrent_actor.hpp (RecurrentActor::load) and
-// joint_angle_reconstructor.hpp (which also carries the reconstructor's computation; a firmware
-// includes it and binds flash weights with bind(), which needs neither heap nor file).
+// None of the headers below includes <fstream>, <iostream>, <filesystem>, <string> or <memory>
+// (the realtime_umbrella_headers test, firmware/tests/realtime_headers.cmake, checks every header
+// outside io/, every header this one pulls in, and that the Cortex-M7 build reads nothing from
+// io/). Eigen/Core itself includes <string> and <sstream>; only its declarations are used, so
+// nothing of them is linked. The loaders live in phasesync/io/: the source gait, the motion bank
+// and family, IMU recordings, safetensors, RecurrentActor (load) and JointAngleReconstructor (load;
+// a firmware binds flash weights to JointAngleReconstructorView instead, which needs neither heap
+// nor file).
 #pragma once
 
 // The order below is the data flow, not the alphabet.
@@ -26,7 +27,10 @@
 #include "phasesync/source_gait.hpp"
 #include "phasesync/motion_family.hpp"
 
-// The human side (Section IV): the online human-phase estimator.
+// The human side (Section IV): the causal CNN-Transformer that reconstructs hip, knee and ankle
+// angles from the 18 IMU channels (over weights the caller owns), and the online human-phase
+// estimator.
+#include "phasesync/joint_angle_reconstructor_view.hpp"
 #include "phasesync/human_phase_estimator.hpp"
 
 // One control step (Section VI): cursor, robot-phase estimate, rate rule, frame query, the

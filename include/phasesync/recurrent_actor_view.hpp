@@ -1,5 +1,5 @@
 // The recurrent actor's computation over weights it does not own (Section VI-E): the one forward
-// pass that both the file-loaded RecurrentActor (recurrent_actor.hpp) and a firmware actor bound
+// pass that both the file-loaded RecurrentActor (io/recurrent_actor.hpp) and a firmware actor bound
 // to `const` arrays in flash (FixedRecurrentActor below, data from phasesync-flash-header) run, so
 // the two give bit-identical actions for identical weights.
 //
@@ -8,7 +8,7 @@
 //   weight_ih [3H, obs], weight_hh [3H, H], bias_ih [3H], bias_hh [3H],
 //   layer l: weight [rows_l, cols_l] (cols_0 = H, cols_l = rows_{l-1}), bias [rows_l],
 //   normalizer: mean [obs] and denominator [obs] = std + eps (null for no normalizer).
-// The GRU and the MLP are documented in recurrent_actor.hpp.
+// The GRU and the MLP are documented in io/recurrent_actor.hpp.
 //
 // Real-time: noexcept, no heap, no I/O; float and double. Pure compute: no <string>, no streams.
 #pragma once

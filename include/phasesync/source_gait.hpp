@@ -1,5 +1,5 @@
 // The loaded source gait cycle of the motion family (Section V), apart from its CSV loader
-// (nominal_gait.hpp), so that building a bank from it (motion_family.hpp) needs no file I/O: the
+// (io/source_gait.hpp), so that building a bank from it (motion_family.hpp) needs no file I/O: the
 // six exoskeleton joint angles at the bank's frame count, phase 0 = right heel strike.
 #pragma once
 

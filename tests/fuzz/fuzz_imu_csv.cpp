@@ -6,7 +6,7 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "phasesync/imu_recording.hpp"
+#include "phasesync/io/imu_recording.hpp"
 
 namespace {
 bool same(const phasesync::ImuRecording& a, const phasesync::ImuRecording& b) {

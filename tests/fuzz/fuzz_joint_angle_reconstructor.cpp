@@ -8,7 +8,7 @@
 
 #include "fuzz_dims.hpp"
 #include "fuzz_support.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
 
 namespace {
 

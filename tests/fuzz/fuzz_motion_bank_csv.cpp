@@ -7,7 +7,7 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "phasesync/motion_bank_io.hpp"
+#include "phasesync/io/motion_bank.hpp"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "phasesync/nominal_gait.hpp"
+#include "phasesync/io/source_gait.hpp"
 
 namespace {
 using Gait = phasesync::SourceGait<double, phasesync::paper::kFramesPerCycle>;

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "phasesync/recurrent_actor.hpp"
+#include "phasesync/io/recurrent_actor.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string label = "input.safetensors";

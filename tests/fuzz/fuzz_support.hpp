@@ -15,7 +15,7 @@
 
 #include <unistd.h>
 
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/safetensors.hpp"
 
 namespace phasesync_fuzz {
 

@@ -6,9 +6,9 @@
 #include <string>
 
 #include "fuzz_dims.hpp"
-#include "phasesync/imu_recording.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync/motion_bank_io.hpp"
+#include "phasesync/io/imu_recording.hpp"
+#include "phasesync/io/joint_angle_reconstructor.hpp"
+#include "phasesync/io/motion_bank.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 2) {

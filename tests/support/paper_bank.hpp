@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "phasesync/motion_family_io.hpp"
+#include "phasesync/io/motion_family.hpp"
 
 namespace phasesync_test {
 

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync/safetensors.hpp"
+#include "phasesync/io/safetensors.hpp"
 
 namespace phasesync_test {
 

@@ -19,8 +19,7 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync/detail/csv_reader.hpp"
-#include "phasesync/motion_bank_io.hpp"
+#include "phasesync/io/detail/csv.hpp"
 
 namespace phasesync {
 

@@ -16,8 +16,8 @@
 #include <string_view>
 #include <vector>
 
-#include "phasesync/detail/csv_reader.hpp"
 #include "phasesync/exoskeleton_model.hpp"
+#include "phasesync/io/detail/csv.hpp"
 #include "phasesync/motion_bank.hpp"
 
 namespace phasesync {
@@ -66,48 +66,6 @@ inline const std::vector<std::string>& motion_variant_columns() {
   static const std::vector<std::string> cols = {"index",      "id",          "scale_hip",
                                                 "scale_knee", "scale_ankle", "stride_length_m"};
   return cols;
-}
-
-template <typename T>
-void append_number(std::string& out, T value) {
-  char buf[64];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, value);
-  out.append(buf, r.ptr);
-}
-
-inline std::string join_columns(const std::vector<std::string>& cols) {
-  std::string line;
-  for (std::size_t c = 0; c < cols.size(); ++c) line += (c ? "," : "") + cols[c];
-  return line;
-}
-
-// Header row check: the exact column names, in order.
-inline bool check_header(const std::string& path, int line_number, const std::string& line,
-                         const std::vector<std::string>& expected, std::string* error) {
-  std::vector<std::string_view> fields;
-  split_fields(line, fields);
-  for (std::size_t c = 0; c < expected.size() || c < fields.size(); ++c) {
-    if (c >= expected.size()) {
-      return fail(error, located_error(path, line_number, fields[c], "unexpected extra column"));
-    }
-    if (c >= fields.size() || fields[c] != expected[c]) {
-      return fail(
-          error,
-          located_error(path, line_number, expected[c],
-                        "header column " + std::to_string(c + 1) + " should be '" + expected[c] +
-                            "', got '" + (c < fields.size() ? std::string(fields[c]) : "") + "'"));
-    }
-  }
-  return true;
-}
-
-// Next line that is neither blank nor a '#' comment; false at end of file.
-inline bool next_content_line(CsvLineReader& reader, std::string& line) {
-  while (reader.next(line)) {
-    const std::string_view t = trim(line);
-    if (!t.empty() && t.front() != '#') return true;
-  }
-  return false;
 }
 
 }  // namespace detail

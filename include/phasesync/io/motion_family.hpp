@@ -4,12 +4,12 @@
 
 #include <string>
 
+#include "phasesync/io/source_gait.hpp"
 #include "phasesync/motion_family.hpp"
-#include "phasesync/nominal_gait.hpp"
 
 namespace phasesync {
 
-// Set-up in one call: load the source gait CSV (nominal_gait.hpp) and build the paper's
+// Set-up in one call: load the source gait CSV (io/source_gait.hpp) and build the paper's
 // 17-variant bank from it. Not real-time. On failure returns false with a message naming the file
 // (and line and field for a malformed CSV); `bank` may then hold a partial build.
 template <typename S>

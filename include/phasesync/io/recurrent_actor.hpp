@@ -51,10 +51,10 @@
 #include <utility>
 #include <vector>
 
+#include "phasesync/io/safetensors.hpp"
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync/recurrent_actor_view.hpp"
 #include "phasesync/result.hpp"
-#include "phasesync/safetensors.hpp"
 
 namespace phasesync {
 
@@ -218,7 +218,8 @@ class RecurrentActor {
   }
 
   // The weights as the view the forward pass reads (recurrent_actor_view.hpp): pointers into this
-  // object, valid until it is loaded again or destroyed. phasesync-flash-header writes these arrays.
+  // object, valid until it is loaded again or destroyed. phasesync-flash-header writes these
+  // arrays.
   RecurrentActorView<S> view() const noexcept {
     RecurrentActorView<S> v;
     if (!loaded_) return v;
@@ -474,9 +475,9 @@ class RecurrentActor {
                   "the MLP needs one bias per Linear layer and at least one layer");
     }
     if (w.layer_weights.size() > std::size_t(kMaxActorLayers)) {
-      return fail("actor." + std::to_string(2 * kMaxActorLayers) + ".weight",
-                  "more than kMaxActorLayers = " + std::to_string(kMaxActorLayers) +
-                      " Linear layers");
+      return fail(
+          "actor." + std::to_string(2 * kMaxActorLayers) + ".weight",
+          "more than kMaxActorLayers = " + std::to_string(kMaxActorLayers) + " Linear layers");
     }
     long in = h;
     for (std::size_t l = 0; l < w.layer_weights.size(); ++l) {

@@ -3,9 +3,9 @@
 // exoskeleton's six joint angles at the bank's frame count (62 frames per cycle, Section VI-A).
 //
 // The loader (this header) is NOT real-time: loading allocates. The loaded form, SourceGait, is in
-// source_gait.hpp, which the motion family reads without pulling in the CSV reader. Builds with -fno-exceptions -fno-rtti; errors are returned as
-// false plus a message naming file, line, field and reason. Treatment of the data (each choice is
-// argued in docs/motion-family.md):
+// phasesync/source_gait.hpp, which the motion family reads without pulling in the CSV reader.
+// Builds with -fno-exceptions -fno-rtti; errors are returned as false plus a message naming file,
+// line, field and reason. Treatment of the data (each choice is argued in docs/motion-family.md):
 //  1. Periodicity: the 0 % and 100 % rows are the same instant (heel strike); they are averaged
 //     into one sample, leaving M = rows - 1 periodic samples.
 //  2. Resampling: periodic Catmull-Rom (C1 cubic Hermite with central-difference tangents) on the
@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "phasesync/circular_phase.hpp"
-#include "phasesync/detail/csv_reader.hpp"
 #include "phasesync/exoskeleton_model.hpp"
+#include "phasesync/io/detail/csv.hpp"
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync/source_gait.hpp"
 

@@ -1,8 +1,8 @@
-// Small, strict CSV reading helpers shared by the file loaders (nominal_gait.hpp,
-// motion_bank_io.hpp). Not real-time: they allocate. They build with -fno-exceptions -fno-rtti:
-// numbers go through std::from_chars (locale-independent, no exceptions, rejects trailing junk),
-// and every failure is reported as "<file>:<line>: field '<name>': <reason>" so a user can go
-// straight to the offending cell.
+// Small, strict CSV reading and writing helpers shared by the file loaders (io/source_gait.hpp,
+// io/motion_bank.hpp, io/imu_recording.hpp). Not real-time: they allocate. They build with
+// -fno-exceptions -fno-rtti: numbers go through std::from_chars (locale-independent, no exceptions,
+// rejects trailing junk), and every failure is reported as "<file>:<line>: field '<name>':
+// <reason>" so a user can go straight to the offending cell.
 //
 // Bounds on untrusted files: the path must be a regular file of at most kCsvMaxFileBytes (checked
 // before the first read, so a directory, FIFO or device is refused with its own message instead of
@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-#include "phasesync/detail/input_file.hpp"
+#include "phasesync/io/detail/input_file.hpp"
 
 namespace phasesync {
 // Largest CSV file a loader reads (a 24-column IMU recording at 100 Hz: ~2 h). 64 MiB.
@@ -141,6 +141,50 @@ inline std::string number_error_reason(NumberStatus s, std::string_view cell) {
 // `return fail(...)`.
 inline bool fail(std::string* error, std::string message) {
   if (error != nullptr) *error = one_line(std::move(message));
+  return false;
+}
+
+// Shortest form that reads back to the identical value (std::to_chars without precision), so
+// save -> load is bit-exact and independent of the C locale.
+template <typename T>
+void append_number(std::string& out, T value) {
+  char buf[64];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, value);
+  out.append(buf, r.ptr);
+}
+
+inline std::string join_columns(const std::vector<std::string>& cols) {
+  std::string line;
+  for (std::size_t c = 0; c < cols.size(); ++c) line += (c ? "," : "") + cols[c];
+  return line;
+}
+
+// Header row check: the exact column names, in order.
+inline bool check_header(const std::string& path, int line_number, const std::string& line,
+                         const std::vector<std::string>& expected, std::string* error) {
+  std::vector<std::string_view> fields;
+  split_fields(line, fields);
+  for (std::size_t c = 0; c < expected.size() || c < fields.size(); ++c) {
+    if (c >= expected.size()) {
+      return fail(error, located_error(path, line_number, fields[c], "unexpected extra column"));
+    }
+    if (c >= fields.size() || fields[c] != expected[c]) {
+      return fail(
+          error,
+          located_error(path, line_number, expected[c],
+                        "header column " + std::to_string(c + 1) + " should be '" + expected[c] +
+                            "', got '" + (c < fields.size() ? std::string(fields[c]) : "") + "'"));
+    }
+  }
+  return true;
+}
+
+// Next line that is neither blank nor a '#' comment; false at end of file.
+inline bool next_content_line(CsvLineReader& reader, std::string& line) {
+  while (reader.next(line)) {
+    const std::string_view t = trim(line);
+    if (!t.empty() && t.front() != '#') return true;
+  }
   return false;
 }
 
