@@ -73,12 +73,6 @@ if(PHASESYNC_BUILD_TESTS)
     -DTOOL=$<TARGET_FILE:phasesync-flash-header> -DGAIT=${PHASESYNC_GAIT_CSV}
     -DPOLICY=${test_policy} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bad_input
     -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/flash_header_bad_input.cmake)
-
-  # realtime.hpp pulls in no <fstream>, <iostream> or <string> from phasesync's headers.
-  add_test(NAME realtime_umbrella_headers COMMAND ${CMAKE_COMMAND}
-    -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
-    -DEIGEN=${EIGEN3_INCLUDE_DIR}
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime_headers.cmake)
 endif()
 
 # ---- The Cortex-M7 build (bare metal, hard float) and its QEMU test ---------------------------------
@@ -142,3 +136,20 @@ foreach(config 2 3)
   set_tests_properties(firmware_qemu_matches_host_${config} PROPERTIES SKIP_RETURN_CODE 77
     TIMEOUT 300 LABELS firmware)
 endforeach()
+
+if(PHASESYNC_BUILD_TESTS)
+  # The include rule: no header outside io/ includes <fstream>, <iostream>, <filesystem>, <string>
+  # or <memory>, and neither realtime.hpp nor the Cortex-M7 build pulls in anything from io/.
+  # ARM_CXX is empty where the cross compiler is absent or off; the script then scans with CXX.
+  # It runs after the firmware build, which generates firmware_data.hpp.
+  set(include_rule_arm "")
+  if(PHASESYNC_FIRMWARE_ARM AND ARM_CXX)
+    set(include_rule_arm "${ARM_CXX}")
+  endif()
+  string(JOIN " " arm_flags_arg ${PHASESYNC_ARM_FLAGS})
+  add_test(NAME realtime_umbrella_headers COMMAND ${CMAKE_COMMAND}
+    -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${PROJECT_SOURCE_DIR}/include
+    -DEIGEN=${EIGEN3_INCLUDE_DIR} -DFIRMWARE=${PHASESYNC_FIRMWARE_DIR} -DGENERATED=${generated}
+    -DARM_CXX=${include_rule_arm} "-DARM_FLAGS=${arm_flags_arg}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime_headers.cmake)
+endif()
