@@ -1,35 +1,42 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages phasesync builds with, if any is missing. Used by run.sh and
 # test.sh; safe to run again (it does nothing when everything is present, so local runs stay fast).
-#   ./scripts/install-deps.sh            library, simulator, tests, examples, benchmarks, and the
-#                                        Cortex-M7 firmware build with its QEMU test (Debian's
-#                                        gcc-arm-none-eabi, newlib, the C++ headers and
-#                                        qemu-system-arm: about 98 MB to download, 0.94 GB
-#                                        installed; docs/building.md)
-#   ./scripts/install-deps.sh --trainer  also the optional libtorch trainers (docs/training.md):
-#                                        libtorch-dev (about 490 MB installed) and OpenBLAS, the
-#                                        OpenMP build (the pthread one oversubscribes the cores;
-#                                        without either, torch falls back to the reference BLAS,
-#                                        10-20x slower)
-#   ./scripts/install-deps.sh --python   also the Python module and its tests (docs/python.md):
-#                                        pybind11, NumPy, pytest, matplotlib, and torch for the
-#                                        rsl_rl checkpoint converter's tests (python3-torch is
-#                                        large, about 800 MB installed)
+#   ./scripts/install-deps.sh             library, simulator, tests, examples and benchmarks: what
+#                                         the main job (run.sh) builds and runs
+#   ./scripts/install-deps.sh --firmware  also the Cortex-M7 firmware build with its QEMU test
+#                                         (Debian's gcc-arm-none-eabi, newlib, the C++ headers
+#                                         and qemu-system-arm: about 98 MB to download, 0.94 GB
+#                                         installed; docs/building.md)
+#   ./scripts/install-deps.sh --checks    also clang-format, for test.sh's format check
+#                                         (CONTRIBUTING.md)
+#   ./scripts/install-deps.sh --trainer   also the optional libtorch trainers (docs/training.md):
+#                                         libtorch-dev (about 490 MB installed) and OpenBLAS, the
+#                                         OpenMP build (the pthread one oversubscribes the cores;
+#                                         without either, torch falls back to the reference BLAS,
+#                                         10-20x slower)
+#   ./scripts/install-deps.sh --python    also the Python module and its tests (docs/python.md):
+#                                         pybind11, NumPy, pytest, matplotlib, and torch for the
+#                                         rsl_rl checkpoint converter's tests (python3-torch is
+#                                         large, about 800 MB installed)
 set -euo pipefail
 
 # clang and libclang-rt-14-dev: the libFuzzer harnesses of tests/fuzz/ (docs/fuzzing.md).
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
-  libbullet-dev nlohmann-json3-dev clang libclang-rt-14-dev python3 python3-numpy python3-scipy
-  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev qemu-system-arm)
+  libbullet-dev nlohmann-json3-dev clang libclang-rt-14-dev python3 python3-numpy python3-scipy)
 for arg in "$@"; do
   case "$arg" in
+    --firmware)
+      packages+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev
+        qemu-system-arm)
+      ;;
+    --checks) packages+=(clang-format) ;;
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
     --python)
       packages+=(pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
         python3-torch)
       ;;
     *)
-      echo "install-deps: unknown option $arg (expected --trainer or --python)" >&2
+      echo "install-deps: unknown option $arg (expected --firmware, --checks, --trainer or --python)" >&2
       exit 2
       ;;
   esac

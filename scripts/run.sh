@@ -16,9 +16,9 @@
 #     the estimator on the recorded hip, the 18-channel chain, the time-based baseline, against
 #     the foot heel-strike truth; docs/real-data.md), and the TUM adaptive oscillator beside it
 #     when its source (../shared/data/real/tum-aries-walks/src) is present.
-# It prints the tables and, when python3 is present, issue 4's acceptance check
-# (tools/check_acceptance.py). Summaries (JSON), tables, SVG figures and per-trial CSVs land in
-# out/paper/{grid,consistency,reacquisition}, out/derating, out/consistency-sensed,
+# It prints the tables and the acceptance check of the shipped policy (tools/check_acceptance.py,
+# the 11 criteria of docs/results.md). Summaries (JSON), tables, SVG figures and per-trial CSVs
+# land in out/paper/{grid,consistency,reacquisition}, out/derating, out/consistency-sensed,
 # out/consistency-real and out/real.
 # Extra options go to every phasesync-sim run (e.g. --threads 2, --seed 1, --policy file.safetensors,
 # or --harness for the test rig with the feed-through policy; see
@@ -31,6 +31,9 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
+# Only what this job builds and runs: no Cortex-M7 toolchain or QEMU (install-deps.sh --firmware,
+# which test.sh passes), and no test binaries (PHASESYNC_BUILD_TESTS=OFF also turns off the
+# simulator's tests).
 ./scripts/install-deps.sh
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHASESYNC_BUILD_SIM=ON \
@@ -50,9 +53,12 @@ for dir in paper/grid paper/consistency paper/reacquisition derating consistency
   echo
   cat "out/$dir/table.md"
 done
-if command -v python3 > /dev/null; then
+# The interpreter whose packages install-deps.sh installed (python3-numpy, python3-scipy), not
+# whichever python3 comes first on PATH.
+python=/usr/bin/python3
+if [ -x "$python" ]; then
   echo
-  python3 tools/tum_oscillator_baseline.py data/real/walk_*.csv --summary out/real/summary.json \
+  "$python" tools/tum_oscillator_baseline.py data/real/walk_*.csv --summary out/real/summary.json \
     --json out/real/tum_oscillator.json || true
 fi
 mkdir -p out/acceptance
@@ -60,8 +66,8 @@ ln -sfn ../paper/grid out/acceptance/grid
 ln -sfn ../paper/consistency out/acceptance/consistency
 ln -sfn ../paper/reacquisition out/acceptance/reacquisition
 ln -sfn ../derating out/acceptance/derating
-if command -v python3 > /dev/null; then
+if [ -x "$python" ]; then
   echo
-  echo "Issue 4 acceptance (free mode, shipped policy):"
-  python3 tools/check_acceptance.py out/acceptance --json out/acceptance/acceptance.json || true
+  echo "Acceptance (free mode, shipped policy):"
+  "$python" tools/check_acceptance.py out/acceptance --json out/acceptance/acceptance.json || true
 fi

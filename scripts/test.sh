@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run). On a fresh Debian 12 machine, as root:  ./scripts/test.sh
+#  0. clang-format: every tracked C++ file is formatted (clang-format --dry-run -Werror).
 #  1. build-test:    Debug (-O1), -Wall -Wextra -Wpedantic -Werror, address + undefined sanitizers;
 #                    everything a top-level build enables but the benchmarks (the Catch2 suite, the
 #                    examples, which register themselves as tests, the simulator's tests) plus the
@@ -21,7 +22,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-./scripts/install-deps.sh --trainer --python
+./scripts/install-deps.sh --firmware --checks --trainer --python
 
 property_cases="${PHASESYNC_PROPERTY_CASES:-100000}"
 sanitized_property_cases="${PHASESYNC_SANITIZED_PROPERTY_CASES:-20000}"
@@ -33,6 +34,17 @@ stage_done() {
   echo "-- $1 took $((SECONDS - stage_start)) s (total $SECONDS s)"
   stage_start=$SECONDS
 }
+
+echo "== clang-format: every tracked C++ file against .clang-format =="
+# The house style (CONTRIBUTING.md): a file that clang-format would change fails here, with the
+# file and line; `clang-format -i FILE` fixes it.
+if git rev-parse --is-inside-work-tree > /dev/null 2>&1; then
+  git ls-files -z '*.cpp' '*.hpp' '*.h' '*.cc'
+else  # a source tree without .git: every C++ file outside the build folders
+  find . \( -path './build*' -o -path './out' \) -prune -o -type f \
+    \( -name '*.cpp' -o -name '*.hpp' -o -name '*.h' -o -name '*.cc' \) -print0
+fi | xargs -0 clang-format --dry-run -Werror
+stage_done "clang-format"
 
 echo "== build-test: Debug, -Werror, sanitizers address,undefined =="
 # -O1 keeps Eigen's assertions (no NDEBUG) and the sanitizers' reports exact, at a fraction of

@@ -8,7 +8,8 @@ get_target_property(PHASESYNC_BULLET_INCLUDES PkgConfig::BULLET64 INTERFACE_INCL
 set_target_properties(PkgConfig::BULLET64 PROPERTIES
   INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${PHASESYNC_BULLET_INCLUDES}")
 
-option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ON)
+# Follows PHASESYNC_BUILD_TESTS, so a build without tests (scripts/run.sh) compiles no test binary.
+option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ${PHASESYNC_BUILD_TESTS})
 
 # Every sim/src/*.cpp except main.cpp (reserved for the command-line program) and every study in
 # sim/src/studies/ joins the library.
