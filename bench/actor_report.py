@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Markdown table of bench_actor's JSON: per actor step, median and max over repetitions, the
 achieved multiply-add rate, the fraction of this core's measured peak (BM_PeakMulAdd from the same
-run) and the ratio to the pre-issue-17 Eigen path of the same scalar.
+run) and the ratio to the pre-optimisation Eigen path of the same scalar.
 
 usage: bench/actor_report.py bench/results/actor.json
 """

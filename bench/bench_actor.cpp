@@ -1,6 +1,7 @@
 // Per-step cost of the paper-size recurrent actor (GRU 256 on the 70-D observation, MLP
-// 512-256-128-6: 0.546 M multiply-adds per step), old and new in one run (issue 17, item 5):
-//   EigenGemv      the forward pass before issue 17: Eigen's matrix-vector product per layer
+// 512-256-128-6: 0.546 M multiply-adds per step), old and new in one run:
+//   EigenGemv      the forward pass before linear_layer.hpp: Eigen's matrix-vector product per
+//   layer
 //                  (kept here only as the reference it was);
 //   Single         recurrent_actor_forward (linear_layer.hpp: register-tiled, in-order sums);
 //   Batch/B        recurrent_actor_forward_batch on B observations at once, per observation;

@@ -1,4 +1,4 @@
-// Per-step cost of phasesync's real-time path (issue 2, "Benchmarks"), float and double, on the
+// Per-step cost of phasesync's real-time path, float and double, on the
 // paper's 17-variant bank built from data/nominal_gait_fukuchi2018.csv:
 //   Estimator   ProprioceptiveRobotPhaseEstimator::update (29 candidates, Section VI-B)
 //   EstimatorAllCandidates  the same with none of the 29 pruned (its worst case)
@@ -6,7 +6,7 @@
 //   FrameQuery  query_frame for the current frame, query_preview for the two previews (Eq. 6)
 //   FrameQueryWhole  query_frame for all three: the previews as whole frames, as before
 //   Step        the whole PhaseSynchronizer::step
-//   StepPreIssue17  the same step as it was before issue 17
+//   StepPreIssue17  the same step before its optimisation (docs/history/step-optimisation.md)
 //   (tests/support/pre_issue17_reference.hpp),
 //               in the same run, so old/new is a ratio measured on the same machine state
 // Inputs are realistic: the cursor advances at cadence 1.1 and the encoders are the reference at
@@ -62,7 +62,7 @@ struct EstimatorPart {
   }
 };
 
-// The estimator's worst case (issue 17's pruning): the same walk with the encoder velocities 100x
+// The estimator's worst case (for its pruning): the same walk with the encoder velocities 100x
 // the reference's. Every candidate's position terms are then far below its velocity terms, so
 // none is pruned and all 29 costs are computed.
 template <typename S>
@@ -127,7 +127,7 @@ struct StepPart {
   }
 };
 
-// The same step as it was before issue 17 (tests/support/pre_issue17_reference.hpp), run in the
+// The same step before its optimisation (tests/support/pre_issue17_reference.hpp), run in the
 // same process on the same inputs, so that old/new is a ratio from one run.
 template <typename S>
 struct StepPreIssue17Part {
@@ -191,7 +191,7 @@ void BM_Latency(benchmark::State& state) {
   state.counters["clock_ns"] = percentile(clock_cost, 0.50);
 }
 
-// ---- The physical floor of one step (issue 17, item 5) -----------------------------------------
+// ---- The physical floor of one step -----------------------------------------
 //
 // Floating-point operations of one PhaseSynchronizer::step, counted from the code (one per add,
 // subtract, multiply, divide or square root of a scalar; comparisons, floor and conversions not
@@ -204,8 +204,8 @@ void BM_Latency(benchmark::State& state) {
 //     sqrt 1, one division 1 / |q|, 4 products) = 66 x 7 bodies, torso nlerp 32: 544;
 //   preview (joint states only), per preview: weights 2, phase 2, joints 42: 46;
 //   the rest (EMA, Eq. 3 wrap, Eq. 5, Eq. 2 and four cursor advances): about 40.
-// The estimator's count is that of all 29 costs, its worst case: with the pruning of issue 17's
-// third stop it computes every candidate's position terms, but on this ring the velocity terms of
+// The estimator's count is that of all 29 costs, its worst case: with the pruning
+// it computes every candidate's position terms, but on this ring the velocity terms of
 // 1.5 candidates a step (BM_EstimatorAllCandidates times the worst case).
 constexpr long kEstimatorFlopsPerCandidate = 4 + 2 + 6 * 3 + 6 * 4 + 6 * 7 + 5;
 constexpr long kFrameFlops = 6 + 2 + 42 + 7 * (3 * 3 + 1 + 2 * 3 * 4 + 32) + 32;

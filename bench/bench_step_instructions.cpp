@@ -1,6 +1,6 @@
-// Callgrind driver for the synchronizer step (issue 17, item 5): runs the new
-// PhaseSynchronizer<S>::step and the pre-issue-17 reference on the same input ring as bench_step,
-// each in its own non-inlined function, so that
+// Callgrind driver for the synchronizer step: runs the optimized
+// PhaseSynchronizer<S>::step and the pre-optimisation reference on the same input ring as
+// bench_step, each in its own non-inlined function, so that
 //   valgrind --tool=callgrind build/bench/bench_step_instructions 4096
 //   callgrind_annotate --inclusive=yes callgrind.out.<pid> | grep run_steps
 // gives instructions per step (inclusive count / steps) that do not depend on the machine's load.

@@ -6,7 +6,7 @@ Usage: python3 bench/summarize.py [bench/results/step.json]
 Per part and scalar type: the median and the max over repetitions of the mean time per call (wall
 and CPU), and, from the single-call latency benchmark, p50 / p99 / p99.9 / max of individual calls.
 Then the float/double ratio of the medians, the old/new ratio of the synchronizer step (StepPreIssue17,
-the pre-issue-17 reference, against Step, both from this run), the physical floor (flops and bytes
+the pre-optimisation reference, against Step, both from this run), the physical floor (flops and bytes
 per step from the context, the core clock measured by bench_step, the fraction of the core's peak
 reached), and the sizeof figures from the context. Standard library only.
 """

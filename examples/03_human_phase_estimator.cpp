@@ -1,4 +1,4 @@
-// 03_human_phase_estimator: the human-phase estimator (issue 5; include/phasesync/
+// 03_human_phase_estimator: the human-phase estimator (docs/human-phase.md; include/phasesync/
 // human_phase_estimator.hpp, docs/human-phase.md) against the true clock on synthetic gait, a plain
 // time-based estimate beside it, and HCA (Section VI-C) fed with the estimated versus the true
 // phi_h.

@@ -1,4 +1,4 @@
-// 04_end_to_end: the whole human side of PhaseSync-Exo in one control loop (issue 5, "End to end").
+// 04_end_to_end: the whole human side of PhaseSync-Exo in one control loop.
 //
 //   kinematic human (walking, never jumps)
 //     -> two IMUs on its left thigh and shank, 19.75 Hz, noise/bias/drift/jitter (sim imu_model)

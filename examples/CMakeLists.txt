@@ -24,7 +24,7 @@ set_tests_properties(example_01_kinematic_signal_test example_01_kinematic_signa
   example_01_kinematic_signal_test_backward example_02_firmware_loop PROPERTIES
   LABELS example TIMEOUT 60)
 
-# 03: the human-phase estimator against the true clock (issue 5), a time-based estimate, and HCA
+# 03: the human-phase estimator against the true clock (docs/human-phase.md), a time-based estimate, and HCA
 # fed with the estimated vs the true phase.
 add_executable(03_human_phase_estimator 03_human_phase_estimator.cpp)
 target_link_libraries(03_human_phase_estimator PRIVATE phasesync::phasesync
@@ -34,7 +34,7 @@ target_compile_definitions(03_human_phase_estimator PRIVATE
 add_test(NAME example_03_human_phase_estimator COMMAND 03_human_phase_estimator --segment 12)
 set_tests_properties(example_03_human_phase_estimator PROPERTIES LABELS example TIMEOUT 60)
 
-# 04: the end-to-end chain IMU -> reconstruction -> phi_h -> HCA -> policy -> exoskeleton (issue 5).
+# 04: the end-to-end chain IMU -> reconstruction -> phi_h -> HCA -> policy -> exoskeleton.
 # Needs the simulator (its kinematic human, IMU model and Bullet exoskeleton) and the shipped
 # reconstructor weights.
 if(TARGET phasesync_sim)

@@ -1,4 +1,4 @@
-# Firmware path (issue 14): the flash-header generator, the firmware loop on the host, and the same
+# Firmware path (docs/decisions.md, "Firmware path"): the flash-header generator, the firmware loop on the host, and the same
 # loop built for a Cortex-M7 and run under QEMU (mps2-an500), compared step by step in CTest.
 find_package(CLI11 CONFIG REQUIRED)
 

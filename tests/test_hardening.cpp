@@ -1,7 +1,8 @@
-// Hardening of the real-time calls (issue 14, item 4): each case of the outside check gives an
-// error that changes nothing (or a documented result), never NaN or Inf on an Ok result; then a
-// seeded random walk over extreme finite inputs (PHASESYNC_HARDENING_STEPS steps per scalar type,
-// default 10^5; the issue's 10^7 run is reported in docs/results.md).
+// Hardening of the real-time calls (docs/decisions.md, "Bad input and lost human phase"): each case
+// of the outside check gives an error that changes nothing (or a documented result), never NaN or
+// Inf on an Ok result; then a seeded random walk over extreme finite inputs
+// (PHASESYNC_HARDENING_STEPS steps per scalar type, default 10^5; the issue's 10^7 run is reported
+// in docs/results.md).
 #include "support/allocation_guard.hpp"
 
 #include <catch2/catch.hpp>

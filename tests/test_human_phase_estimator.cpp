@@ -1,6 +1,6 @@
-// HumanPhaseEstimator (issue 5): convergence, accuracy, cadence steps, standstill, bad input and
-// allocation, on synthetic hip signals from the paper bank at a known true phase. The bounds are
-// the measured figures (docs/human-phase.md) with a margin; see each test for both.
+// HumanPhaseEstimator (docs/human-phase.md): convergence, accuracy, cadence steps, standstill, bad
+// input and allocation, on synthetic hip signals from the paper bank at a known true phase. The
+// bounds are the measured figures (docs/human-phase.md) with a margin; see each test for both.
 #include "support/allocation_guard.hpp"  // first: defines EIGEN_RUNTIME_NO_MALLOC
 
 #include <catch2/catch.hpp>

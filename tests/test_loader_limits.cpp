@@ -1,6 +1,7 @@
-// Regression tests for issue 15's loader cases: each malformed input gives one line naming the file
-// and the reason, promptly and with bounded memory (tests/fuzz/ fuzzes the same loaders; the
-// inputs there under regressions/ are these cases as files). docs/fuzzing.md lists the limits.
+// Regression tests for the loader cases of docs/decisions.md, "Untrusted files and command lines":
+// each malformed input gives one line naming the file and the reason, promptly and with bounded
+// memory (tests/fuzz/ fuzzes the same loaders; the inputs there under regressions/ are these cases
+// as files). docs/fuzzing.md lists the limits.
 #include <sys/stat.h>
 
 #include <catch2/catch.hpp>
@@ -52,7 +53,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 TEST_CASE("loader limits: a [0, 2^63-1] tensor is refused, not looped over", "[limits]") {
-  // Issue 15: 112 bytes that hung the actor loader in Eigen over 2^63 empty columns.
+  // Found by fuzzing: 112 bytes that hung the actor loader in Eigen over 2^63 empty columns.
   const std::string header =
       R"({"memory_a.rnn.weight_ih_l0":{"dtype":"F32","shape":[0,9223372036854775807],)"
       R"("data_offsets":[0,0]}})";
@@ -88,7 +89,7 @@ TEST_CASE("loader limits: a [0, 2^63-1] tensor is refused, not looped over", "[l
 }
 
 TEST_CASE("loader limits: a GRU hidden size above INT64_MAX / 3 does not overflow", "[limits]") {
-  // Issue 15: g != 3 * h was signed overflow (UBSan) for h > INT64_MAX / 3. This build runs
+  // Found by fuzzing: g != 3 * h was signed overflow (UBSan) for h > INT64_MAX / 3. This build runs
   // under UBSan, so reaching the check without a report is the test.
   const std::string h = std::to_string(INT64_MAX / 3 + 1);
   const std::string path = phasesync_test::write_temp_file(
@@ -118,9 +119,9 @@ TEST_CASE("loader limits: a GRU hidden size above INT64_MAX / 3 does not overflo
 
 TEST_CASE("loader limits: the header parser's memory is a small multiple of the header",
           "[limits]") {
-  // Issue 15: ~100 bytes per 2 header bytes (a 20 MB header cost 1.6 GB and 13 s). Here 4 MB of
-  // each worst case for the old parser; the bound asserted is 8 x the header (tree, tensor table
-  // and key set together), measured through operator new.
+  // Found by fuzzing: ~100 bytes per 2 header bytes (a 20 MB header cost 1.6 GB and 13 s). Here 4
+  // MB of each worst case for the old parser; the bound asserted is 8 x the header (tree, tensor
+  // table and key set together), measured through operator new.
   const std::size_t target = 4u << 20;
   SECTION("a long array or object is refused at max_container_items") {
     std::string shape = "[0";
@@ -164,9 +165,9 @@ TEST_CASE("loader limits: the header parser's memory is a small multiple of the 
 }
 
 TEST_CASE("loader limits: F16 weights are converted without a whole-tensor temporary", "[limits]") {
-  // Issue 15: a 100 MB F16 file cost 884 MB (file, a double copy, the matrix). The conversion now
-  // goes straight into the matrix: besides the file image nothing of the tensor's size is
-  // allocated through operator new (Eigen's matrices use malloc and are not counted here).
+  // Found by fuzzing: a 100 MB F16 file cost 884 MB (file, a double copy, the matrix). The
+  // conversion now goes straight into the matrix: besides the file image nothing of the tensor's
+  // size is allocated through operator new (Eigen's matrices use malloc and are not counted here).
   const int obs = 64, hidden = 256, out = 6;
   std::vector<TensorToSave> t = {
       {"memory_a.rnn.weight_ih_l0", {3 * hidden, obs}, {}, TensorDType::F32},
@@ -192,7 +193,7 @@ TEST_CASE("loader limits: F16 weights are converted without a whole-tensor tempo
 }
 
 TEST_CASE("loader limits: a directory, a FIFO or a missing path gets its own message", "[limits]") {
-  // Issue 15: --policy <a directory> reported "file is 9223372036854775807 bytes".
+  // Found by fuzzing: --policy <a directory> reported "file is 9223372036854775807 bytes".
   const std::string dir = phasesync_test::temp_dir();
   const std::string fifo = dir + "/a_fifo";
   ::unlink(fifo.c_str());

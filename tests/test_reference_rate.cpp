@@ -125,7 +125,7 @@ TEMPLATE_TEST_CASE("phase cursor keeps a normalized frame and an exact cycle cou
 
 namespace {
 
-// PhaseCursor::advance() as it was before its in-cycle shortcut (issue 17): always the division.
+// PhaseCursor::advance() as it was before its in-cycle shortcut: always the division.
 template <typename S>
 PhaseCursor<S> advance_by_division(PhaseCursor<S> c, S delta_frames, int frames_per_cycle) {
   const S n = static_cast<S>(frames_per_cycle);

@@ -202,7 +202,7 @@ RobotPhaseEstimatorInput<S> walk_input(Rng& rng, S frame, int variant, double ma
   return in;
 }
 
-// candidate_cost(k) is the value match() compares for candidate k (issue 17: match() prunes by the
+// candidate_cost(k) is the value match() compares for candidate k (match() prunes by the
 // position terms; candidate_cost() takes the general frame split): the winner's cost to the bit,
 // and no candidate below it, across the cycle boundary too.
 TEMPLATE_TEST_CASE("candidate_cost equals the costs match compares", "[robot_phase_estimator]",
@@ -227,7 +227,7 @@ TEMPLATE_TEST_CASE("candidate_cost equals the costs match compares", "[robot_pha
   }
 }
 
-// The pruned match (issue 17) against the full scan over candidate_cost(): the same winner and the
+// The pruned match against the full scan over candidate_cost(): the same winner and the
 // same cost to the bit, whatever candidate it starts from (the filtered offset, set through
 // reset(), NaN and out-of-range included) and however many candidates the bounds prune (encoder
 // velocities 0, 1 or 100 times the walk's: at 100 none is pruned).

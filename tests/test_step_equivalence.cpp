@@ -1,4 +1,4 @@
-// Issue 17: the optimized PhaseSynchronizer::step against the pre-issue-17 reference
+// The optimized PhaseSynchronizer::step against the pre-optimisation reference
 // (tests/support/pre_issue17_reference.hpp), side by side on the paper's 17-variant bank over long
 // runs: every rate rule, both human-phase-loss policies, nlerp and slerp, the parabolic refinement
 // on and off, cadence changes, variant changes, human phase lost (flag and age), human-phase jumps

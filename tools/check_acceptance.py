@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Checks phasesync-sim free-mode outputs against issue 4's acceptance for a walking policy.
+"""Checks phasesync-sim free-mode outputs against the acceptance criteria for a walking policy
+(docs/results.md, "Tables III-V in free mode").
 
 Usage: check_acceptance.py OUT [--json FILE]
 

@@ -1,6 +1,6 @@
-// Data in flash (issue 14, item 3): the bank, the actor and the reconstructor written by
-// phasesync-flash-header and bound through phasesync/flash_data.hpp give bit-identical results to
-// the same data loaded from the files, and binding and stepping them never allocates.
+// Data in flash (docs/decisions.md, "Firmware path"): the bank, the actor and the reconstructor
+// written by phasesync-flash-header and bound through phasesync/flash_data.hpp give bit-identical
+// results to the same data loaded from the files, and binding and stepping them never allocates.
 #include "support/allocation_guard.hpp"
 
 #include <catch2/catch.hpp>

@@ -76,7 +76,7 @@ PHASESYNC_ALWAYS_INLINE FramePair<S> frame_pair(S frame, int n) noexcept {
 
 // frame_pair() for the estimator's local positions, a fraction of a cycle around a normalized
 // cursor (in [-n, 2n)): the same split without a branch, so that the 29 candidates of a step
-// overlap in the core (issue 17). floor() is the truncation minus one where that rounded up, exact
+// overlap in the core. floor() is the truncation minus one where that rounded up, exact
 // for |frame| < 2^30; one turn added or taken back wraps the index as i % n did. The caller
 // guarantees the range (the estimator checks its first and last candidate).
 template <typename S>
@@ -110,7 +110,7 @@ void interpolate_joints(const MotionBankView<S>& bank, int variant, S frame_posi
 namespace detail {
 
 // frame_pair() of a normalized cursor (frame in [0, n)): floor is the truncation there, so the
-// split needs no floor and no wrap (issue 17). The same split as frame_pair().
+// split needs no floor and no wrap. The same split as frame_pair().
 template <typename S>
 PHASESYNC_ALWAYS_INLINE FramePair<S> cursor_frame_pair(S frame, int n) noexcept {
   const int i = static_cast<int>(frame);
@@ -120,7 +120,7 @@ PHASESYNC_ALWAYS_INLINE FramePair<S> cursor_frame_pair(S frame, int n) noexcept 
 
 // A frame's joint row q* then q*_dot, and a body's velocity row v then omega: contiguous members
 // (offsetof checked below), read and written as one 12- or 6-vector so that float fills whole
-// packets (issue 17). The operations on each scalar are those of the separate expressions.
+// packets. The operations on each scalar are those of the separate expressions.
 template <typename S>
 using Row12 = Eigen::Matrix<S, 2 * kNumJoints, 1>;
 template <typename S>
@@ -193,7 +193,7 @@ void interpolate_preview(const MotionBankView<S>& bank, int variant, const Phase
 // cursor (normalized, finite) and the playback scale: the synchronizer queries its current frame
 // (and, with interpolate_preview(), its two previews) after one validation of its input.
 //
-// Nlerp (issue 17): the eight quaternions (seven bodies, torso) are blended first, then normalized
+// Nlerp: the eight quaternions (seven bodies, torso) are blended first, then normalized
 // together with one square root and one division each, as packets, instead of a square root and
 // four divisions per quaternion, which queued on the one divider. q * (1 / |q|) differs from
 // q / |q| by at most an ulp or so of each coefficient (the tolerance of

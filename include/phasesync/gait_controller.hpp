@@ -161,7 +161,7 @@ class GaitController {
   }
 
   // step() = prepare() + actor->act(staged_observation()) + commit(). A caller that runs the actor
-  // itself (the simulator's lockstep batches of rollouts, issue 17) calls the two halves around
+  // itself (the simulator's lockstep batches of rollouts) calls the two halves around
   // its own actor step; the error rule holds across the split: prepare() changes nothing but the
   // staging, and only commit() changes the controller and `out`.
   Result step(const GaitControllerInput<S>& in, GaitControllerOutput<S>& out) noexcept {

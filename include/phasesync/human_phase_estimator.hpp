@@ -1,4 +1,4 @@
-// Online human-phase estimator (issue 5, "Human-phase estimator"; the paper's phi_h, "estimated
+// Online human-phase estimator (docs/human-phase.md; the paper's phi_h, "estimated
 // online from wearable sensing", Sections IV and VI-C): the wearer's gait phase phi_h in cycles,
 // the cadence and a validity flag, from the sagittal hip angle (reconstructed or measured) and,
 // optionally, the thigh IMU's sagittal angular velocity. docs/human-phase.md has the equations,

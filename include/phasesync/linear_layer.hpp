@@ -14,8 +14,8 @@
 //
 // Why not Eigen's general matrix-vector product: its column blocking depends on the shapes and its
 // scalar fallback on a core without SIMD spends about three instructions per multiply-add (the
-// paper-size actor took 3.3x its multiply-add count on a Cortex-M7, issue 14). Here a tile of
-// kRowTile rows keeps its accumulators in registers and reads each weight once: one load and one
+// paper-size actor took 3.3x its multiply-add count on a Cortex-M7; bench/README.md). Here a tile
+// of kRowTile rows keeps its accumulators in registers and reads each weight once: one load and one
 // multiply-add per weight, plus one load of x[k] per tile column (docs/decisions.md).
 //
 // Layout: W column-major [rows x cols] with leading dimension `rows` (Eigen's default, the layout

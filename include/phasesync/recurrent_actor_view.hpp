@@ -121,10 +121,10 @@ S actor_sigmoid(S v) noexcept {
 }
 
 // expm1 of the ELU. glibc's expm1f is its old scalar code, about twice the cost of exp in double
-// (8 % of a batched rollout step, issue 17), and SSE2 has no rounding instruction for a packet exp.
-// Where the FPU has double precision, a float takes exp(double(x)) - 1, within 2.3e-16 of the
-// true value, which rounds to expm1f's result (docs/decisions.md gives the exhaustive check), and
-// x + x^2 / 2 where |x| < 2^-26, where that subtraction would cancel.
+// (8 % of a batched rollout step, bench/README.md), and SSE2 has no rounding instruction for a
+// packet exp. Where the FPU has double precision, a float takes exp(double(x)) - 1, within 2.3e-16
+// of the true value, which rounds to expm1f's result (docs/decisions.md gives the exhaustive
+// check), and x + x^2 / 2 where |x| < 2^-26, where that subtraction would cancel.
 #if defined(__ARM_FP) && !(__ARM_FP & 8)
 inline constexpr bool kDoubleFpu = false;  // a single-precision-only FPU: double is in software
 #else
@@ -160,7 +160,7 @@ S actor_tanh(S x) noexcept {
 
 // With SSE4.1 or later (a PHASESYNC_NATIVE build on x86) Eigen's packet exp, expm1 and tanh have a
 // packet floor to work with and cost 0.2-1.5 ns an element against 3-5 ns for the scalar
-// functions (issue 17); SSE2 emulates the floor and its packet expm1 is slower than scalar.
+// functions (bench/README.md); SSE2 emulates the floor and its packet expm1 is slower than scalar.
 #if defined(EIGEN_VECTORIZE_SSE4_1)
 inline constexpr bool kPacketMath = true;
 #else
@@ -329,7 +329,7 @@ struct RecurrentActorBatchScratch {
 // The weights of a view re-laid out for the batch kernel (pack_linear_weights), in one caller-owned
 // block of packed_actor_weights_size(view) scalars: the same sums in the same order, so a batch
 // over packed weights gives the same bits as over the view's, and streams its weights through
-// memory in order (issue 17). Packing runs once, when the weights are loaded.
+// memory in order. Packing runs once, when the weights are loaded.
 template <typename S>
 struct PackedActorWeights {
   const S* weight_ih = nullptr;
@@ -368,7 +368,7 @@ PackedActorWeights<S> pack_actor_weights(const RecurrentActorView<S>& w, S* stor
 
 // `batch` policy steps side by side, as matrix-matrix products (linear_layer_batch): every weight
 // read from memory serves the whole batch instead of one step, which is what makes a batch of
-// rollouts cheaper than the same rollouts one by one (issue 17). Column j of obs [obs x batch],
+// rollouts cheaper than the same rollouts one by one. Column j of obs [obs x batch],
 // h [H x batch] and action [actions x batch] ends exactly as recurrent_actor_forward leaves it for
 // that column alone, result[j] included: a column with a non-finite observation or result keeps
 // its h and action, and the other columns are not affected. 1 <= batch <= s.capacity. `packed`,

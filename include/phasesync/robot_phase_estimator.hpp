@@ -163,7 +163,7 @@ class ProprioceptiveRobotPhaseEstimator {
   // Offset of candidate k, symmetric about 0, so the middle candidate is exactly 0 for an odd
   // count. Computed where it is used (one subtraction and one product, the same operations as a
   // table filled at configure) instead of stored: a table of MaxCandidates scalars was half of
-  // the synchronizer object (issue 17).
+  // the synchronizer object.
   S candidate_offset_cycles(int k) const noexcept {
     return spacing_cycles_ * (S(k) - centre_index_);
   }
@@ -172,8 +172,8 @@ class ProprioceptiveRobotPhaseEstimator {
   // Input must be valid (finite, variant in range): the caller validates.
   //
   // Every cost is the same operations in the same order as the per-candidate query it replaces,
-  // and the winner is that of the running minimum over all candidates (issue 17), so the result is
-  // the pre-issue-17 one to the bit. With SIMD (SSE2, NEON) pruned_match() skips the candidates
+  // and the winner is that of the running minimum over all candidates, so the result is
+  // the full scan's to the bit. With SIMD (SSE2, NEON) pruned_match() skips the candidates
   // whose position terms alone exceed the best cost. Without SIMD (the Cortex-M7) one pass over
   // all candidates: the pruning's tables would be 1.2 kB of stack in float, against the
   // firmware's 2 KiB budget.
@@ -300,7 +300,7 @@ class ProprioceptiveRobotPhaseEstimator {
                S(2) * n_frames;
   }
 
-  // match() with SIMD (issue 17), in three passes:
+  // match() with SIMD, in three passes:
   //   1. the frame splits of all candidates (local_splits(): in packets, without control flow);
   //   2. each candidate's position terms pw_j (q*_j - q_j)^2 and their sum, a lower bound of its
   //      cost: the velocity terms are non-negative and IEEE addition is monotone, so

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Writes the regression inputs of the fuzz harnesses (tests/fuzz/regressions/<harness>/): the
-defects of issue 15 and the limits they led to, as small files. Run from anywhere; the output is
+loader defects found by fuzzing and the limits they led to (docs/decisions.md, "Untrusted
+files and command lines"), as small files. Run from anywhere; the output is
 committed, this script documents how each file was made.  python3 tests/fuzz/make_regressions.py
 """
 import json
@@ -25,7 +26,7 @@ def write(harness, name, data):
 
 I64_MAX = 2**63 - 1
 t0 = {"dtype": "F32", "shape": [0, I64_MAX], "data_offsets": [0, 0]}
-# Issue 15: a zero-element tensor [0, 2^63-1] hung the actor loader (Eigen looped over the columns).
+# Found by fuzzing: a zero-element tensor [0, 2^63-1] hung the actor loader (Eigen looped over the columns).
 hang = safetensors({"memory_a.rnn.weight_ih_l0": t0})
 assert len(hang) <= 112
 for h in ("safetensors", "recurrent_actor"):
@@ -39,7 +40,7 @@ for name in ("bias_ih_l0", "bias_hh_l0"):
 actor["actor.0.weight"] = t0
 actor["actor.0.bias"] = {"dtype": "F32", "shape": [0], "data_offsets": [0, 0]}
 write("recurrent_actor", "actor_all_0_x_int64max.safetensors", safetensors(actor))
-# Issue 15: g != 3 * h overflowed for a GRU hidden size above INT64_MAX / 3.
+# Found by fuzzing: g != 3 * h overflowed for a GRU hidden size above INT64_MAX / 3.
 h = I64_MAX // 3 + 1
 gru = dict(actor)
 gru["memory_a.rnn.weight_hh_l0"] = {"dtype": "F32", "shape": [0, h], "data_offsets": [0, 0]}
@@ -47,7 +48,7 @@ write("recurrent_actor", "gru_hidden_above_int64max_div3.safetensors", safetenso
 # Zero extents beside small ones: refused by the actor ("extent must be in [1, ...]").
 small = {k: dict(v, shape=[0, 4] if len(v["shape"]) == 2 else [0]) for k, v in actor.items()}
 write("recurrent_actor", "actor_zero_extents.safetensors", safetensors(small))
-# Issue 15: the header parser spent ~100 bytes per 2 header bytes. Long arrays and objects are now
+# Found by fuzzing: the header parser spent ~100 bytes per 2 header bytes. Long arrays and objects are now
 # refused at max_container_items; here at 5000 entries (the issue's 20 MB header is in
 # tests/test_safetensors.cpp, which measures the parser's memory).
 long_shape = {"n": {"dtype": "F32", "shape": [0] * 5000, "data_offsets": [0, 0]}}

@@ -1,4 +1,5 @@
-// PRE-ISSUE-17 REFERENCE: a verbatim copy of the synchronizer step as it was before issue 17
+// PRE-OPTIMISATION REFERENCE: a verbatim copy of the synchronizer step as it was before its
+// optimisation (docs/history/step-optimisation.md)
 // (commit 5a79f44, include/phasesync/{frame_query,robot_phase_estimator,phase_synchronizer}.hpp),
 // kept only so that tests/test_step_equivalence.cpp and bench/bench_step.cpp can run the old and
 // the new step side by side. Not part of the library; do not include it from include/phasesync/.
