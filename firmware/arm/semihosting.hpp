@@ -1,6 +1,6 @@
 // ARM semihosting (the debug channel QEMU serves with -semihosting-config enable=on): text out
-// with SYS_WRITE0 and the exit code with SYS_EXIT_EXTENDED. Formatting is the program's own (newlib's
-// printf would allocate).
+// with SYS_WRITE0 and the exit code with SYS_EXIT_EXTENDED. Formatting is the program's own
+// (newlib's printf would allocate).
 #pragma once
 
 #include <cstdint>
@@ -20,7 +20,7 @@ inline void write(const char* text) {
 
 [[noreturn]] inline void exit(int code) {
   const std::uint32_t block[2] = {0x20026u, static_cast<std::uint32_t>(code)};  // ApplicationExit
-  call(0x20u, block);  // SYS_EXIT_EXTENDED
+  call(0x20u, block);                                                           // SYS_EXIT_EXTENDED
   for (;;) {
   }
 }

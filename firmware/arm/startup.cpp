@@ -1,7 +1,7 @@
 // Start-up for the Cortex-M7 of QEMU's mps2-an500: a minimal vector table and a reset handler that
 // copies .data, zeroes .bss, paints the stack (to measure its high-water mark), enables the FPU
-// (CPACR CP10/CP11 full access), runs the static constructors, calls firmware_main and exits through
-// semihosting with its return value.
+// (CPACR CP10/CP11 full access), runs the static constructors, calls firmware_main and exits
+// through semihosting with its return value.
 #include <cstdint>
 #include <new>
 
@@ -24,8 +24,13 @@ extern "C" void fault_handler() {
 
 // Initial stack pointer, reset, NMI, HardFault, MemManage, BusFault, UsageFault.
 __attribute__((section(".vectors"), used)) void (*const g_vectors[7])() = {
-    reinterpret_cast<void (*)()>(&__stack_top), reset_handler, fault_handler, fault_handler,
-    fault_handler, fault_handler, fault_handler};
+    reinterpret_cast<void (*)()>(&__stack_top),
+    reset_handler,
+    fault_handler,
+    fault_handler,
+    fault_handler,
+    fault_handler,
+    fault_handler};
 
 extern "C" __attribute__((noreturn)) void reset_handler() {
   for (std::uint32_t *src = &__data_load, *dst = &__data_start; dst < &__data_end;) *dst++ = *src++;
@@ -61,10 +66,18 @@ void* __dso_handle = nullptr;
   semihosting::write("fault: heap used (97/98)\n");
   semihosting::exit(98);
 }
-void operator delete(void*) noexcept { heap_used(); }
-void operator delete(void*, unsigned int) noexcept { heap_used(); }
-void operator delete(void*, std::align_val_t) noexcept { heap_used(); }
-void operator delete(void*, unsigned int, std::align_val_t) noexcept { heap_used(); }
+void operator delete(void*) noexcept {
+  heap_used();
+}
+void operator delete(void*, unsigned int) noexcept {
+  heap_used();
+}
+void operator delete(void*, std::align_val_t) noexcept {
+  heap_used();
+}
+void operator delete(void*, unsigned int, std::align_val_t) noexcept {
+  heap_used();
+}
 
 #if PHASESYNC_FIRMWARE_TRAP_MALLOC
 // Configuration 3 only: Eigen's matrix-matrix kernel (the reconstructor's fixed-size products)
@@ -72,9 +85,17 @@ void operator delete(void*, unsigned int, std::align_val_t) noexcept { heap_used
 // products never take. Instead of failing the link, malloc and friends stop the program with 97,
 // and the run shows they are never called. Configurations 1 and 2 link without any allocator.
 extern "C" {
-void* __wrap_malloc(unsigned int) { heap_used(); }
-void __wrap_free(void*) { heap_used(); }
-void* __wrap_calloc(unsigned int, unsigned int) { heap_used(); }
-void* __wrap_realloc(void*, unsigned int) { heap_used(); }
+void* __wrap_malloc(unsigned int) {
+  heap_used();
+}
+void __wrap_free(void*) {
+  heap_used();
+}
+void* __wrap_calloc(unsigned int, unsigned int) {
+  heap_used();
+}
+void* __wrap_realloc(void*, unsigned int) {
+  heap_used();
+}
 }
 #endif

@@ -111,9 +111,10 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::printf("compared %zu steps x 6 joint targets: max |ARM - x86| = %.3g rad (step %zu, joint "
-              "%d), tolerance %.3g rad\nARM:  %s\nhost: %s\n",
-              host.size(), worst, worst_step, worst_joint, tolerance, arm_end_line.c_str(),
-              host_end_line.c_str());
+  std::printf(
+      "compared %zu steps x 6 joint targets: max |ARM - x86| = %.3g rad (step %zu, joint "
+      "%d), tolerance %.3g rad\nARM:  %s\nhost: %s\n",
+      host.size(), worst, worst_step, worst_joint, tolerance, arm_end_line.c_str(),
+      host_end_line.c_str());
   return worst <= tolerance ? 0 : 1;
 }
