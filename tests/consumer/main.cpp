@@ -6,6 +6,19 @@
 #include <cmath>
 #include <cstdio>
 #include <phasesync/phasesync.hpp>
+// The loaders by their io/ paths and by the old paths, which forward there for one release
+// (docs/architecture.md, "Moved headers"): both must keep building in a consumer.
+#include <phasesync/imu_recording.hpp>
+#include <phasesync/io/joint_angle_reconstructor.hpp>
+#include <phasesync/io/source_gait.hpp>
+#include <phasesync/joint_angle_reconstructor.hpp>
+#include <phasesync/motion_bank_io.hpp>
+#include <phasesync/motion_family_io.hpp>
+#include <phasesync/nominal_gait.hpp>
+#include <phasesync/realtime.hpp>
+#include <phasesync/recurrent_actor.hpp>
+#include <phasesync/safetensors.hpp>
+#include <string>
 
 namespace {
 
@@ -114,6 +127,26 @@ void check_synchronizer_step() {
   check(sync.step(in, out) == phasesync::Result::ErrorNonPositiveTimeStep, "dt <= 0 rejected");
 }
 
+// A loader through each path instantiates under the consumer's flags and refuses a missing file
+// with a message naming it.
+void check_loaders() {
+  const std::string missing = "/nonexistent/phasesync-consumer-check";
+  std::string error;
+  phasesync::SourceGait<double> gait;
+  check(!phasesync::load_nominal_gait_csv(missing + ".csv", gait, &error) &&
+            error.find(missing) != std::string::npos,
+        "load_nominal_gait_csv refuses a missing file");
+  phasesync::JointAngleReconstructor<float> reconstructor;
+  error.clear();
+  check(!reconstructor.load(missing + ".safetensors", &error) && !reconstructor.is_loaded() &&
+            error.find(missing) != std::string::npos,
+        "JointAngleReconstructor::load refuses a missing file");
+  phasesync::RecurrentActor<float> actor;
+  error.clear();
+  check(!actor.load(missing + ".safetensors", &error) && error.find(missing) != std::string::npos,
+        "RecurrentActor::load refuses a missing file");
+}
+
 }  // namespace
 
 int main() {
@@ -123,6 +156,7 @@ int main() {
   check_forward_kinematics<double>();
   check_synchronizer_step<float>();
   check_synchronizer_step<double>();
+  check_loaders();
   check(phasesync::is_error(phasesync::Result::ErrorNonFinite), "negative codes are errors");
   check(!phasesync::is_error(phasesync::Result::HumanPhaseUnavailable),
         "positive codes are not errors");
