@@ -105,6 +105,10 @@ struct State {
 #endif
 };
 
+// One function of about 130 lines on purpose: the stack high-water mark ("stack" line) and the
+// per-step counts in bench/README.md are this function's. Split into set-up, input, human side
+// and output helpers, the step lines stayed identical but the stack moved (1,676 -> 1,308 B,
+// 2,116 -> 2,316 B, 48,324 -> 47,700 B for configurations 1-3), so the figures would be new ones.
 inline int run(State& st, const Platform& platform) {
   using namespace phasesync;
   const MotionBankView<S> bank = firmware_data::bank();
