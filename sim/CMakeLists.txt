@@ -9,7 +9,8 @@ get_target_property(PHASESYNC_BULLET_INCLUDES PkgConfig::BULLET64 INTERFACE_INCL
 set_target_properties(PkgConfig::BULLET64 PROPERTIES
   INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${PHASESYNC_BULLET_INCLUDES}")
 
-option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ON)
+# Follows PHASESYNC_BUILD_TESTS, so a build without tests (scripts/run.sh) compiles no test binary.
+option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ${PHASESYNC_BUILD_TESTS})
 
 # Every source in a layer folder of sim/src/ joins the library, except the programs' main files in
 # sim/src/cli/, each named after its binary (docs/architecture.md, "sim/").
