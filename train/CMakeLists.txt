@@ -1,5 +1,6 @@
-# The libtorch PPO trainer phasesync-train (issue 4, docs/training.md). Optional: the top-level
-# option PHASESYNC_BUILD_TRAINER (OFF by default) adds this directory. Needs Debian's libtorch-dev
+# The libtorch trainers: the PPO trainer phasesync-train (docs/training.md) and the reconstructor's
+# phasesync-train-recon. Optional: the top-level option PHASESYNC_BUILD_TRAINER (OFF by default)
+# adds this directory. Needs Debian's libtorch-dev
 # (find_package(Torch) from /usr/lib/x86_64-linux-gnu/cmake/Torch) and the simulator library.
 if(NOT TARGET phasesync_sim)
   message(FATAL_ERROR "PHASESYNC_BUILD_TRAINER needs the simulator: configure with PHASESYNC_BUILD_SIM=ON")
@@ -9,6 +10,11 @@ find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)  # libtorch's and oneDNN's own (libgomp); the trainer sets its threads
 find_package(CLI11 CONFIG REQUIRED)
 
+# What both trainers share (common/).
+add_library(phasesync_train_common STATIC common/process_setup.cpp)
+target_link_libraries(phasesync_train_common PRIVATE phasesync_project_options)
+target_compile_features(phasesync_train_common PUBLIC cxx_std_17)
+
 # Torch's headers are not -Wpedantic/-Wextra clean: include them as SYSTEM headers so -Werror
 # builds of the trainer's own code stay clean.
 get_target_property(PHASESYNC_TORCH_INCLUDES torch INTERFACE_INCLUDE_DIRECTORIES)
@@ -17,29 +23,55 @@ if(PHASESYNC_TORCH_INCLUDES)
     "${PHASESYNC_TORCH_INCLUDES}")
 endif()
 
-add_executable(phasesync-train ppo_trainer.cpp gru_kernels.cpp)
+# phasesync-train's parts, laid out as rsl_rl's (docs/architecture.md, "train/"), in one library
+# that the binary and the tests in tests/ link.
+add_library(phasesync_train_ppo STATIC
+  modules/gemm.cpp modules/mlp.cpp modules/gru_sequence.cpp modules/gru_kernels.cpp
+  modules/actor_critic.cpp storage/rollout_storage.cpp algorithms/ppo.cpp
+  runners/on_policy_runner.cpp runners/checkpoint.cpp runners/training_log.cpp
+  export/policy_export.cpp train_options.cpp)
 # The GRU step kernels' loops vectorize only without trapping math (gru_kernels.cpp says why).
-set_source_files_properties(gru_kernels.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
-target_link_libraries(phasesync-train PRIVATE phasesync_sim torch CLI11::CLI11 Threads::Threads OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
-  phasesync_project_options)
-target_compile_definitions(phasesync-train PRIVATE
+set_source_files_properties(modules/gru_kernels.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
+target_link_libraries(phasesync_train_ppo PUBLIC phasesync_sim torch CLI11::CLI11 Threads::Threads
+  OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS} phasesync_train_common PRIVATE phasesync_project_options)
+target_compile_definitions(phasesync_train_ppo PRIVATE
   PHASESYNC_TRAIN_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_compile_features(phasesync-train PRIVATE cxx_std_17)
+target_compile_features(phasesync_train_ppo PUBLIC cxx_std_17)
+
+add_executable(phasesync-train phasesync_train.cpp)
+target_link_libraries(phasesync-train PRIVATE phasesync_train_ppo phasesync_project_options)
 
 # Smoke training for CI: a few environments, a small network, 3 iterations; the program checks
-# that the losses are finite, that the checkpoint reloads and that the exported safetensors actor
-# reproduces the libtorch actor (it exits non-zero otherwise).
+# that the losses are finite and that the exported safetensors actor reproduces the libtorch actor
+# (it exits non-zero otherwise); trainer_smoke_outputs then checks the run's files.
 add_test(NAME trainer_smoke
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke" --fresh
     --phase-shift-prob 1 --phase-shift-min 0.10 --phase-shift-max 0.30 --cadence-step-prob 1
     --derating-prob 1 --high-cadence-prob 0.5)
-set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600
+set_tests_properties(trainer_smoke PROPERTIES LABELS trainer TIMEOUT 600 FIXTURES_SETUP trainer_smoke_run
   ENVIRONMENT "MALLOC_MMAP_THRESHOLD_=1073741824;MALLOC_TRIM_THRESHOLD_=4294967296;MALLOC_TOP_PAD_=268435456")
-# The GRU sequence's hand-written backward against stepping torch::nn::GRU under autograd, in
-# double (outputs and all gradients to a relative 1e-10).
-add_test(NAME trainer_gru_backward COMMAND phasesync-train --check-gru)
-set_tests_properties(trainer_gru_backward PROPERTIES LABELS trainer TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "check-gru: OK")
+# The tests of the trainer's parts (tests/, each a program that exits non-zero on a failure).
+function(phasesync_train_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE phasesync_train_ppo phasesync_project_options)
+endfunction()
+# The GRU kernels' activations, and the GRU sequence's and the MLP's hand-written backwards against
+# torch's modules under autograd: in double to a relative 1e-10, in float to 1e-4.
+phasesync_train_test(phasesync_train_gru_products_test tests/gru_products_test.cpp)
+add_test(NAME trainer_gru_backward COMMAND phasesync_train_gru_products_test)
+set_tests_properties(trainer_gru_backward PROPERTIES LABELS trainer TIMEOUT 120)
+# The export on a network with O(1) outputs and a non-trivial normalizer reproduces libtorch.
+phasesync_train_test(phasesync_train_policy_export_test tests/policy_export_test.cpp)
+add_test(NAME trainer_policy_export COMMAND phasesync_train_policy_export_test
+  "${CMAKE_CURRENT_BINARY_DIR}/policy_export_test")
+set_tests_properties(trainer_policy_export PROPERTIES LABELS trainer TIMEOUT 120)
+# The smoke run's checkpoint reloads into a fresh network that acts as its exported policy does,
+# and the export pins the inputs WFC holds constant.
+phasesync_train_test(phasesync_train_smoke_outputs_test tests/smoke_outputs_test.cpp)
+add_test(NAME trainer_smoke_outputs COMMAND phasesync_train_smoke_outputs_test
+  "${CMAKE_CURRENT_BINARY_DIR}/smoke")
+set_tests_properties(trainer_smoke_outputs PROPERTIES LABELS trainer TIMEOUT 120
+  FIXTURES_REQUIRED trainer_smoke_run)
 # An inverted jump range is refused before anything runs (perturbation_config_error).
 add_test(NAME trainer_rejects_inverted_shift_range
   COMMAND phasesync-train --smoke --out "${CMAKE_CURRENT_BINARY_DIR}/smoke_bad" --fresh
@@ -52,10 +84,10 @@ add_test(NAME trainer_rejects_inverted_derating_range
 set_tests_properties(trainer_rejects_inverted_derating_range PROPERTIES LABELS trainer TIMEOUT 60
   PASS_REGULAR_EXPRESSION "derating scales must satisfy")
 
-# The joint-angle reconstructor trainer phasesync-train-recon (issue 5, Section IV;
+# The joint-angle reconstructor trainer phasesync-train-recon (Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's
 # SVG writer for the prediction plot.
-add_executable(phasesync-train-recon recon_trainer.cpp)
+add_executable(phasesync-train-recon phasesync_train_recon.cpp)
 target_link_libraries(phasesync-train-recon PRIVATE phasesync_sim torch CLI11::CLI11
   Threads::Threads phasesync_project_options)
 target_compile_features(phasesync-train-recon PRIVATE cxx_std_17)

@@ -1,14 +1,15 @@
 // The GRU cell's per-element work of one step, forward and backward, fused into one pass over a
-// block of rows (issue 17, item 3). phasesync-train's GruSequenceFunction (ppo_trainer.cpp) runs
-// the products between them through gemm(); these kernels do everything else of a step, which
-// torch did as nine separate operations forward and eight backward, each a pass over memory and
-// a parallel region of its own.
+// block of rows (docs/training.md, "Threads, kernels and malloc"). GruSequenceFunction
+// (gru_sequence.cpp) runs the products between them through gemm(); these kernels do everything
+// else of a step, which torch did as nine separate operations forward and eight backward, each a
+// pass over memory and a parallel region of its own.
 //
 // The cell is torch::nn::GRU's: r = sigmoid(gi_r + gh_r), z = sigmoid(gi_z + gh_z),
 // n = tanh(gi_n + r gh_n), h' = n + z (h - n), with gi = x W_ih^T + b_ih and gh = h W_hh^T + b_hh.
 // The float kernels evaluate sigmoid and tanh with the approximations below (about 2 ulp); the
-// double kernels use std::exp and std::tanh, so that `phasesync-train --check-gru` can compare
-// the written-out backward with autograd to 1e-10 in double.
+// double kernels use std::exp and std::tanh, so that the test trainer_gru_backward
+// (tests/gru_products_test.cpp) can compare the written-out backward with autograd to 1e-10 in
+// double.
 #pragma once
 
 #include <cstdint>
@@ -54,7 +55,7 @@ void gru_backward_rows(const GruBackwardStep<float>& s, std::int64_t b0, std::in
 void gru_backward_rows(const GruBackwardStep<double>& s, std::int64_t b0, std::int64_t b1);
 
 // The float approximations the kernels use, built for the baseline instruction set, for the
-// accuracy check of --check-gru.
+// accuracy check of tests/gru_products_test.cpp.
 float sigmoid_approx(float x);
 float tanh_approx(float x);
 
