@@ -87,9 +87,10 @@ set_tests_properties(trainer_rejects_inverted_derating_range PROPERTIES LABELS t
 # The joint-angle reconstructor trainer phasesync-train-recon (Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's
 # SVG writer for the prediction plot.
-add_executable(phasesync-train-recon phasesync_train_recon.cpp)
+add_executable(phasesync-train-recon phasesync_train_recon.cpp recon/recording_windows.cpp
+  recon/recon_evaluation.cpp)
 target_link_libraries(phasesync-train-recon PRIVATE phasesync_sim torch CLI11::CLI11
-  Threads::Threads phasesync_project_options)
+  Threads::Threads phasesync_train_common phasesync_project_options)
 target_compile_features(phasesync-train-recon PRIVATE cxx_std_17)
 
 # Smoke training for CI: three tiny generated recordings, 2 epochs; the program checks that the loss

@@ -14,9 +14,7 @@
 //             mean differs between training recordings (bias, misalignment, heading)
 //   loss    : MSE of the standardized angles at the window's last sample
 //   optim   : AdamW (Adam with decoupled weight decay), cosine learning-rate decay, grad-norm clip
-#include <malloc.h>
 #include <torch/torch.h>
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -30,30 +28,24 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "common/process_setup.hpp"
 #include "phasesync/imu_recording.hpp"
-#include "phasesync/joint_angle_reconstructor.hpp"
-#include "phasesync/safetensors.hpp"
 #include "phasesync_sim/json_output.hpp"
-#include "phasesync_sim/svg_plot.hpp"
+#include "recon/recon_evaluation.hpp"
+#include "recon/recon_net.hpp"
+#include "recon/recording_windows.hpp"
 
 namespace fs = std::filesystem;
-using Dims = phasesync::ReconstructorDims;
-using Reconstructor = phasesync::JointAngleReconstructor<double>;
+using namespace phasesync_train::recon;
 
 static_assert(Dims::channels == phasesync::kImuChannels, "recording channels != model inputs");
 static_assert(Dims::joints == phasesync::kReconstructedJoints, "recording joints != model outputs");
 
 namespace {
-
-constexpr int kC = Dims::channels, kW = Dims::window, kK = Dims::kernel, kD = Dims::model,
-              kH = Dims::heads, kJ = Dims::joints;
-const char* const kJointNames[kJ] = {"hip", "knee", "ankle"};
-constexpr double kDeg = 180.0 / M_PI;
 
 struct Options {
   std::vector<std::string> data{"runs/imu_corpus"};
@@ -80,485 +72,6 @@ struct Options {
   int plot_seconds = 20;  // test-recording span drawn in predictions.svg
   bool smoke = false;
 };
-
-// ------------------------------------------------------------------------------------------------
-// The network, with the parameter names of the header's file layout.
-
-struct SelfAttentionImpl : torch::nn::Module {
-  SelfAttentionImpl() {
-    in_proj_weight = register_parameter("in_proj_weight", torch::empty({3 * kD, kD}));
-    in_proj_bias = register_parameter("in_proj_bias", torch::zeros({3 * kD}));
-    out_proj = register_module("out_proj", torch::nn::Linear(kD, kD));
-    torch::nn::init::xavier_uniform_(in_proj_weight);  // as torch.nn.MultiheadAttention
-    torch::NoGradGuard ng;
-    out_proj->bias.zero_();
-  }
-  // y [B, W, D]; mask [W, W] true above the diagonal (future tokens).
-  torch::Tensor forward(const torch::Tensor& y, const torch::Tensor& mask, double dropout) {
-    const auto B = y.size(0), W = y.size(1);
-    const int dh = kD / kH;
-    auto qkv = torch::nn::functional::linear(y, in_proj_weight, in_proj_bias).chunk(3, -1);
-    auto heads = [&](const torch::Tensor& t) { return t.reshape({B, W, kH, dh}).transpose(1, 2); };
-    const torch::Tensor q = heads(qkv[0]), k = heads(qkv[1]), v = heads(qkv[2]);
-    torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(double(dh));
-    scores = scores.masked_fill(mask, -std::numeric_limits<float>::infinity());
-    torch::Tensor p = torch::softmax(scores, -1);
-    p = torch::dropout(p, dropout, is_training());
-    const torch::Tensor o = torch::matmul(p, v).transpose(1, 2).reshape({B, W, kD});
-    return out_proj(o);
-  }
-  torch::Tensor in_proj_weight, in_proj_bias;
-  torch::nn::Linear out_proj{nullptr};
-};
-TORCH_MODULE(SelfAttention);
-
-// Pre-norm encoder layer: z += attn(norm1(z)); z += linear2(relu(linear1(norm2(z)))).
-struct EncoderLayerImpl : torch::nn::Module {
-  explicit EncoderLayerImpl(double dropout) : dropout_(dropout) {
-    const auto ln = torch::nn::LayerNormOptions({kD}).eps(Dims::layer_norm_eps);
-    norm1 = register_module("norm1", torch::nn::LayerNorm(ln));
-    self_attn = register_module("self_attn", SelfAttention());
-    norm2 = register_module("norm2", torch::nn::LayerNorm(ln));
-    linear1 = register_module("linear1", torch::nn::Linear(kD, Dims::feedforward));
-    linear2 = register_module("linear2", torch::nn::Linear(Dims::feedforward, kD));
-  }
-  torch::Tensor forward(torch::Tensor z, const torch::Tensor& mask) {
-    const bool tr = is_training();
-    z = z + torch::dropout(self_attn->forward(norm1(z), mask, dropout_), dropout_, tr);
-    const torch::Tensor f = torch::dropout(torch::relu(linear1(norm2(z))), dropout_, tr);
-    return z + torch::dropout(linear2(f), dropout_, tr);
-  }
-  double dropout_;
-  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr};
-  SelfAttention self_attn{nullptr};
-  torch::nn::Linear linear1{nullptr}, linear2{nullptr};
-};
-TORCH_MODULE(EncoderLayer);
-
-struct ReconNetImpl : torch::nn::Module {
-  explicit ReconNetImpl(double dropout) {
-    input_mean = register_buffer("input_mean", torch::zeros({kC}));
-    input_std = register_buffer("input_std", torch::ones({kC}));
-    target_mean = register_buffer("target_mean", torch::zeros({kJ}));
-    target_std = register_buffer("target_std", torch::ones({kJ}));
-    conv1 = register_module("conv1", torch::nn::Conv1d(kC, Dims::conv_channels, kK));
-    conv2 = register_module("conv2", torch::nn::Conv1d(Dims::conv_channels, kD, kK));
-    pos_embedding = register_parameter("pos_embedding", 0.02 * torch::randn({kW, kD}));
-    layers = register_module("layers", torch::nn::ModuleList());
-    for (int l = 0; l < Dims::layers; ++l) layers->push_back(EncoderLayer(dropout));
-    final_norm = register_module(
-        "final_norm",
-        torch::nn::LayerNorm(torch::nn::LayerNormOptions({kD}).eps(Dims::layer_norm_eps)));
-    head = register_module("head", torch::nn::Linear(kD, kJ));
-    mask = torch::ones({kW, kW}, torch::kBool).triu(1);
-  }
-  // x [B, W, C] standardized -> [B, J] standardized angles at the last sample.
-  torch::Tensor forward(const torch::Tensor& x) {
-    namespace F = torch::nn::functional;
-    torch::Tensor h = F::pad(x.transpose(1, 2), F::PadFuncOptions({kK - 1, 0}));
-    h = torch::relu(conv1(h));
-    h = torch::relu(conv2(F::pad(h, F::PadFuncOptions({kK - 1, 0}))));
-    torch::Tensor z = h.transpose(1, 2) + pos_embedding;
-    for (const auto& layer : *layers) z = layer->as<EncoderLayer>()->forward(z, mask);
-    return head(final_norm(z.select(1, kW - 1)));
-  }
-  torch::Tensor input_mean, input_std, target_mean, target_std, pos_embedding, mask;
-  torch::nn::Conv1d conv1{nullptr}, conv2{nullptr};
-  torch::nn::ModuleList layers{nullptr};
-  torch::nn::LayerNorm final_norm{nullptr};
-  torch::nn::Linear head{nullptr};
-};
-TORCH_MODULE(ReconNet);
-
-// ------------------------------------------------------------------------------------------------
-// Data
-
-struct Split {
-  std::vector<phasesync::ImuRecording> train, val, test;
-};
-
-std::vector<std::string> recording_files(const std::vector<std::string>& data) {
-  std::vector<std::string> files;
-  for (const std::string& d : data) {
-    if (fs::is_directory(d)) {
-      std::vector<std::string> in_dir;
-      for (const auto& e : fs::directory_iterator(d)) {
-        const std::string name = e.path().filename().string();
-        if (e.is_regular_file() && name.rfind("recording_", 0) == 0 &&
-            e.path().extension() == ".csv") {
-          in_dir.push_back(e.path().string());
-        }
-      }
-      std::sort(in_dir.begin(), in_dir.end());
-      files.insert(files.end(), in_dir.begin(), in_dir.end());
-    } else {
-      files.push_back(d);
-    }
-  }
-  return files;
-}
-
-bool load_split(const Options& o, Split& split, std::string& error) {
-  const std::vector<std::string> files = recording_files(o.data);
-  if (int(files.size()) < o.test + o.val + 1) {
-    error = "need at least " + std::to_string(o.test + o.val + 1) + " recordings (" +
-            std::to_string(o.test) + " test, " + std::to_string(o.val) +
-            " validation, 1 training), found " + std::to_string(files.size());
-    return false;
-  }
-  const int n = int(files.size());
-  for (int i = 0; i < n; ++i) {
-    phasesync::ImuRecording rec;
-    if (!phasesync::load_imu_recording(files[std::size_t(i)], rec, &error)) return false;
-    if (int(rec.size()) < kW) {
-      error = files[std::size_t(i)] + ": " + std::to_string(rec.size()) +
-              " samples, fewer than one window of " + std::to_string(kW);
-      return false;
-    }
-    auto& dest = i >= n - o.test ? split.test : (i >= n - o.test - o.val ? split.val : split.train);
-    dest.push_back(std::move(rec));
-  }
-  return true;
-}
-
-// [N, C] inputs and [N, J] targets of a recording (float64).
-torch::Tensor imu_tensor(const phasesync::ImuRecording& r) {
-  torch::Tensor t = torch::empty({std::int64_t(r.size()), kC}, torch::kFloat64);
-  auto a = t.accessor<double, 2>();
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    for (int c = 0; c < kC; ++c) a[std::int64_t(k)][c] = r.imu[k][std::size_t(c)];
-  }
-  return t;
-}
-torch::Tensor angle_tensor(const phasesync::ImuRecording& r) {
-  torch::Tensor t = torch::empty({std::int64_t(r.size()), kJ}, torch::kFloat64);
-  auto a = t.accessor<double, 2>();
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    for (int j = 0; j < kJ; ++j) a[std::int64_t(k)][j] = r.angles_rad[k][std::size_t(j)];
-  }
-  return t;
-}
-
-struct Scaling {
-  torch::Tensor in_mean, in_std, out_mean, out_std;  // float64
-};
-
-constexpr double kMinSpread = 0.02;
-
-// Per-channel standard deviation across the training recordings of their mean standardized input.
-torch::Tensor recording_spread(const std::vector<phasesync::ImuRecording>& train,
-                               const Scaling& s) {
-  std::vector<torch::Tensor> means;
-  for (const auto& r : train) means.push_back(((imu_tensor(r) - s.in_mean) / s.in_std).mean(0));
-  const torch::Tensor m = torch::stack(means);
-  const torch::Tensor spread =
-      m.size(0) > 1 ? m.std(0, /*unbiased=*/true) : torch::zeros({kC}, torch::kFloat64);
-  return torch::clamp_min(spread, kMinSpread).to(torch::kFloat32);
-}
-
-struct Windows {
-  torch::Tensor x;  // [n, W, C] standardized, float32
-  torch::Tensor y;  // [n, J] standardized, float32
-};
-
-// Statistics over the samples that training windows use as input (all samples) and as targets
-// (samples W-1 onwards) of the training recordings.
-Scaling training_scaling(const std::vector<phasesync::ImuRecording>& train) {
-  std::vector<torch::Tensor> xs, ys;
-  for (const auto& r : train) {
-    xs.push_back(imu_tensor(r));
-    ys.push_back(angle_tensor(r).slice(0, kW - 1));
-  }
-  const torch::Tensor x = torch::cat(xs), y = torch::cat(ys);
-  Scaling s{x.mean(0), x.std(0, /*unbiased=*/false), y.mean(0), y.std(0, /*unbiased=*/false)};
-  s.in_std = torch::clamp_min(s.in_std, 1e-6);  // a constant channel contributes nothing
-  s.out_std = torch::clamp_min(s.out_std, 1e-6);
-  return s;
-}
-
-Windows make_windows(const std::vector<phasesync::ImuRecording>& recs, const Scaling& s) {
-  std::vector<torch::Tensor> xs, ys;
-  for (const auto& r : recs) {
-    const torch::Tensor x = (imu_tensor(r) - s.in_mean) / s.in_std;           // [N, C]
-    xs.push_back(x.unfold(0, kW, 1).permute({0, 2, 1}).to(torch::kFloat32));  // [N-W+1, W, C]
-    ys.push_back(((angle_tensor(r) - s.out_mean) / s.out_std).slice(0, kW - 1).to(torch::kFloat32));
-  }
-  return {torch::cat(xs).contiguous(), torch::cat(ys).contiguous()};
-}
-
-// ------------------------------------------------------------------------------------------------
-// Export: torch state -> ReconstructorWeights (by the header's own tensor list) -> safetensors.
-
-bool to_weights(ReconNet& net, phasesync::ReconstructorWeights<double>& w, std::string& error) {
-  auto params = net->named_parameters();
-  auto buffers = net->named_buffers();
-  w.layer_norm_eps = Dims::layer_norm_eps;
-  bool ok = true;
-  w.for_each_tensor([&](const std::string& name, const std::vector<std::int64_t>& shape,
-                        double* data, std::size_t n) {
-    if (!ok) return;
-    const torch::Tensor* t = params.find(name);
-    if (t == nullptr) t = buffers.find(name);
-    if (t == nullptr || t->sizes().vec() != shape) {
-      error = "export: tensor '" + name + "' " + (t == nullptr ? "missing" : "has another shape");
-      ok = false;
-      return;
-    }
-    const torch::Tensor c = t->detach().to(torch::kFloat64).contiguous();
-    std::copy(c.data_ptr<double>(), c.data_ptr<double>() + n, data);
-  });
-  return ok;
-}
-
-bool export_model(ReconNet& net, const fs::path& path, const std::string& provenance,
-                  std::string& error) {
-  auto w = std::make_unique<phasesync::ReconstructorWeights<double>>();
-  if (!to_weights(net, *w, error)) return false;
-  auto metadata = phasesync::reconstructor_metadata(w->layer_norm_eps);
-  metadata.emplace_back("trainer", provenance);
-  const std::string tmp = path.string() + ".tmp";
-  if (!phasesync::save_safetensors(tmp, phasesync::reconstructor_tensors(*w), &error, metadata)) {
-    return false;
-  }
-  fs::rename(tmp, path);
-  return true;
-}
-
-// ------------------------------------------------------------------------------------------------
-// Metrics (Table I), in degrees.
-
-struct JointMetrics {
-  double mae = 0, rmse = 0, r2 = 0, r = 0;
-  double ss_res = 0, ss_tot = 0;
-};
-
-struct Metrics {
-  std::size_t windows = 0;
-  JointMetrics joint[kJ];
-  double mae = 0, rmse = 0, r2 = 0, r2_mean = 0;
-};
-
-// truth/pred: [n][J] in degrees.
-Metrics metrics_of(const std::vector<std::array<double, kJ>>& truth,
-                   const std::vector<std::array<double, kJ>>& pred) {
-  Metrics m;
-  const std::size_t n = truth.size();
-  m.windows = n;
-  double abs_sum = 0, sq_sum = 0, res = 0, tot = 0;
-  for (int j = 0; j < kJ; ++j) {
-    double mt = 0, mp = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      mt += truth[k][std::size_t(j)];
-      mp += pred[k][std::size_t(j)];
-    }
-    mt /= double(n);
-    mp /= double(n);
-    JointMetrics& jm = m.joint[j];
-    double a = 0, sxy = 0, sxx = 0, syy = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double t = truth[k][std::size_t(j)], p = pred[k][std::size_t(j)];
-      a += std::abs(p - t);
-      jm.ss_res += (p - t) * (p - t);
-      jm.ss_tot += (t - mt) * (t - mt);
-      sxy += (t - mt) * (p - mp);
-      sxx += (t - mt) * (t - mt);
-      syy += (p - mp) * (p - mp);
-    }
-    jm.mae = a / double(n);
-    jm.rmse = std::sqrt(jm.ss_res / double(n));
-    jm.r2 = 1.0 - jm.ss_res / jm.ss_tot;
-    // A constant prediction (the baseline) has no correlation; report 0 rather than NaN.
-    jm.r = syy > 0 && sxx > 0 ? sxy / std::sqrt(sxx * syy) : 0.0;
-    abs_sum += a;
-    sq_sum += jm.ss_res;
-    res += jm.ss_res;
-    tot += jm.ss_tot;
-    m.r2_mean += jm.r2 / kJ;
-  }
-  m.mae = abs_sum / double(n * kJ);
-  m.rmse = std::sqrt(sq_sum / double(n * kJ));
-  m.r2 = 1.0 - res / tot;  // pooled over joints (variance-weighted)
-  return m;
-}
-
-std::string fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
-
-// A figure with `digits` decimals, as metrics.json has always carried it.
-phasesync_sim::Json rounded(double v, int digits) {
-  return std::stod(fixed(v, digits));
-}
-
-phasesync_sim::Json metrics_json(const Metrics& m) {
-  phasesync_sim::Json j = {{"windows", m.windows}};
-  for (int k = 0; k < kJ; ++k) {
-    const JointMetrics& q = m.joint[k];
-    j[kJointNames[k]] = {{"mae_deg", rounded(q.mae, 4)},
-                         {"rmse_deg", rounded(q.rmse, 4)},
-                         {"r2", rounded(q.r2, 4)},
-                         {"pearson_r", rounded(q.r, 4)}};
-  }
-  j["overall"] = {{"mae_deg", rounded(m.mae, 4)},
-                  {"rmse_deg", rounded(m.rmse, 4)},
-                  {"r2_pooled", rounded(m.r2, 4)},
-                  {"r2_mean_of_joints", rounded(m.r2_mean, 4)}};
-  return j;
-}
-
-// ------------------------------------------------------------------------------------------------
-// Evaluation of the exported file with the header, on one recording.
-
-struct HeaderEval {
-  std::vector<double> time_s;
-  std::vector<std::array<double, kJ>> truth_deg, pred_deg, baseline_deg;
-  std::vector<std::array<double, kW * kC>> windows;  // raw, for the torch cross-check
-  double max_abs_vs_torch_rad = std::numeric_limits<double>::quiet_NaN();
-};
-
-bool header_eval(const fs::path& model_path, const phasesync::ImuRecording& rec, HeaderEval& out,
-                 std::string& error) {
-  Reconstructor r;
-  if (!r.load(model_path.string(), &error)) return false;
-  phasesync::ReconstructorInput<double> in;
-  phasesync::ReconstructorOutput<double> y;
-  const auto& mean = r.weights().target_mean;
-  for (std::size_t k = 0; k < rec.size(); ++k) {
-    for (int c = 0; c < kC; ++c) in.imu[c] = rec.imu[k][std::size_t(c)];
-    const phasesync::Result res = r.step(in, y);
-    if (res != phasesync::Result::Ok) {
-      error = rec.path + ": sample " + std::to_string(k) + ": step() returned " +
-              phasesync::to_string(res);
-      return false;
-    }
-    if (!y.valid) continue;
-    std::array<double, kJ> t{}, p{}, b{};
-    for (int j = 0; j < kJ; ++j) {
-      t[std::size_t(j)] = rec.angles_rad[k][std::size_t(j)] * kDeg;
-      p[std::size_t(j)] = y.angles_rad[j] * kDeg;
-      b[std::size_t(j)] = mean[j] * kDeg;
-    }
-    out.time_s.push_back(rec.time_s[k]);
-    out.truth_deg.push_back(t);
-    out.pred_deg.push_back(p);
-    out.baseline_deg.push_back(b);
-  }
-  return true;
-}
-
-// Largest |torch - header| over the test windows, in radians.
-double torch_vs_header(ReconNet& net, const Windows& w, const Scaling& s, const HeaderEval& h) {
-  torch::NoGradGuard ng;
-  net->eval();
-  std::vector<torch::Tensor> outs;
-  for (std::int64_t b = 0; b < w.x.size(0); b += 512) {
-    outs.push_back(net->forward(w.x.slice(0, b, std::min(b + 512, w.x.size(0)))));
-  }
-  const torch::Tensor pred =
-      torch::cat(outs).to(torch::kFloat64) * s.out_std + s.out_mean;  // rad, [n, J]
-  double worst = 0;
-  auto a = pred.accessor<double, 2>();
-  for (std::size_t k = 0; k < h.pred_deg.size(); ++k) {
-    for (int j = 0; j < kJ; ++j) {
-      worst =
-          std::max(worst, std::abs(a[std::int64_t(k)][j] - h.pred_deg[k][std::size_t(j)] / kDeg));
-    }
-  }
-  return worst;
-}
-
-// RMSE in degrees of the torch model on windows (validation).
-double torch_rmse_deg(ReconNet& net, const Windows& w, const Scaling& s) {
-  torch::NoGradGuard ng;
-  net->eval();
-  std::vector<torch::Tensor> outs;
-  for (std::int64_t b = 0; b < w.x.size(0); b += 512) {
-    outs.push_back(net->forward(w.x.slice(0, b, std::min(b + 512, w.x.size(0)))));
-  }
-  const torch::Tensor e = (torch::cat(outs) - w.y).to(torch::kFloat64) * s.out_std;
-  return std::sqrt(e.pow(2).mean().item<double>()) * kDeg;
-}
-
-void write_predictions(const fs::path& path, const HeaderEval& h) {
-  std::ofstream o(path);
-  o << "# test-recording predictions of the exported model (JointAngleReconstructor<double>), "
-       "degrees; one row per valid window\n";
-  o << "time_s,hip_true_deg,knee_true_deg,ankle_true_deg,hip_pred_deg,knee_pred_deg,"
-       "ankle_pred_deg\n";
-  o << std::setprecision(9);
-  for (std::size_t k = 0; k < h.time_s.size(); ++k) {
-    o << h.time_s[k];
-    for (int j = 0; j < kJ; ++j) o << "," << h.truth_deg[k][std::size_t(j)];
-    for (int j = 0; j < kJ; ++j) o << "," << h.pred_deg[k][std::size_t(j)];
-    o << "\n";
-  }
-}
-
-void write_plot(const fs::path& path, const HeaderEval& h, const Metrics& m, double seconds) {
-  namespace svg = phasesync_sim::svg;
-  if (h.time_s.empty()) return;
-  const double t0 = h.time_s.front(), t1 = std::min(h.time_s.back(), t0 + seconds);
-  svg::Document doc(820, 3 * 230 + 20);
-  for (int j = 0; j < kJ; ++j) {
-    std::vector<double> xs, truth, pred;
-    double lo = 1e9, hi = -1e9;
-    for (std::size_t k = 0; k < h.time_s.size() && h.time_s[k] <= t1; ++k) {
-      xs.push_back(h.time_s[k]);
-      truth.push_back(h.truth_deg[k][std::size_t(j)]);
-      pred.push_back(h.pred_deg[k][std::size_t(j)]);
-      lo = std::min({lo, truth.back(), pred.back()});
-      hi = std::max({hi, truth.back(), pred.back()});
-    }
-    svg::Axes ax;
-    ax.left = 70;
-    ax.top = 30 + 230 * j;
-    ax.width = 720;
-    ax.height = 170;
-    ax.x0 = t0;
-    ax.x1 = t1;
-    ax.y0 = lo - 0.05 * (hi - lo + 1e-9);
-    ax.y1 = hi + 0.05 * (hi - lo + 1e-9);
-    const JointMetrics& q = m.joint[j];
-    ax.draw(doc, "time [s]", std::string(kJointNames[j]) + " [deg]",
-            std::string(kJointNames[j]) + ": MAE " + fixed(q.mae, 2) + " deg, RMSE " +
-                fixed(q.rmse, 2) + " deg, R2 " + fixed(q.r2, 3) + ", r " + fixed(q.r, 3));
-    ax.line(doc, xs, truth, svg::kBlack, 1.5);
-    ax.line(doc, xs, pred, svg::palette(1), 1.5);
-    ax.legend(doc, {{"truth", svg::kBlack}, {"reconstruction", svg::palette(1)}});
-  }
-  try {
-    doc.save(path.string());
-  } catch (const std::exception& e) {
-    std::cerr << "note: " << e.what() << "\n";
-  }
-}
-
-std::string metrics_markdown(const Metrics& m, const Metrics& b, const std::string& test_file) {
-  std::ostringstream o;
-  o << "# Joint-angle reconstruction on the held-out recording\n\n";
-  o << "Test recording `" << test_file << "`, " << m.windows
-    << " windows; measured with the exported file through `JointAngleReconstructor<double>`. "
-       "Baseline: the training-mean angles.\n\n";
-  o << "| Joint | MAE (deg) | RMSE (deg) | R² | r | baseline MAE | baseline RMSE | baseline R² |\n";
-  o << "|---|---|---|---|---|---|---|---|\n";
-  for (int j = 0; j < kJ; ++j) {
-    const JointMetrics &q = m.joint[j], &z = b.joint[j];
-    o << "| " << kJointNames[j] << " | " << fixed(q.mae, 2) << " | " << fixed(q.rmse, 2) << " | "
-      << fixed(q.r2, 3) << " | " << fixed(q.r, 3) << " | " << fixed(z.mae, 2) << " | "
-      << fixed(z.rmse, 2) << " | " << fixed(z.r2, 3) << " |\n";
-  }
-  o << "| overall | " << fixed(m.mae, 2) << " | " << fixed(m.rmse, 2) << " | " << fixed(m.r2, 3)
-    << " | | " << fixed(b.mae, 2) << " | " << fixed(b.rmse, 2) << " | " << fixed(b.r2, 3)
-    << " |\n\n";
-  o << "Overall R² pools the joints (1 - ΣSS_res / ΣSS_tot, each joint about its own mean); the "
-       "mean of the per-joint R² is "
-    << fixed(m.r2_mean, 3) << ". Reduction vs the baseline: MAE "
-    << fixed(100.0 * (1.0 - m.mae / b.mae), 1) << " %, RMSE "
-    << fixed(100.0 * (1.0 - m.rmse / b.rmse), 1) << " %.\n";
-  return o.str();
-}
 
 // ------------------------------------------------------------------------------------------------
 // Smoke data: three short recordings whose angles are smooth functions of the IMU channels.
@@ -622,7 +135,7 @@ bool prepare_split(Options& o, const fs::path& out, Split& split, std::string& e
   }
   torch::set_num_threads(std::max(1, o.torch_threads));
   torch::manual_seed(o.seed);
-  return load_split(o, split, error);
+  return load_split(o.data, o.test, o.val, split, error);
 }
 
 void print_split(const Split& split, const Windows& train, const Windows& val, const Windows& test,
@@ -806,13 +319,8 @@ int main(int argc, char** argv) {
   // OpenMP's default active wait makes torch's threads spin against everything else on the
   // machine; the policy is read when libgomp loads, so set it and re-execute once. (phasesync-train
   // spins 10,000 times instead, measured on its update; this trainer was not measured with that.)
-  if (std::getenv("PHASESYNC_TRAIN_REEXEC") == nullptr) {
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
-    setenv("PHASESYNC_TRAIN_REEXEC", "1", 1);
-    execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
-  }
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  phasesync_train::reexec_once(argv, [] { setenv("OMP_WAIT_POLICY", "PASSIVE", 0); });
+  phasesync_train::tune_malloc();
   Options o;
   CLI::App app{"phasesync-train-recon: the causal CNN-Transformer joint-angle reconstructor"};
   add_options(app, o);
