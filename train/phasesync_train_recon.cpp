@@ -7,13 +7,16 @@
 //   windows : every trailing window of 32 samples (stride 1) inside one recording, never across two
 //   split   : whole recordings; by default the last file (in name order) is the test recording,
 //             --val 1 holds out the one before it for model selection
-//   scaling : per-channel input and per-joint target mean/std of the TRAINING windows only, stored
-//   in
-//             the file (input_mean/std, target_mean/std)
+//   scaling : per-channel input and per-joint target mean/std of the TRAINING windows only,
+//             stored in the file (input_mean/std, target_mean/std)
 //   augment : a constant random offset per channel and window, scaled by how much the channel's
 //             mean differs between training recordings (bias, misalignment, heading)
 //   loss    : MSE of the standardized angles at the window's last sample
 //   optim   : AdamW (Adam with decoupled weight decay), cosine learning-rate decay, grad-norm clip
+//
+// The network is recon/recon_net.hpp, the split, scaling and windows recon/recording_windows.*, the
+// export, metrics and the header's evaluation recon/recon_evaluation.*; this file holds the
+// options, the smoke corpus, the epochs and main.
 #include <torch/torch.h>
 
 #include <CLI/CLI.hpp>

@@ -23,6 +23,7 @@ using Metadata = std::vector<std::pair<std::string, std::string>>;
 // starts varying later (ACC) is normalized as usual. docs/training.md, "Constant inputs".
 constexpr double kConstantInputStd = 1e-6;
 constexpr double kPinnedStd = 1e6;
+
 // The export's metadata: format, curriculum, observation layout, action_clip.
 Metadata export_metadata(const std::string& curriculum, double action_clip);
 

@@ -1,4 +1,4 @@
-// Matrix products. The trainer's products (the GRUs' and the MLPs', forward and backward) go
+// The trainer's products (the GRUs' and the MLPs', forward and backward) go
 // through gemm(): oneDNN's sgemm where the process has it, else torch's (OpenBLAS). libtorch links
 // oneDNN (libdnnl) itself, so the symbol is looked up at run time and nothing is added to the
 // build. oneDNN picks its kernels from the CPU's instruction sets (AVX-512 on this Zen 5); OpenBLAS

@@ -1,6 +1,6 @@
 #include "rollout_storage.hpp"
 
-#include <functional>
+#include <cstdint>
 
 namespace phasesync_train {
 namespace {
