@@ -302,7 +302,9 @@ int main(int argc, char** argv) {
       "Kinematic signal test (PhaseSync-Exo VI-C): FC continuation, FC reset, RRC and HCA side by "
       "side on one human clock with an initial offset and a cadence step, each driving a "
       "kinematic robot that follows its delivered reference with a lag."};
-  app.add_option("--gait-csv", o.gait_csv, "Source gait CSV")->capture_default_str();
+  app.add_option("--gait-csv", o.gait_csv, "Source gait CSV")
+      ->type_name("FILE")
+      ->capture_default_str();
   app.add_option("--variant", o.variant, "Amplitude variant of the paper bank (0-16)")
       ->capture_default_str()
       ->check(CLI::Range(0, paper::kNumAmplitudeVariants - 1));
@@ -320,6 +322,7 @@ int main(int argc, char** argv) {
   app.add_option("--cadence-step-at", o.cadence_step_at_s, "Time of the cadence step, s")
       ->capture_default_str();
   app.add_option("--lag-model", o.lag_model, "Robot phase model: first-order, lowpass or delay")
+      ->type_name("MODEL")
       ->capture_default_str()
       ->check(CLI::IsMember({"first-order", "lowpass", "delay"}));
   app.add_option("--tau", o.tau_s, "Time constant of the first-order and lowpass models, s")
@@ -346,8 +349,10 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--check,!--no-check", o.check,
                "Also require HCA's phase MAE to be at least 1 deg below RRC's and FC's");
-  app.add_option("--json", o.json_path, "Write the summary as JSON to this file");
-  app.add_option("--csv", o.csv_path, "Write the time series as CSV to this file");
+  app.add_option("--json", o.json_path, "Write the summary as JSON to this file")
+      ->type_name("FILE");
+  app.add_option("--csv", o.csv_path, "Write the time series as CSV to this file")
+      ->type_name("FILE");
   CLI11_PARSE(app, argc, argv);
   const LagModel lag_model = parse_lag_model(o.lag_model);
 

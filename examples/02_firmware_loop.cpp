@@ -101,10 +101,13 @@ int main(int argc, char** argv) {
   std::string gait_csv = std::string(PHASESYNC_DATA_DIR) + "/nominal_gait_fukuchi2018.csv";
   double duration_s = 20.0;
   CLI::App app{"Minimal firmware-style loop around PhaseSynchronizer<float>::step()"};
-  app.add_option("--gait-csv", gait_csv, "Source gait CSV")->capture_default_str();
+  app.add_option("--gait-csv", gait_csv, "Source gait CSV")
+      ->type_name("FILE")
+      ->capture_default_str();
   app.add_option("--duration", duration_s, "Loop time, s")
       ->capture_default_str()
-      ->check(CLI::Range(12.0, 3600.0));  // the scripted events happen before t = 12 s
+      ->type_name("SECONDS")
+      ->check(CLI::Range(12.0, 3600.0));  // every scripted event happens before t = 12 s
   CLI11_PARSE(app, argc, argv);
 
   // ---- Set-up: runs once at boot; allowed to allocate and to fail loudly ------------------------
@@ -161,7 +164,9 @@ int main(int argc, char** argv) {
       g_in.joint_position_rad = command.joint_position_rad;
       g_in.joint_velocity_radps = command.joint_velocity_radps;
     }
-    const bool inject_fault = k == long(12.0 * paper::kControlRateHz);
+    // The fault comes at t = 11 s: after the phase-loss window, and inside the shortest --duration
+    // (12 s) so that every allowed run checks it.
+    const bool inject_fault = k == long(11.0 * paper::kControlRateHz);
     if (inject_fault) g_in.joint_velocity_radps[2] = std::numeric_limits<S>::quiet_NaN();
 
     // 2. One synchronizer step.

@@ -172,7 +172,9 @@ void print_lane(const Lane& l) {
 }
 
 void add_options(CLI::App& app, Options& o) {
-  app.add_option("--gait-csv", o.gait_csv, "Source gait CSV")->capture_default_str();
+  app.add_option("--gait-csv", o.gait_csv, "Source gait CSV")
+      ->type_name("FILE")
+      ->capture_default_str();
   app.add_option("--variant", o.variant, "Amplitude variant of the paper bank (0-16)")
       ->capture_default_str()
       ->check(CLI::Range(0, paper::kNumAmplitudeVariants - 1));
@@ -203,8 +205,10 @@ void add_options(CLI::App& app, Options& o) {
   app.add_option("--tau", o.tau_s, "Time constant of the kinematic robot, s")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--json", o.json_path, "Write the summary as JSON to this file");
-  app.add_option("--csv", o.csv_path, "Write the time series as CSV to this file");
+  app.add_option("--json", o.json_path, "Write the summary as JSON to this file")
+      ->type_name("FILE");
+  app.add_option("--csv", o.csv_path, "Write the time series as CSV to this file")
+      ->type_name("FILE");
 }
 
 // Reference phase of the upward mean crossing of the hip (the time-based estimate's event).

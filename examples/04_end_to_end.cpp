@@ -48,13 +48,23 @@ int main(int argc, char** argv) {
   double max_final_error_deg = 20.0;
   unsigned seed = 1;
   app.add_option("--reconstructor", reconstructor_path, "reconstructor weights (safetensors)")
+      ->type_name("FILE")
       ->capture_default_str();
   app.add_option("--policy", policy_spec,
                  "auto (the shipped walking policy, or feed-through with --harness), wfc, "
                  "feed-through or an actor .safetensors")
+      ->type_name("POLICY")
       ->capture_default_str();
   app.add_flag("--harness", harness, "the test rig (default: free mode, walking on its own)");
-  app.add_option("--duration", duration_s, "length of the run, s")->capture_default_str();
+  // At least 20 s: HCA needs about 10 s to pull the reference 0.2 cycle onto the human clock and
+  // through the cadence step at duration / 2, and the check scores the last third (at 12 s the
+  // final error is 21 deg, over --max-final-error-deg's 20).
+  app.add_option("--duration", duration_s,
+                 "length of the run, s (the cadence steps at half of it; the check scores the "
+                 "last third)")
+      ->type_name("SECONDS")
+      ->capture_default_str()
+      ->check(CLI::Range(20.0, 300.0));
   app.add_option("--offset", offset_cycles, "human lead over the robot at t = 0, cycles")
       ->capture_default_str();
   app.add_option("--cadence", cadence, "human cadence scale")->capture_default_str();

@@ -20,8 +20,13 @@ add_test(NAME example_01_kinematic_signal_test_backward
   COMMAND 01_kinematic_signal_test --duration 20 --steady-window 5 --offset -0.2
           --lag-model lowpass)
 add_test(NAME example_02_firmware_loop COMMAND 02_firmware_loop --duration 20)
+# The ends of --duration's range: every scripted event, the injected fault included, is inside
+# the shortest run.
+add_test(NAME example_02_firmware_loop_shortest COMMAND 02_firmware_loop --duration 12)
+add_test(NAME example_02_firmware_loop_longest COMMAND 02_firmware_loop --duration 3600)
 set_tests_properties(example_01_kinematic_signal_test example_01_kinematic_signal_test_first_order
-  example_01_kinematic_signal_test_backward example_02_firmware_loop PROPERTIES
+  example_01_kinematic_signal_test_backward example_02_firmware_loop
+  example_02_firmware_loop_shortest example_02_firmware_loop_longest PROPERTIES
   LABELS example TIMEOUT 60)
 
 # 03: the human-phase estimator against the true clock (issue 5), a time-based estimate, and HCA
@@ -42,6 +47,27 @@ if(TARGET phasesync_sim)
   target_link_libraries(04_end_to_end PRIVATE phasesync_sim phasesync_project_options CLI11::CLI11)
   add_test(NAME example_04_end_to_end COMMAND 04_end_to_end --duration 20)
   add_test(NAME example_04_end_to_end_harness COMMAND 04_end_to_end --duration 20 --harness)
-  set_tests_properties(example_04_end_to_end example_04_end_to_end_harness PROPERTIES LABELS example
-    TIMEOUT 120)
+  # --duration's range ends: 20 s above (the shortest whose checks pass) and 300 s; below the
+  # range the program says what it needs.
+  add_test(NAME example_04_end_to_end_longest COMMAND 04_end_to_end --duration 300)
+  phasesync_add_expect_test(NAME example_04_end_to_end_too_short EXIT nonzero LABELS example
+    MATCHES "--duration: Value 10 not in range 20.000000 to 300.000000"
+    COMMAND 04_end_to_end --duration 10)
+  set_tests_properties(example_04_end_to_end example_04_end_to_end_harness
+    example_04_end_to_end_longest PROPERTIES LABELS example TIMEOUT 120)
+endif()
+
+# --help of every example: a description, a typed placeholder and a default inside its range for
+# each option (tools/check_help.py).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(PHASESYNC_EXAMPLES 01_kinematic_signal_test 02_firmware_loop 03_human_phase_estimator)
+  if(TARGET 04_end_to_end)
+    list(APPEND PHASESYNC_EXAMPLES 04_end_to_end)
+  endif()
+  foreach(example ${PHASESYNC_EXAMPLES})
+    add_test(NAME example_${example}_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:${example}>)
+    set_tests_properties(example_${example}_help_text PROPERTIES LABELS example)
+  endforeach()
 endif()
