@@ -56,6 +56,17 @@ if(PHASESYNC_BUILD_TESTS)
     "${test_policy}" "${test_reconstructor}")
   phasesync_flash_header("${generated}/flash_test_double.hpp" flash_test_double double all
     "${test_policy}" "")
+  # One --out writes two files; the tool names both.
+  phasesync_add_expect_test(NAME flash_header_names_both_files EXIT 0 LABELS firmware
+    MATCHES "wrote [^ ]*/announce\\.hpp and [^ ]*/announce_data\\.cpp \\(compile [^ ]*/announce_data\\.cpp into the firmware\\)"
+    COMMAND phasesync-flash-header --gait-csv "${PHASESYNC_GAIT_CSV}" --variants 0
+      --out "${generated}/announce.hpp")
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME flash_header_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-flash-header>)
+    set_tests_properties(flash_header_help_text PROPERTIES LABELS firmware)
+  endif()
   find_package(Catch2 2 REQUIRED)
   add_executable(phasesync_flash_tests tests/test_flash_data.cpp ${PROJECT_SOURCE_DIR}/tests/main.cpp
     "${generated}/flash_test_float_data.cpp" "${generated}/flash_test_double_data.cpp")

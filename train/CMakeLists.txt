@@ -26,6 +26,26 @@ target_compile_definitions(phasesync-train PRIVATE
   PHASESYNC_TRAIN_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_features(phasesync-train PRIVATE cxx_std_17)
 
+# Bad values are refused with the option and the allowed range (exit code and message together),
+# and --help describes every option (tools/check_help.py).
+phasesync_add_expect_test(NAME trainer_rejects_negative_lr EXIT nonzero LABELS trainer
+  MATCHES "--lr: expected a number in \\(0, 1\\], got '-1'"
+  COMMAND phasesync-train --lr -1 --out "${CMAKE_CURRENT_BINARY_DIR}/bad_lr")
+phasesync_add_expect_test(NAME trainer_rejects_zero_iterations EXIT nonzero LABELS trainer
+  MATCHES "--iterations: Value 0 not in range 1 to 100000000"
+  COMMAND phasesync-train --iterations 0 --out "${CMAKE_CURRENT_BINARY_DIR}/bad_iterations")
+phasesync_add_expect_test(NAME trainer_rejects_unknown_curriculum EXIT nonzero LABELS trainer
+  MATCHES "--curriculum: [^\n]*wfc[^\n]*acc"
+  COMMAND phasesync-train --curriculum xyz --out "${CMAKE_CURRENT_BINARY_DIR}/bad_curriculum")
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  foreach(program phasesync-train phasesync-train-recon)
+    add_test(NAME ${program}_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:${program}>)
+    set_tests_properties(${program}_help_text PROPERTIES LABELS trainer)
+  endforeach()
+endif()
+
 # Smoke training for CI: a few environments, a small network, 3 iterations; the program checks
 # that the losses are finite, that the checkpoint reloads and that the exported safetensors actor
 # reproduces the libtorch actor (it exits non-zero otherwise).

@@ -1320,36 +1320,82 @@ void reexec_with_bounded_openmp_wait(char** argv) {
   execv("/proc/self/exe", argv);  // returns only on failure: carry on in this process
 }
 
+// (0, hi]: CLI::Range(1e-8, hi) would print its low end as "0.000000".
+CLI::Validator positive_up_to(double hi) {
+  return CLI::Validator(
+      [hi](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !(v > 0 && v <= hi)) {
+          return "expected a number in (0, " + format_number(hi) + "], got '" + text + "'";
+        }
+        return "";
+      },
+      "FLOAT in (0, " + format_number(hi) + "]");
+}
+
 // The command line, bound to Options (CLI11 declarations only, hence the length).
 void add_options(CLI::App& app, Options& o) {
   app.option_defaults()->always_capture_default();
-  app.add_option("--out", o.out, "Run directory (checkpoints, log.csv, policy.safetensors)");
-  app.add_option("--curriculum", o.curriculum, "wfc or acc")->check(CLI::IsMember({"wfc", "acc"}));
-  app.add_option("--envs", o.envs, "Parallel environments");
-  app.add_option("--threads", o.threads, "Threads stepping the simulators");
-  app.add_option("--torch-threads", o.torch_threads, "torch::set_num_threads");
-  app.add_option("--iterations", o.iterations, "Total PPO iterations (a resumed run continues)");
+  app.add_option("--out", o.out, "Run directory (checkpoints, log.csv, policy.safetensors)")
+      ->type_name("DIR");
+  // Case-insensitive like phasesync-sim's --rule; the value is stored as the member's spelling.
+  app.add_option("--curriculum", o.curriculum, "wfc or acc (any case)")
+      ->type_name("CURRICULUM")
+      ->check(CLI::IsMember({"wfc", "acc"}, CLI::ignore_case));
+  app.add_option("--envs", o.envs, "Parallel environments")->check(CLI::Range(1, 65536));
+  app.add_option("--threads", o.threads, "Threads stepping the simulators")
+      ->check(CLI::Range(1, 256));
+  app.add_option("--torch-threads", o.torch_threads, "torch::set_num_threads")
+      ->check(CLI::Range(1, 256));
+  // At least one: a run of 0 iterations would write only log.csv and exit 0.
+  app.add_option("--iterations", o.iterations, "Total PPO iterations (a resumed run continues)")
+      ->check(CLI::Range(1, 100000000));
+  // -1 (the unset value) is not shown: it is outside the range a user may give.
   app.add_option("--curriculum-iterations", o.curriculum_iterations,
                  "Iterations over which the curriculum grows to the full range (default: the "
-                 "paper's WFC 10000, ACC 5000)");
-  app.add_option("--steps", o.steps, "Rollout length per environment");
-  app.add_option("--epochs", o.epochs);
-  app.add_option("--minibatches", o.minibatches);
-  app.add_option("--hidden", o.hidden, "GRU units");
-  app.add_option("--mlp", o.mlp, "MLP widths")->delimiter(',');
-  app.add_option("--lr", o.lr, "Learning rate (default: WFC 1.5e-4, ACC 2e-4)");
-  app.add_option("--entropy", o.entropy, "Entropy coefficient (default: WFC 0.004, ACC 0.003)");
+                 "paper's WFC 10000, ACC 5000)")
+      ->default_str("")
+      ->check(CLI::Range(1, 100000000));
+  app.add_option("--steps", o.steps, "Rollout length per environment")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--epochs", o.epochs, "PPO epochs over each rollout")->check(CLI::Range(1, 1000));
+  app.add_option("--minibatches", o.minibatches, "Minibatches per epoch")
+      ->check(CLI::Range(1, 65536));
+  app.add_option("--hidden", o.hidden, "GRU units")->check(CLI::Range(1, 4096));
+  app.add_option("--mlp", o.mlp, "MLP widths, comma list")
+      ->type_name("WIDTHS")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 4096));
+  // No "-1 means the default": the curriculum's default applies only when --lr is not given.
+  app.add_option("--lr", o.lr, "Learning rate (default: WFC 1.5e-4, ACC 2e-4)")
+      ->default_str("")
+      ->check(positive_up_to(1.0));
+  app.add_option("--entropy", o.entropy, "Entropy coefficient (default: WFC 0.004, ACC 0.003)")
+      ->default_str("")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--schedule", o.schedule, "fixed or adaptive (KL)")
-      ->check(CLI::IsMember({"fixed", "adaptive"}));
-  app.add_option("--desired-kl", o.desired_kl);
-  app.add_option("--init-std", o.init_std, "Initial action standard deviation");
-  app.add_option("--checkpoint-every", o.checkpoint_every);
-  app.add_option("--seed", o.seed);
+      ->type_name("SCHEDULE")
+      ->check(CLI::IsMember({"fixed", "adaptive"}, CLI::ignore_case));
+  app.add_option("--desired-kl", o.desired_kl,
+                 "Target KL divergence of the adaptive learning-rate schedule")
+      ->check(positive_up_to(1.0));
+  app.add_option("--init-std", o.init_std, "Initial action standard deviation")
+      ->check(positive_up_to(10.0));
+  app.add_option("--checkpoint-every", o.checkpoint_every,
+                 "Iterations between checkpoints (one is also written at the end)")
+      ->check(CLI::Range(1, 100000000));
+  app.add_option("--seed", o.seed, "Seed of the environments, the network and the minibatches");
   app.add_option("--bc-iterations", o.bc_iterations,
-                 "Behaviour-cloning warm-start iterations (feed-through reference actions)");
-  app.add_option("--rule", o.rule, "Synchronizer rule in training: FC (aligned clocks) or HCA")
-      ->check(CLI::IsMember({"FC", "HCA"}));
-  app.add_option("--max-minutes", o.max_minutes, "Stop with a checkpoint after this wall time");
+                 "Behaviour-cloning warm-start iterations (feed-through reference actions)")
+      ->check(CLI::Range(0, 100000000));
+  app.add_option("--rule", o.rule,
+                 "Synchronizer rule in training: FC (aligned clocks) or HCA (any case)")
+      ->type_name("RULE")
+      ->check(CLI::IsMember({"FC", "HCA"}, CLI::ignore_case));
+  app.add_option("--max-minutes", o.max_minutes,
+                 "Stop with a checkpoint after this wall time (0: no limit)")
+      ->check(CLI::Range(0.0, 1e7));
   app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
   app.add_option("--phase-shift-prob", o.perturbation.phase_shift_probability,
                  "Per-episode probability of a common reference phase jump")
@@ -1402,11 +1448,12 @@ void add_options(CLI::App& app, Options& o) {
                "Export the (resumed or fresh) actor and compare RecurrentActor with libtorch");
   app.add_option("--gemm", o.gemm,
                  "Matrix products: dnnl (oneDNN's sgemm, from libtorch's own oneDNN) or torch")
-      ->check(CLI::IsMember({"dnnl", "torch"}));
+      ->type_name("GEMM")
+      ->check(CLI::IsMember({"dnnl", "torch"}, CLI::ignore_case));
   app.add_flag("--check-gru", o.check_gru,
                "Compare the trainer's GRU sequence and MLP, forward and backward, in double and "
                "float, with torch's own modules and exit");
-  app.add_flag("--quiet", o.quiet);
+  app.add_flag("--quiet", o.quiet, "Print no progress lines (iterations, exports, resumption)");
 }
 
 // --smoke's sizes and the curriculum's defaults for what the command line left unset.

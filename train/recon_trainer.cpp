@@ -586,26 +586,42 @@ bool write_smoke_corpus(const fs::path& dir, std::string& error) {
 }
 
 void add_options(CLI::App& app, Options& o) {
+  app.option_defaults()->always_capture_default();
   app.add_option("--data", o.data,
                  "Recording CSVs, or directories of recording_*.csv (name order; the last files "
-                 "are held out)");
-  app.add_option("--out", o.out, "Run directory (model.safetensors, metrics.*, predictions.*)");
-  app.add_option("--test", o.test, "Recordings held out for the test (the last ones)");
-  app.add_option("--val", o.val, "Recordings before the test ones held out for model selection");
-  app.add_option("--epochs", o.epochs);
-  app.add_option("--batch", o.batch);
-  app.add_option("--lr", o.lr, "AdamW learning rate at epoch 1 (cosine decay)");
-  app.add_option("--lr-final-fraction", o.lr_final_fraction, "Final lr as a fraction of --lr");
-  app.add_option("--weight-decay", o.weight_decay, "AdamW decoupled weight decay");
-  app.add_option("--dropout", o.dropout);
-  app.add_option("--max-grad-norm", o.max_grad_norm);
+                 "are held out)")
+      ->type_name("PATH...");
+  app.add_option("--out", o.out, "Run directory (model.safetensors, metrics.*, predictions.*)")
+      ->type_name("DIR");
+  app.add_option("--test", o.test, "Recordings held out for the test (the last ones)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--val", o.val, "Recordings before the test ones held out for model selection")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--epochs", o.epochs, "Training epochs")->check(CLI::Range(1, 100000));
+  app.add_option("--batch", o.batch, "Windows per minibatch")->check(CLI::Range(1, 65536));
+  app.add_option("--lr", o.lr, "AdamW learning rate at epoch 1 (cosine decay)")
+      ->check(CLI::PositiveNumber & CLI::Range(0.0, 1.0));
+  app.add_option("--lr-final-fraction", o.lr_final_fraction, "Final lr as a fraction of --lr")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--weight-decay", o.weight_decay, "AdamW decoupled weight decay")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--dropout", o.dropout, "Dropout probability in the transformer")
+      ->check(CLI::Range(0.0, 0.9));
+  app.add_option("--max-grad-norm", o.max_grad_norm, "Gradient-norm clip")
+      ->check(CLI::PositiveNumber);
   app.add_option("--offset-augment", o.offset_augment,
-                 "Per-window channel offsets, in units of the across-recording spread (0: off)");
-  app.add_option("--noise-augment", o.noise_augment, "Per-sample noise, standardized units");
-  app.add_option("--max-minutes", o.max_minutes, "Stop after the epoch that passes this (0: off)");
-  app.add_option("--torch-threads", o.torch_threads);
-  app.add_option("--seed", o.seed);
-  app.add_option("--plot-seconds", o.plot_seconds, "Span of the test recording in the SVG");
+                 "Per-window channel offsets, in units of the across-recording spread (0: off)")
+      ->check(CLI::Range(0.0, 100.0));
+  app.add_option("--noise-augment", o.noise_augment,
+                 "Per-sample noise, standardized units (0: off)")
+      ->check(CLI::Range(0.0, 100.0));
+  app.add_option("--max-minutes", o.max_minutes, "Stop after the epoch that passes this (0: off)")
+      ->check(CLI::Range(0.0, 1e7));
+  app.add_option("--torch-threads", o.torch_threads, "torch::set_num_threads")
+      ->check(CLI::Range(1, 256));
+  app.add_option("--seed", o.seed, "Seed of the initialization, the augmentation and the batches");
+  app.add_option("--plot-seconds", o.plot_seconds, "Span of the test recording in the SVG")
+      ->check(CLI::Range(1, 36000));
   app.add_flag("--smoke", o.smoke,
                "CI smoke run: three tiny generated recordings, 2 epochs, export, reload, checks");
 }

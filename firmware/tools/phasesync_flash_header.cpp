@@ -313,15 +313,25 @@ int main(int argc, char** argv) {
   Options opt;
   CLI::App app{"Write a motion bank, a policy and a reconstructor as a C++ header of const arrays"};
   app.add_option("--scalar", opt.scalar, "float or double")
+      ->type_name("SCALAR")
       ->check(CLI::IsMember({"float", "double"}))
       ->capture_default_str();
-  app.add_option("--gait-csv", opt.gait_csv, "Source gait CSV the bank is built from");
+  app.add_option("--gait-csv", opt.gait_csv, "Source gait CSV the bank is built from")
+      ->type_name("FILE");
   app.add_option("--variants", opt.variants, "'all' or comma-separated bank indices, e.g. 0,3,7")
+      ->type_name("VARIANTS")
       ->capture_default_str();
-  app.add_option("--policy", opt.policy, "Recurrent actor (.safetensors)");
-  app.add_option("--reconstructor", opt.reconstructor, "Joint-angle reconstructor (.safetensors)");
-  app.add_option("--namespace", opt.name_space, "C++ namespace of the data")->capture_default_str();
-  app.add_option("--out", opt.out, "Header to write")->required();
+  app.add_option("--policy", opt.policy, "Recurrent actor (.safetensors)")->type_name("FILE");
+  app.add_option("--reconstructor", opt.reconstructor, "Joint-angle reconstructor (.safetensors)")
+      ->type_name("FILE");
+  app.add_option("--namespace", opt.name_space, "C++ namespace of the data")
+      ->type_name("NAME")
+      ->capture_default_str();
+  app.add_option("--out", opt.out,
+                 "Header to write (NAME.hpp); the data goes to NAME_data.cpp beside it, to be "
+                 "compiled into the firmware")
+      ->type_name("FILE.hpp")
+      ->required();
   CLI11_PARSE(app, argc, argv);
   if (opt.gait_csv.empty() && opt.policy.empty() && opt.reconstructor.empty()) {
     std::fprintf(stderr,
@@ -348,5 +358,8 @@ int main(int argc, char** argv) {
     std::remove(data_path.c_str());
     return 1;
   }
+  // Two files from one --out: name both, so the second one is not a surprise.
+  std::printf("phasesync-flash-header: wrote %s and %s (compile %s into the firmware)\n",
+              opt.out.c_str(), data_path.c_str(), data_path.c_str());
   return 0;
 }
