@@ -64,6 +64,24 @@ target_link_libraries(phasesync-real-eval PRIVATE phasesync_sim CLI11::CLI11
 add_executable(phasesync-imu-corpus tools/imu_corpus.cpp)
 target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
+# `cmake --install` puts the programs the README runs into <prefix>/bin and the shipped policy
+# beside the data in <prefix>/share/phasesync/, where an installed program looks when the source
+# tree it was built from is gone (source_or_installed(), paper_bank.hpp).
+include(GNUInstallDirs)
+if(PHASESYNC_INSTALL)
+  install(TARGETS phasesync-sim phasesync-real-eval phasesync-imu-corpus
+    RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+  install(FILES policies/wfc_policy.safetensors policies/wfc_policy.md
+    DESTINATION "${CMAKE_INSTALL_DATADIR}/phasesync/policies")
+endif()
+file(RELATIVE_PATH PHASESYNC_SIM_SHARE_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}"
+  "/prefix/${CMAKE_INSTALL_DATADIR}/phasesync")
+set_property(SOURCE src/paper_bank.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PHASESYNC_SIM_SHARE_FROM_BIN="${PHASESYNC_SIM_SHARE_FROM_BIN}")
+# The source tree as an absolute path: __FILE__ is relative under ccache's CCACHE_BASEDIR, and a
+# relative data path breaks a program started from another folder.
+set_property(SOURCE src/paper_bank.cpp src/policy.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PHASESYNC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(PHASESYNC_BUILD_SIM_TESTS)
   set(PHASESYNC_SIM_SMOKE "${CMAKE_CURRENT_BINARY_DIR}/cli-smoke")
   set(PHASESYNC_SIM_SMOKE_ARGS --harness --quiet --duration 2 --overwrite)
@@ -84,6 +102,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     PASS_REGULAR_EXPRESSION "\"phase_mae_deg\"")
   add_test(NAME sim_cli_reacquisition COMMAND phasesync-sim reacquisition
     ${PHASESYNC_SIM_SMOKE_ARGS} --trials-limit 3 --out ${PHASESYNC_SIM_SMOKE}/reacquisition)
+  set_tests_properties(sim_cli_reacquisition PROPERTIES FIXTURES_SETUP sim_cli_reacquisition)
   add_test(NAME sim_cli_grid COMMAND phasesync-sim grid ${PHASESYNC_SIM_SMOKE_ARGS}
     --trials-limit 2 --no-csv --out ${PHASESYNC_SIM_SMOKE}/grid)
   add_test(NAME sim_cli_derating COMMAND phasesync-sim derating --harness --quiet --duration 3
@@ -93,7 +112,8 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   set_tests_properties(sim_cli_rollout PROPERTIES FIXTURES_SETUP sim_cli_rollout)
   phasesync_add_expect_test(NAME sim_cli_bad_shard EXIT nonzero
-    MATCHES "--shard K/N needs 1 <= K <= N" COMMAND phasesync-sim consistency --shard 3/2)
+    MATCHES "--shard: expected K/N with integers 1 <= K <= N <= 100000, got '3/2'"
+    COMMAND phasesync-sim consistency --shard 3/2)
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
@@ -142,6 +162,51 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     set_tests_properties(real_eval_bad_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}"
       LABELS sim)
   endforeach()
+  # Bad input named with what is allowed (exit code and message together).
+  phasesync_add_expect_test(NAME real_eval_bad_semicolon EXIT 1 LABELS sim
+    MATCHES "semicolon.csv:2: field 'time_s': missing header column: the first column must be time_s; the separator is ',' but this header uses ';'"
+    COMMAND phasesync-real-eval --quiet ${PHASESYNC_GAIT_BAD}/semicolon.csv
+      --out ${PHASESYNC_SIM_SMOKE}/real_bad_semicolon)
+  phasesync_add_expect_test(NAME real_eval_bad_missing_file EXIT 1 LABELS sim
+    MATCHES "no_such_walk.csv: field 'file': cannot open file: No such file or directory"
+    COMMAND phasesync-real-eval --quiet ${PHASESYNC_GAIT_BAD}/no_such_walk.csv
+      --out ${PHASESYNC_SIM_SMOKE}/real_bad_missing)
+  phasesync_add_expect_test(NAME real_eval_bad_set_field EXIT 2 LABELS sim
+    MATCHES "--set no_such_field=1: unknown field 'no_such_field' \\(expected one of portrait_fallback, min_cycles, [a-z_, ]*coupling_gain"
+    COMMAND phasesync-real-eval --quiet --set no_such_field=1 ${PHASESYNC_GAIT_BAD}/minimal.csv
+      --out ${PHASESYNC_SIM_SMOKE}/real_bad_set)
+  phasesync_add_expect_test(NAME sim_cli_bad_subcommand EXIT 1 LABELS sim
+    MATCHES "unknown subcommand 'consistncy' \\(expected one of grid, consistency, [a-z, ]*merge\\)"
+    COMMAND phasesync-sim consistncy --out ${PHASESYNC_SIM_SMOKE}/bad_subcommand)
+  phasesync_add_expect_test(NAME sim_cli_bad_policy_name EXIT 1 LABELS sim
+    MATCHES "--policy: unknown policy 'feedthrough' \\(expected auto, wfc, feed-through or an actor .safetensors file\\)"
+    COMMAND phasesync-sim rollout --harness --quiet --policy feedthrough
+      --out ${PHASESYNC_SIM_SMOKE}/bad_policy)
+  phasesync_add_expect_test(NAME sim_cli_rollout_one_rule EXIT nonzero LABELS sim
+    MATCHES "--rule: expected one of FC, FC-reset, RRC, HCA, got 'FC,HCA'"
+    COMMAND phasesync-sim rollout --harness --quiet --rule FC,HCA
+      --out ${PHASESYNC_SIM_SMOKE}/bad_rollout_rules)
+  phasesync_add_expect_test(NAME sim_cli_rollout_no_trials_limit EXIT nonzero LABELS sim
+    MATCHES "--trials-limit"
+    COMMAND phasesync-sim rollout --harness --quiet --trials-limit 2
+      --out ${PHASESYNC_SIM_SMOKE}/bad_rollout_limit)
+  # Shards of two studies: the message says the inputs mix studies (sim_cli_consistency_shard1
+  # holds 1 of 2 consistency trials; sim_cli_reacquisition is a whole reacquisition run).
+  phasesync_add_expect_test(NAME sim_cli_merge_two_studies EXIT 1 LABELS sim
+    FIXTURES_REQUIRED "sim_cli_shards;sim_cli_reacquisition"
+    MATCHES "merge: the shards hold 1 of 2 trials of consistency; the inputs come from 2 studies \\(consistency: [^;]*shard1; reacquisition: [^)]*reacquisition\\)"
+    COMMAND phasesync-sim merge --quiet ${PHASESYNC_SIM_SMOKE}/shard1
+      ${PHASESYNC_SIM_SMOKE}/reacquisition --out ${PHASESYNC_SIM_SMOKE}/merged_two_studies)
+  # rollout --duration overrides --length, and summary.json records the length that ran.
+  add_test(NAME sim_cli_rollout_duration COMMAND phasesync-sim rollout --harness --quiet
+    --overwrite --no-csv --duration 2 --out ${PHASESYNC_SIM_SMOKE}/rollout_duration)
+  set_tests_properties(sim_cli_rollout_duration PROPERTIES FIXTURES_SETUP sim_cli_rollout_duration
+    LABELS sim)
+  add_test(NAME sim_cli_rollout_duration_recorded
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/rollout_duration/summary.json)
+  set_tests_properties(sim_cli_rollout_duration_recorded PROPERTIES LABELS sim
+    FIXTURES_REQUIRED sim_cli_rollout_duration
+    PASS_REGULAR_EXPRESSION "\"rollout_duration_s\": \"2\"")
   add_test(NAME real_eval_minimal_csv COMMAND phasesync-real-eval --quiet --overwrite --skip-s 0
     ${PHASESYNC_GAIT_BAD}/minimal.csv --out ${PHASESYNC_SIM_SMOKE}/real_minimal)
   set_tests_properties(real_eval_cli real_eval_cli_table real_eval_minimal_csv PROPERTIES LABELS sim)
@@ -188,6 +253,24 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/check_acceptance.py ${PHASESYNC_SIM_SMOKE}/free)
     set_tests_properties(check_acceptance_cli PROPERTIES FIXTURES_REQUIRED sim_cli_free LABELS sim
       PASS_REGULAR_EXPRESSION "FAIL +grid +>= 350/357 trials complete: [0-9]+/2\n(.|\n)*MISSING +derating")
+    # The README's shell blocks, in order, as run after its two commands (tests/readme_commands.py
+    # says which blocks are skipped and how they are marked); this tree stands for ./build.
+    add_test(NAME readme_commands COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tests/readme_commands.py --source ${PROJECT_SOURCE_DIR}
+      --build ${PROJECT_BINARY_DIR})
+    set_tests_properties(readme_commands PROPERTIES LABELS readme TIMEOUT 300
+      PASS_REGULAR_EXPRESSION "README shell blocks: [1-9][0-9]* run")
+    # --help of every program: a description, a typed placeholder and a default inside its range
+    # for each option (tools/check_help.py).
+    add_test(NAME sim_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-sim> consistency
+      reacquisition grid derating rollout human paper merge)
+    add_test(NAME real_eval_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-real-eval>)
+    add_test(NAME imu_corpus_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-imu-corpus>)
+    set_tests_properties(sim_help_text real_eval_help_text imu_corpus_help_text PROPERTIES
+      LABELS sim)
     # Per-joint tracking of one rollout (tools/joint_tracking.py; docs/results.md).
     add_test(NAME joint_tracking_cli COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/joint_tracking.py ${PHASESYNC_SIM_SMOKE}/rollout/rollouts/rollout_RRC.csv

@@ -96,13 +96,29 @@ struct MergeCommand {
       groups[info.study].push_back(d);
     }
     const std::size_t studies = groups.size();
+    std::string study_names;  // "consistency: a, b; reacquisition: c"
+    for (const auto& g : groups) {
+      study_names += (study_names.empty() ? "" : "; ") + g.first + ":";
+      for (const std::string& d : g.second) study_names += " " + d;
+    }
     std::vector<std::pair<std::string, std::vector<TrialRecord>>> panels;
     for (const StudyEntry& entry : study_registry()) {  // registry order, as `paper`
       const auto g = groups.find(entry.name);
       if (g == groups.end()) continue;
       const std::unique_ptr<TrialStudy> study = make_trial_study(entry.name);
       RunInfo info;
-      std::vector<TrialRecord> recs = merge_shards(g->second, info);
+      std::vector<TrialRecord> recs;
+      try {
+        recs = merge_shards(g->second, info);
+      } catch (const std::runtime_error& e) {
+        // Shards of different studies are grouped apart, so each group looks incomplete; say
+        // that the inputs mix studies rather than only counting trials.
+        if (studies == 1) throw;
+        throw std::runtime_error(std::string(e.what()) + " of " + entry.name +
+                                 "; the inputs come from " + std::to_string(studies) +
+                                 " studies (" + study_names +
+                                 "), and each study's shards must all be given");
+      }
       info.version = context.version;
       if (studies == 1) {
         write_run_directory(*study, root.path(), info, recs, context.bank, g->second);
@@ -136,6 +152,7 @@ int run_command_line(int argc, const char* const* argv, const std::string& versi
   CLI::App app{"phasesync-sim: the PhaseSync-Exo evaluations in the Bullet reference simulator"};
   app.set_version_flag("--version", version);
   app.require_subcommand(1);
+  std::string subcommands;  // "consistency, reacquisition, ..., paper, merge"
   // One line per error, naming the option and what it accepts (strict_number.hpp).
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
     return "phasesync-sim: " + std::string(e.what()) + " (--help lists the options)\n";
@@ -148,18 +165,31 @@ int run_command_line(int argc, const char* const* argv, const std::string& versi
     studies.back().second->add_options(*sub);
   }
   CLI::App* paper_cmd = app.add_subcommand("paper", "the paper's studies into OUT/<study>");
+  CLI::App* merge_cmd = app.add_subcommand("merge", "combine shard outputs into reports");
+  bool known_subcommand = argc <= 1 || argv[1][0] == '-';
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    subcommands += (subcommands.empty() ? "" : ", ") + sub->get_name();
+    if (!known_subcommand) known_subcommand = sub->check_name(argv[1]);
+  }
   PaperCommand paper;
   add_common_options(*paper_cmd, paper.options, paper.shard_text);
-  CLI::App* merge_cmd = app.add_subcommand("merge", "combine shard outputs into reports");
   MergeCommand merge;
   merge_cmd->add_option("dirs", merge.dirs, "shard output directories")
+      ->type_name("DIR...")
       ->required()
       ->check(CLI::ExistingDirectory);
-  merge_cmd->add_option("--out", merge.out, "output directory")->capture_default_str();
+  merge_cmd->add_option("--out", merge.out, "output directory")
+      ->type_name("DIR")
+      ->capture_default_str();
   merge_cmd->add_flag("--quiet", merge.quiet, "no messages");
   merge_cmd->add_flag("--overwrite", merge.overwrite, "replace an earlier run in --out");
 
   try {
+    // CLI11 reports a mistyped subcommand as "A subcommand is required"; name the word instead.
+    if (!known_subcommand) {
+      throw std::runtime_error("unknown subcommand '" + std::string(argv[1]).substr(0, 64) +
+                               "' (expected one of " + subcommands + ")");
+    }
     app.parse(argc, argv);
     const StudyContext context{version, bank().view()};
     if (merge_cmd->parsed()) merge.run(context);

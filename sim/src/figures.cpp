@@ -1,6 +1,7 @@
 #include "phasesync_sim/figures.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -217,13 +218,69 @@ void write_traces(const std::string& path, const std::string& title,
   doc.save(path);
 }
 
+// Horizontal extent of a stick figure relative to its hip, and its height above the ground, m.
+struct StickExtent {
+  double back = 0, front = 0, top = 0;
+};
+void extend(StickExtent& e, const Stick& s) {
+  const auto add = [&](const double* p) {
+    e.back = std::min(e.back, p[0] - s.hip[0]);
+    e.front = std::max(e.front, p[0] - s.hip[0]);
+    e.top = std::max(e.top, p[1]);
+  };
+  add(s.torso_top);
+  add(s.hip);
+  for (int side = 0; side < 2; ++side) {
+    add(s.knee[side]);
+    add(s.ankle[side]);
+    add(s.heel[side]);
+    add(s.toe[side]);
+  }
+}
+
 void write_fig8(const std::string& path, const Series& s, const TrialSpec& spec,
                 const phasesync::MotionBankView<double>& bank, double t_start) {
   const Model model;
   const int n = bank.frames_per_cycle();
   const double period = 1.0 / (spec.cadence_after * bank.nominal_cycle_frequency_hz());
-  const int snaps = 6;
-  const double pw = 230, ph = 300, scale = 175;
+  constexpr int snaps = 6;
+  const double pw = 300, ph = 300;  // wide enough for a long stride at the full 175 px/m
+  struct Snap {
+    std::size_t i = 0;
+    RootState human_root;
+    Stick human, robot;
+  };
+  std::array<Snap, snaps> snap;
+  StickExtent human_extent, robot_extent;
+  for (int k = 0; k < snaps; ++k) {
+    const double t = t_start + k * period / snaps;
+    Snap& sn = snap[std::size_t(k)];
+    while (sn.i + 1 < s.t.size() && s.t[sn.i] < t - 1e-9) ++sn.i;
+    const std::size_t i = sn.i;
+    phasesync::ReferenceFrame<double> f;
+    phasesync::query_frame(bank, spec.variant,
+                           phasesync::PhaseCursor<double>::from_phase(s.human_phase[i], n),
+                           spec.cadence_after, f);
+    sn.human_root = root_state_from_torso(f.bodies[0]);
+    sn.human = stick_figure(model, sn.human_root, f.joint_position_rad);
+    RootState robot_root;
+    robot_root.x_m = s.x[i];
+    robot_root.z_m = s.z[i];
+    robot_root.pitch_rad = s.pitch[i];
+    sn.robot = stick_figure(model, robot_root, s.robot[i]);
+    extend(human_extent, sn.human);
+    extend(robot_extent, sn.robot);
+  }
+  // One scale for all panels, the largest at which both figures of every snapshot fit inside
+  // their panel, feet and head included (a fixed scale cut off the feet of a long stride).
+  const double margin = 12, gap_m = 0.05, head_px = 20;
+  const double width_m =
+      (human_extent.front - human_extent.back) + (robot_extent.front - robot_extent.back) + gap_m;
+  const double height_m = std::max(human_extent.top, robot_extent.top);
+  const double scale =
+      std::min({175.0, (pw - 2 * margin) / width_m, (ph - margin - head_px) / height_m});
+  const double human_cx = margin - human_extent.back * scale;
+  const double robot_cx = human_cx + (human_extent.front + gap_m - robot_extent.back) * scale;
   Document doc(pw * snaps + 20, ph + 90);
   doc.text(doc.width() / 2, 22,
            "Fig. 8  Kinematic human reference (left, grey) and simulated exoskeleton (right) at "
@@ -231,31 +288,19 @@ void write_fig8(const std::string& path, const Series& s, const TrialSpec& spec,
            13, "middle", 0, true);
   const char* tags[snaps] = {"(a)", "(b)", "(c)", "(d)", "(e)", "(f)"};
   for (int k = 0; k < snaps; ++k) {
-    const double t = t_start + k * period / snaps;
-    std::size_t i = 0;
-    while (i + 1 < s.t.size() && s.t[i] < t - 1e-9) ++i;
-    phasesync::ReferenceFrame<double> f;
-    phasesync::query_frame(bank, spec.variant,
-                           phasesync::PhaseCursor<double>::from_phase(s.human_phase[i], n),
-                           spec.cadence_after, f);
-    const RootState human_root = root_state_from_torso(f.bodies[0]);
-    const Stick human = stick_figure(model, human_root, f.joint_position_rad);
-    RootState robot_root;
-    robot_root.x_m = s.x[i];
-    robot_root.z_m = s.z[i];
-    robot_root.pitch_rad = s.pitch[i];
-    const Stick robot = stick_figure(model, robot_root, s.robot[i]);
+    const Snap& sn = snap[std::size_t(k)];
     const double x0 = 10 + k * pw;
     const double ground = 40 + ph;
     const svg::Color frame = svg::kLightGrey;
     doc.rect(x0 + 4, 40, pw - 8, ph + 10, svg::kWhite, 1.0, &frame, 1.0);
     doc.line(x0 + 8, ground, x0 + pw - 8, ground, svg::kGrey, 1.5);
-    draw_stick(doc, human, human_root.x_m, 0.0, scale, x0 + pw * 0.37, ground, svg::kGrey,
+    draw_stick(doc, sn.human, sn.human_root.x_m, 0.0, scale, x0 + human_cx, ground, svg::kGrey,
                svg::Color{90, 90, 90});
-    draw_stick(doc, robot, robot_root.x_m, 0.0, scale, x0 + pw * 0.72, ground, svg::palette(3),
+    draw_stick(doc, sn.robot, s.x[sn.i], 0.0, scale, x0 + robot_cx, ground, svg::palette(3),
                svg::palette(0));
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%s t = %.2f s, phase %.2f", tags[k], s.t[i], s.human_phase[i]);
+    std::snprintf(buf, sizeof buf, "%s t = %.2f s, phase %.2f", tags[k], s.t[sn.i],
+                  s.human_phase[sn.i]);
     doc.text(x0 + pw / 2, ground + 22, buf, 11, "middle");
   }
   doc.text(doc.width() / 2, ph + 82,

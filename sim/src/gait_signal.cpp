@@ -31,8 +31,21 @@ bool parse_minimal_header(const std::string& path, int line_number,
                           const std::vector<std::string_view>& fields, MinimalLayout& layout,
                           std::string* error) {
   if (fields.empty() || fields[0] != kGaitSignalTime) {
-    return fail(error, located_error(path, line_number, kGaitSignalTime,
-                                     "missing header column: the first column must be time_s"));
+    // A header cut by another separator ("time_s;hip_rad") is one field; say which one it used.
+    std::string hint;
+    const std::string_view first = fields.empty() ? std::string_view() : fields[0];
+    for (const char sep : {';', '\t', ' ', '|'}) {
+      if (fields.size() == 1 && first.find(sep) != std::string_view::npos) {
+        hint = std::string("; the separator is ',' but this header uses ") +
+               (sep == '\t'  ? "tabs"
+                : sep == ' ' ? "spaces"
+                             : "'" + std::string(1, sep) + "'");
+        break;
+      }
+    }
+    return fail(error,
+                located_error(path, line_number, kGaitSignalTime,
+                              "missing header column: the first column must be time_s" + hint));
   }
   for (std::size_t c = 1; c < fields.size(); ++c) {
     const std::string_view f = fields[c];
@@ -146,7 +159,8 @@ GaitSignal gait_signal_from_recording(const phasesync::ImuRecording& rec) {
 
 bool load_gait_signal(const std::string& path, GaitSignal& out, std::string* error) {
   phasesync::detail::CsvLineReader reader(path);
-  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", "cannot open file"));
+  // open_error() carries the system's reason ("cannot open file: No such file or directory").
+  if (!reader.is_open()) return fail(error, located_error(path, 0, "file", reader.open_error()));
   std::string header;
   if (!phasesync::detail::next_content_line(reader, header)) {
     // Line 1 is where the header should have been.

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "phasesync_sim/batch_policy.hpp"
+#include "phasesync_sim/paper_bank.hpp"
 
 namespace phasesync_sim {
 
@@ -83,15 +84,30 @@ std::string shipped_policy_path() {
     return std::string(env) + "/wfc_policy.safetensors";
   }
   // sim/src/policy.cpp -> <repo>/sim/policies
+#ifdef PHASESYNC_SOURCE_DIR
+  const std::string here = PHASESYNC_SOURCE_DIR "/sim/src/policy.cpp";
+#else
   const std::string here = __FILE__;
+#endif
   const std::size_t cut = here.rfind("/src/policy.cpp");
-  return (cut == std::string::npos ? std::string("sim") : here.substr(0, cut)) +
-         "/policies/wfc_policy.safetensors";
+  return source_or_installed((cut == std::string::npos ? std::string("sim") : here.substr(0, cut)) +
+                                 "/policies/wfc_policy.safetensors",
+                             "policies/wfc_policy.safetensors");
 }
 
 std::string resolve_policy_spec(const std::string& spec, bool harness) {
   if (spec == "auto") return harness ? "feed-through" : shipped_policy_path();
   if (spec == "wfc") return shipped_policy_path();
+  // Anything else must be an actor file; a mistyped name ("feedthrough") would otherwise be
+  // reported as a missing file.
+  const std::string suffix = ".safetensors";
+  if (spec != "feed-through" &&
+      (spec.size() <= suffix.size() ||
+       spec.compare(spec.size() - suffix.size(), suffix.size(), suffix))) {
+    throw std::invalid_argument("--policy: unknown policy '" + spec.substr(0, 64) +
+                                "' (expected auto, wfc, feed-through or an actor .safetensors "
+                                "file)");
+  }
   return spec;
 }
 

@@ -31,7 +31,24 @@ const char* real_estimate_name(RealEstimate e) {
   return "invalid";
 }
 
+std::string real_estimate_label(const RealRecordingResult& rec, RealEstimate e) {
+  if (e == RealEstimate::Recorded && rec.thigh_angle) return "recorded thigh";
+  return real_estimate_name(e);
+}
+
 namespace {
+
+// "on", "on for 3 of 4 recordings (...)", "not used: no thigh gyro column" or "off" for the
+// table's header: the gyro is used only where a recording has one.
+std::string thigh_rate_text(const RealEvalResult& r) {
+  if (!r.config.use_thigh_rate) return "off";
+  std::size_t with = 0;
+  for (const RealRecordingResult& rec : r.recordings) with += rec.has_rate ? 1 : 0;
+  if (with == r.recordings.size()) return "on";
+  if (with == 0) return "not used: no thigh gyro column";
+  return "on for " + std::to_string(with) + " of " + std::to_string(r.recordings.size()) +
+         " recordings (the others have no thigh gyro column)";
+}
 
 const char* estimate_key(int e) {
   constexpr const char* keys[kRealEstimates] = {"recorded", "chain", "time_based"};
@@ -293,6 +310,8 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
     r.samples = s.size();
     r.duration_s = s.time_s.back() - s.time_s.front();
     r.has_truth = s.has_truth;
+    r.thigh_angle = s.angle_name == kGaitSignalThigh;
+    r.has_rate = s.has_rate;
     r.traces[0] = run_estimator(s, s.angle_rad, config);
     if (chain && s.has_imu) {
       std::array<JointSums, 3> sums{};
@@ -452,7 +471,8 @@ void write_samples_csv(const RealEvalResult& r, const std::vector<GaitSignal>& s
 // error over the whole recording, the unscored first skip_s shaded.
 void write_svg(const RealRecordingResult& rec, const GaitSignal& s, const RealEvalConfig& cfg,
                const std::string& path) {
-  svg::Document doc(900, 620);
+  // The legend sits below the bottom axes' "time (s)" label (at its top + height + 34).
+  svg::Document doc(900, 650);
   const double t0 = s.time_s.front(), t1 = s.time_s.back();
   const double w0 = std::min(t0 + 30.0, std::max(t0, t1 - 10.0)), w1 = std::min(t1, w0 + 10.0);
   svg::Axes top{70, 40, 790, 230, w0 - t0, w1 - t0, 0.0, 1.0};
@@ -501,11 +521,11 @@ void write_svg(const RealRecordingResult& rec, const GaitSignal& s, const RealEv
     auto [xe, ye] = series(tr.phase_cycles, tr.valid, off, false, true);
     bottom.line(doc, xe, ye, svg::palette(e), 1.0, e == 2 ? "4,3" : "");
   }
-  double ly = 600;
+  double ly = 632;
   doc.text(70, ly, "truth (heel strikes, foot IMU)", 12, "start", 0, false, svg::kBlack);
   for (int e = 0; e < kRealEstimates; ++e) {
     if (rec.traces[std::size_t(e)].phase_cycles.empty()) continue;
-    doc.text(300 + 200 * e, ly, real_estimate_name(RealEstimate(e)), 12, "start", 0, false,
+    doc.text(300 + 200 * e, ly, real_estimate_label(rec, RealEstimate(e)), 12, "start", 0, false,
              svg::palette(e));
   }
   doc.save(path);
@@ -517,7 +537,7 @@ std::string real_eval_table(const RealEvalResult& r) {
   std::ostringstream t;
   t << "## Human phase on real recordings (" << r.recordings.size() << " recording"
     << (r.recordings.size() == 1 ? "" : "s") << "; after the first " << fixed(r.config.skip_s, 0)
-    << " s; thigh rate " << (r.config.use_thigh_rate ? "on" : "off") << ")\n\n"
+    << " s; thigh rate " << thigh_rate_text(r) << ")\n\n"
     << "RMSE and MAE in % of a cycle against the heel-strike truth with the offset fitted per "
        "recording; calibrated = leave-one-out offset from the other recordings; convergence in s "
        "(valid and within "
@@ -527,7 +547,7 @@ std::string real_eval_table(const RealEvalResult& r) {
   for (const RealRecordingResult& rec : r.recordings) {
     for (int e = 0; e < kRealEstimates; ++e) {
       if (rec.traces[std::size_t(e)].phase_cycles.empty()) continue;
-      t << "| " << rec.name << " | " << real_estimate_name(RealEstimate(e)) << " "
+      t << "| " << rec.name << " | " << real_estimate_label(rec, RealEstimate(e)) << " "
         << metric_cells(rec.metrics[std::size_t(e)]) << "\n";
     }
   }

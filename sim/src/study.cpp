@@ -88,38 +88,51 @@ std::unique_ptr<TrialStudy> make_trial_study(const std::string& name) {
   return std::unique_ptr<TrialStudy>(trial_study);
 }
 
-void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_text) {
+void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_text,
+                        bool single_trial) {
   o.policy = "auto";
   app.add_option("--policy", o.policy,
                  "auto (feed-through with --harness, else the shipped walking policy), wfc (the "
                  "shipped sim/policies/wfc_policy.safetensors), feed-through, or a .safetensors "
                  "actor file")
+      ->type_name("POLICY")
       ->capture_default_str();
   app.add_option_function<std::string>(
-      "--rule",
-      [&o](const std::string& text) {
-        // parse_rules names an unknown rule; an empty list or an empty item is refused here.
-        if (text.empty() || text.front() == ',' || text.back() == ',' ||
-            text.find(",,") != std::string::npos) {
-          throw CLI::ValidationError("--rule",
-                                     "expected a comma list of FC, FC-reset, RRC, "
-                                     "HCA, got '" +
-                                         text.substr(0, 64) + "'");
-        }
-        try {
-          parse_rules(text);
-        } catch (const std::exception& e) {
-          throw CLI::ValidationError("--rule", e.what());
-        }
-        o.rules = text;
-      },
-      "rule(s) under test, comma list of FC, FC-reset, RRC, HCA (default: the protocol's)");
+         "--rule",
+         [&o, single_trial](const std::string& text) {
+           // parse_rules names an unknown rule; an empty list or an empty item is refused here.
+           if (single_trial && text.find(',') != std::string::npos) {
+             throw CLI::ValidationError("--rule", "expected one of FC, FC-reset, RRC, HCA, got '" +
+                                                      text.substr(0, 64) + "'");
+           }
+           if (text.empty() || text.front() == ',' || text.back() == ',' ||
+               text.find(",,") != std::string::npos) {
+             throw CLI::ValidationError("--rule",
+                                        "expected a comma list of FC, FC-reset, RRC, "
+                                        "HCA, got '" +
+                                            text.substr(0, 64) + "'");
+           }
+           try {
+             parse_rules(text);
+           } catch (const std::exception& e) {
+             throw CLI::ValidationError("--rule", e.what());
+           }
+           o.rules = text;
+         },
+         single_trial ? "the rule under test, one of FC, FC-reset, RRC, HCA (default HCA)"
+                      : "rule(s) under test, comma list of FC, FC-reset, RRC, HCA (default: the "
+                        "protocol's)")
+      ->type_name(single_trial ? "RULE" : "RULES");
   // Gains: non-negative and well inside what keeps the rate rule's arithmetic finite; the bound
   // must be below 1 so the cursor always moves forward (reference_rate.hpp).
-  add_number_option(app, "--kh", o.gains.kh, 0.0, 1000.0, "HCA human gain k_h (default 6)");
-  add_number_option(app, "--kr", o.gains.kr, 0.0, 1000.0, "HCA robot gain k_r (default 1.5)");
-  add_number_option(app, "--krrc", o.gains.krrc, 0.0, 1000.0, "RRC gain (default 1.5)");
-  add_number_option(app, "--bound", o.gains.bound, 0.0, 0.99, "rate bound b (default 0.10)");
+  add_number_option(app, "--kh", o.gains.kh, 0.0, 1000.0, "HCA human gain k_h (default 6)")
+      ->type_name("GAIN");
+  add_number_option(app, "--kr", o.gains.kr, 0.0, 1000.0, "HCA robot gain k_r (default 1.5)")
+      ->type_name("GAIN");
+  add_number_option(app, "--krrc", o.gains.krrc, 0.0, 1000.0, "RRC gain (default 1.5)")
+      ->type_name("GAIN");
+  add_number_option(app, "--bound", o.gains.bound, 0.0, 0.99, "rate bound b (default 0.10)")
+      ->type_name("FRACTION");
   app.add_flag("--harness", o.harness, "test rig: body-weight support and pitch springs");
   app.add_flag("--sensed-human", o.sensed_human,
                "end to end: phi_h estimated from two simulated IMUs (reconstruction + estimator) "
@@ -127,40 +140,55 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
   app.add_option("--reconstructor", o.reconstructor,
                  "reconstructor weights for --sensed-human (default: the shipped "
                  "data/models/joint_angle_reconstructor.safetensors) or for consistency's "
-                 "--real-human (default: data/models/joint_angle_reconstructor_real.safetensors)");
+                 "--real-human (default: data/models/joint_angle_reconstructor_real.safetensors)")
+      ->type_name("FILE");
   add_number_option(app, "--seed", o.seed, std::uint64_t(0),
                     std::numeric_limits<std::uint64_t>::max(),
-                    "run seed; trial seeds derive from (seed, trial index)");
-  add_number_option(app, "--threads", o.threads, 1, 256, "worker threads");
+                    "run seed; trial seeds derive from (seed, trial index)")
+      ->type_name("SEED");
+  add_number_option(app, "--threads", o.threads, 1, 256, "worker threads")->type_name("THREADS");
   // Time only: a trial's numbers do not depend on the batch (batched_rollouts.hpp), so summaries
   // do not record it.
   add_number_option(app, "--batch", o.batch, 1, 256,
                     "rollouts each worker steps in lockstep, its actor as one matrix-matrix "
                     "product (default " +
-                        std::to_string(kDefaultBatch) + "; changes the time only)");
+                        std::to_string(kDefaultBatch) + "; changes the time only)")
+      ->type_name("ROLLOUTS");
   app.add_option(
-      "--actor-precision",
-      [&o](const CLI::results_t& values) {
-        try {
-          o.actor_precision = parse_actor_precision(values.front());
-        } catch (const std::exception& e) {
-          throw CLI::ValidationError("--actor-precision", e.what());
-        }
-        return true;
-      },
-      std::string("the recurrent actor's arithmetic: double or float (default ") +
-          to_string(EvaluationOptions{}.actor_precision) + "; docs/decisions.md)");
+         "--actor-precision",
+         [&o](const CLI::results_t& values) {
+           try {
+             o.actor_precision = parse_actor_precision(values.front());
+           } catch (const std::exception& e) {
+             throw CLI::ValidationError("--actor-precision", e.what());
+           }
+           return true;
+         },
+         std::string("the recurrent actor's arithmetic: double or float (default ") +
+             to_string(EvaluationOptions{}.actor_precision) + "; docs/decisions.md)")
+      ->type_name("PRECISION");
   app.add_option("--out", o.out_dir,
                  "output directory; written complete or not at all, refused when it holds an "
                  "earlier run unless --overwrite")
+      ->type_name("DIR")
       ->capture_default_str();
   app.add_flag("--overwrite", o.overwrite, "replace the earlier run in --out");
-  app.add_option("--shard", shard_text, "run only trials with index % N == K-1 (K/N, 1-based)")
-      ->capture_default_str();
-  add_number_option(app, "--trials-limit", o.trials_limit, 1L, 1000000L,
-                    "keep only the first L trials of the list (smoke tests)");
+  // One rollout has no trial list to shard or cut (rollout.cpp).
+  if (!single_trial) {
+    app.add_option("--shard", shard_text, "run only trials with index % N == K-1 (K/N, 1-based)")
+        ->type_name("K/N")
+        ->capture_default_str();
+    // No default shown: "-1" (all trials) is the unset value, outside the range a user may give.
+    add_number_option(app, "--trials-limit", o.trials_limit, 1L, 1000000L,
+                      "keep only the first L trials of the list (default: all; smoke tests)")
+        ->type_name("L")
+        ->default_str("");
+  }
   add_number_option(app, "--duration", o.duration_s, 0.1, 3600.0,
-                    "evaluation window length in s (smoke tests)");
+                    single_trial ? "evaluation length after the onset in s (default: --length)"
+                                 : "evaluation window length in s (default: the protocol's; "
+                                   "smoke tests)")
+      ->type_name("SECONDS");
   app.add_flag(
       "--no-csv", [&o](std::int64_t) { o.write_csv = false; },
       "skip per-rollout CSVs (figure trials are still written)");
@@ -173,7 +201,7 @@ void finish_common_options(EvaluationOptions& o, const std::string& shard_text) 
 }
 
 void TrialStudy::add_options(CLI::App& command) {
-  add_common_options(command, options_, shard_text_);
+  add_common_options(command, options_, shard_text_, single_trial());
   add_study_options(command);
 }
 

@@ -18,6 +18,21 @@ std::string harness_note(const RunInfo& info) {
                  : " The feed-through policy has no balance of its own: free-mode numbers with it "
                    "are not the paper's walking policy.";
   }
+  // A run cut by the smoke-test options is not the protocol: say so where its numbers are read.
+  // (A rollout has no protocol length; its --duration is its length.)
+  const std::string limit = config_value(info, "trials_limit");
+  const std::string duration = config_value(info, "duration_s");
+  const bool cut_trials = !limit.empty() && limit != "-1";
+  const bool cut_time = info.study != "rollout" && !duration.empty() && duration != "protocol";
+  if (cut_trials || cut_time) {
+    s += " **Shortened run:**";
+    if (cut_trials)
+      s += " only the first " + limit + " trials of the protocol's list (--trials-limit)";
+    if (cut_trials && cut_time) s += ",";
+    if (cut_time)
+      s += " a " + duration + " s evaluation window instead of the protocol's (--duration)";
+    s += "; not comparable with the paper's figures.";
+  }
   return s + "\n";
 }
 

@@ -112,12 +112,21 @@ TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks
   const std::string here = __FILE__;
   const std::string shipped =
       here.substr(0, here.rfind("/tests/")) + "/policies/wfc_policy.safetensors";
-  CHECK(shipped_policy_path() == shipped);
+  // The same file: this __FILE__ is relative under ccache's CCACHE_BASEDIR, the library's path
+  // absolute (sim/CMakeLists.txt, PHASESYNC_SOURCE_DIR).
+  const auto same_file = [](const std::string& a, const std::string& b) {
+    return std::filesystem::equivalent(a, b);
+  };
+  CHECK(same_file(shipped_policy_path(), shipped));
   CHECK(resolve_policy_spec("auto", true) == "feed-through");
-  CHECK(resolve_policy_spec("auto", false) == shipped);
-  CHECK(resolve_policy_spec("wfc", true) == shipped);
+  CHECK(same_file(resolve_policy_spec("auto", false), shipped));
+  CHECK(same_file(resolve_policy_spec("wfc", true), shipped));
   CHECK(resolve_policy_spec("feed-through", false) == "feed-through");
   CHECK(resolve_policy_spec("/x/p.safetensors", false) == "/x/p.safetensors");
+  // Neither a name nor an actor file: refused with the allowed values.
+  CHECK_THROWS_WITH(resolve_policy_spec("feedthrough", false),
+                    "--policy: unknown policy 'feedthrough' (expected auto, wfc, feed-through or "
+                    "an actor .safetensors file)");
   // It is the paper-size actor (GRU 256, 512-256-128) and keeps the exoskeleton up on its own
   // for 4 s at the nominal cadence, where feed-through falls within a second.
   std::unique_ptr<Policy> policy = make_policy_factory("wfc")();

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
       "phasesync-imu-corpus: synthetic two-IMU walking recordings with joint-angle "
       "targets (docs/imu-corpus.md)"};
   app.add_option("--out", o.out_dir, "output directory (complete or absent)")
+      ->type_name("DIR")
       ->capture_default_str();
   app.add_flag("--overwrite", o.overwrite, "replace an earlier corpus in --out");
   app.add_option("--recordings", o.recordings, "number of recordings")

@@ -56,7 +56,18 @@ bool set_estimator_field(phasesync::HumanPhaseEstimatorConfig<double>& c, const 
   } else if (fields.count(name) && end != value.c_str() && *end == '\0') {
     *fields.at(name) = v;
   } else {
-    error = "--set " + kv + ": unknown field or bad value";
+    const bool known = fields.count(name) || name == "portrait_fallback" || name == "min_cycles";
+    if (known) {
+      error = "--set " + kv + ": bad value for " + name + " (expected " +
+              (name == "portrait_fallback" ? "true or false"
+               : name == "min_cycles"      ? "an integer"
+                                           : "a number") +
+              ")";
+    } else {
+      std::string names = "portrait_fallback, min_cycles";
+      for (const auto& f : fields) names += ", " + f.first;
+      error = "--set " + kv + ": unknown field '" + name + "' (expected one of " + names + ")";
+    }
     return false;
   }
   if (const phasesync::Validation val = c.validate(); !val) {
@@ -76,23 +87,33 @@ int main(int argc, char** argv) {
   bool no_chain = false, quiet = false, overwrite = false;
   CLI::App app{"phasesync-real-eval: the human phase on real recordings (docs/real-data.md)"};
   app.add_option("files", files, "recording CSVs (docs/imu-corpus.md) or gait-signal CSVs")
+      ->type_name("CSV...")
       ->required();
-  app.add_option("--out", out_dir, "output directory (complete or absent)")->capture_default_str();
+  app.add_option("--out", out_dir, "output directory (complete or absent)")
+      ->type_name("DIR")
+      ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace an earlier run in --out");
   app.add_option(
          "--reconstructor", reconstructor,
          "joint-angle reconstructor for the chain (default: the one trained on the real walks; "
          "the synthetic-trained one is data/models/joint_angle_reconstructor.safetensors)")
+      ->type_name("FILE")
       ->capture_default_str();
   app.add_flag("--no-chain", no_chain, "skip the 18-channel reconstruction chain");
   app.add_option("--skip-s", cfg.skip_s, "unscored start of every recording, s")
+      ->type_name("SECONDS")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--use-thigh-rate", cfg.use_thigh_rate,
                  "feed the thigh gyro to the estimator's phase portrait (true/false)")
+      ->type_name("BOOL")
       ->capture_default_str();
   std::vector<std::string> sets;
-  app.add_option("--set", sets, "override an estimator field, name=value (repeatable)");
+  // One value per --set, so a recording after it is not taken for a second override.
+  app.add_option("--set", sets, "override an estimator field, name=value (repeatable)")
+      ->type_name("NAME=VALUE")
+      ->allow_extra_args(false)
+      ->take_all();
   app.add_flag("--quiet", quiet, "do not print the table");
   CLI11_PARSE(app, argc, argv);
   if (!no_chain) cfg.reconstructor_path = reconstructor;

@@ -120,7 +120,9 @@ using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
 std::string shipped_policy_path();
 
 // Resolves a --policy value: "auto" is "feed-through" on the harness rig and the shipped walking
-// policy in free mode; "wfc" is the shipped policy; anything else is returned unchanged.
+// policy in free mode; "wfc" is the shipped policy; "feed-through" and a path ending in
+// .safetensors are returned unchanged; anything else throws std::invalid_argument naming the value
+// and the allowed ones.
 std::string resolve_policy_spec(const std::string& spec, bool harness);
 
 // "feed-through", "wfc" or a path to a .safetensors actor (run in `precision`). Loads once to

@@ -27,6 +27,9 @@ namespace phasesync_sim {
 enum class RealEstimate : int { Recorded = 0, Chain = 1, TimeBased = 2 };
 inline constexpr int kRealEstimates = 3;
 const char* real_estimate_name(RealEstimate e);
+struct RealRecordingResult;
+// The estimate's name on one recording: "recorded thigh" for a recording of thigh_rad.
+std::string real_estimate_label(const RealRecordingResult& rec, RealEstimate e);
 
 struct RealEvalConfig {
   phasesync::HumanPhaseEstimatorConfig<double> estimator{};
@@ -73,6 +76,8 @@ struct RealRecordingResult {
   std::size_t samples = 0;
   double duration_s = 0;
   bool has_truth = false;
+  bool thigh_angle = false;  // the recorded angle is thigh_rad, not hip_rad (labels only)
+  bool has_rate = false;     // a thigh gyro column the estimator can use
   std::array<PhaseTrace, kRealEstimates> traces;
   std::array<PhaseMetrics, kRealEstimates> metrics;
   std::vector<double> chain_hip_rad;         // the reconstructed hip (Chain), empty without it

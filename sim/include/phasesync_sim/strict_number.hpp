@@ -78,7 +78,8 @@ struct OptionalValue<std::optional<T>> {
 }  // namespace detail
 
 // Declares `name` as a number option bound to `target` (T or std::optional<T>), accepted only in
-// [lo, hi]; a bad value is a CLI::ValidationError naming the option and the range.
+// [lo, hi]; a bad value is a CLI::ValidationError naming the option and the range. Its --help
+// line shows the placeholder INT or NUMBER and, for a plain T, the default.
 template <typename Target, typename T = typename detail::OptionalValue<Target>::type>
 CLI::Option* add_number_option(CLI::App& app, const std::string& name, Target& target, T lo, T hi,
                                std::string help) {
@@ -94,6 +95,9 @@ CLI::Option* add_number_option(CLI::App& app, const std::string& name, Target& t
         target = v;
       },
       help);
+  // A typed placeholder in --help instead of CLI11's TEXT; callers name the unit where there is
+  // one (->type_name("SECONDS")).
+  opt->type_name(std::is_integral_v<T> ? "INT" : "NUMBER");
   if constexpr (std::is_same_v<Target, T>) opt->default_str(number_text(target));
   return opt;
 }

@@ -131,6 +131,8 @@ class TrialStudy : public Study {
 
  protected:
   virtual void add_study_options(CLI::App& command) { (void)command; }
+  // True for a study of exactly one rollout (add_common_options).
+  virtual bool single_trial() const { return false; }
 
  private:
   std::string name_;
@@ -144,7 +146,10 @@ std::unique_ptr<TrialStudy> make_trial_study(const std::string& name);
 
 // The common options of every trial study and of `paper`, declared in one place; `shard_text`
 // receives --shard K/N, which finish_common_options() parses and checks.
-void add_common_options(CLI::App& command, EvaluationOptions& options, std::string& shard_text);
+// single_trial: the study runs one rollout (rollout): --rule takes one rule, and there is no
+// --shard or --trials-limit.
+void add_common_options(CLI::App& command, EvaluationOptions& options, std::string& shard_text,
+                        bool single_trial = false);
 void finish_common_options(EvaluationOptions& options, const std::string& shard_text);
 
 // The whole trial list of a study for these options (before --trials-limit and --shard).

@@ -81,8 +81,7 @@ class ConsistencyStudy final : public TrialStudy {
                       fixed_cell(&RuleSummary::final_lag_cycles, 3), "0.000 / 0.905 / 0.018"},
                      {"Completed / falls", completed_and_falls, "40 / 0 each"}});
     sensed_human_rows(md, sums);
-    md << "\nTrials per rule: " << (sums.empty() ? 0 : sums.front().trials) << " (paper: 40).";
-    md << " Jumps count trials with at least one cursor jump after the onset.\n";
+    md << "\nTrials per rule: " << (sums.empty() ? 0 : sums.front().trials) << " (paper: 40).\n";
     const RuleSummary* hca = find_rule(sums, "HCA");
     const RuleSummary* rrc = find_rule(sums, "RRC");
     if (hca && rrc) {
@@ -112,15 +111,19 @@ class ConsistencyStudy final : public TrialStudy {
     sub.add_option("--real-human", o.real_human,
                    "real human clock: replay recording CSV(s) (data/real/walk_*.csv) through the "
                    "chain (--reconstructor, default the real-data model); the human clock is the "
-                   "recording's heel-strike truth (docs/real-data.md)");
+                   "recording's heel-strike truth (docs/real-data.md)")
+        ->type_name("CSV...");
     add_number_option(sub, "--real-human-offset", o.real_human_offset_cycles, -0.5, 0.5,
                       "phase offset removed from the chain's estimate (cycles; default: "
-                      "calibrated on the other recordings next to the first --real-human file)");
+                      "calibrated on the other recordings next to the first --real-human file)")
+        ->type_name("CYCLES");
     add_number_option(sub, "--real-human-start", o.real_human_start_s, 0.0, 3600.0,
                       "recording time of the first rollout's t = 0 (s; the estimator has then "
-                      "converged)");
+                      "converged)")
+        ->type_name("SECONDS");
     add_number_option(sub, "--real-starts", real_starts_, 1, 100,
-                      "start instants per recording with --real-human");
+                      "start instants per recording with --real-human")
+        ->type_name("COUNT");
   }
 
  private:

@@ -153,13 +153,18 @@ class DeratingStudy final : public TrialStudy {
  protected:
   void add_study_options(CLI::App& sub) override {
     add_number_option(sub, "--derate-scale", d_.scale, 0.0, 1.0,
-                      "torque capability during the drop");
-    add_number_option(sub, "--derate-start", d_.start_s, 0.0, 3600.0, "drop start, s from t = 0");
-    add_number_option(sub, "--derate-end", d_.end_s, 0.0, 3600.0, "drop end, s from t = 0");
+                      "torque capability during the drop")
+        ->type_name("FRACTION");
+    add_number_option(sub, "--derate-start", d_.start_s, 0.0, 3600.0, "drop start, s from t = 0")
+        ->type_name("SECONDS");
+    add_number_option(sub, "--derate-end", d_.end_s, 0.0, 3600.0, "drop end, s from t = 0")
+        ->type_name("SECONDS");
     sub.add_option("--derate-joints", d_.joints, "all, or comma list of hip/knee/ankle/joint names")
+        ->type_name("JOINTS")
         ->capture_default_str();
-    add_number_option(sub, "--starts", d_.starts, 1, 1000, "start phases k/starts");
-    add_number_option(sub, "--cadence", d_.cadence, 0.1, 10.0, "cadence scale");
+    add_number_option(sub, "--starts", d_.starts, 1, 1000, "start phases k/starts")
+        ->type_name("COUNT");
+    add_number_option(sub, "--cadence", d_.cadence, 0.1, 10.0, "cadence scale")->type_name("SCALE");
   }
 
  private:

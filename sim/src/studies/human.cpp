@@ -426,16 +426,20 @@ class HumanStudy final : public Study {
     cmd.add_option("--reconstructor", o.reconstructor_path,
                    "reconstructor weights (default: the shipped "
                    "data/models/joint_angle_reconstructor.safetensors)")
+        ->type_name("FILE")
         ->check(CLI::ExistingFile);
-    add_number_option(cmd, "--variant", o.variant, 0, 16, "amplitude variant");
+    add_number_option(cmd, "--variant", o.variant, 0, 16, "amplitude variant")
+        ->type_name("VARIANT");
     add_number_option(cmd, "--seed", o.seed, std::uint64_t(0),
                       std::numeric_limits<std::uint64_t>::max(),
-                      "run seed; IMU seeds derive from (seed, repeat)");
-    add_number_option(cmd, "--repeats", o.repeats, 1, 1000, "repeats with different IMU seeds");
+                      "run seed; IMU seeds derive from (seed, repeat)")
+        ->type_name("SEED");
+    add_number_option(cmd, "--repeats", o.repeats, 1, 1000, "repeats with different IMU seeds")
+        ->type_name("COUNT");
     cmd.add_flag(
         "--no-gyro", [&o](std::int64_t) { o.use_thigh_gyro = false; },
         "do not give the thigh gyro to the estimator");
-    cmd.add_option("--out", o.out_dir, "output directory")->capture_default_str();
+    cmd.add_option("--out", o.out_dir, "output directory")->type_name("DIR")->capture_default_str();
     cmd.add_flag("--quiet", o.quiet, "print nothing");
     cmd.add_flag("--overwrite", overwrite_, "replace the earlier run in --out");
   }

@@ -87,7 +87,13 @@ class RolloutStudy final : public TrialStudy {
     kv.emplace_back("human_offset_cycles", config_number(r.human_offset_cycles));
     kv.emplace_back("common_shift_cycles", config_number(r.common_shift_cycles));
     kv.emplace_back("warmup_s", config_number(r.warmup_s));
-    kv.emplace_back("rollout_duration_s", config_number(r.duration_s));
+    // The length the rollout ran: the common --duration, when given, overrides --length
+    // (make_trials); describe_options() has already recorded it as duration_s.
+    std::string length = config_number(r.duration_s);
+    for (const auto& entry : kv) {
+      if (entry.first == "duration_s" && entry.second != "protocol") length = entry.second;
+    }
+    kv.emplace_back("rollout_duration_s", length);
   }
 
   std::string table(const RunInfo& info, const std::vector<TrialRecord>& records) const override {
@@ -110,20 +116,27 @@ class RolloutStudy final : public TrialStudy {
  protected:
   void add_study_options(CLI::App& sub) override {
     SingleRolloutOptions& r = r_;
-    add_number_option(sub, "--variant", r.variant, 0, 16, "motion variant");
-    add_number_option(sub, "--cadence", r.cadence, 0.1, 10.0, "cadence scale");
+    add_number_option(sub, "--variant", r.variant, 0, 16, "motion variant")->type_name("VARIANT");
+    add_number_option(sub, "--cadence", r.cadence, 0.1, 10.0, "cadence scale")->type_name("SCALE");
     add_number_option(sub, "--cadence-step-to", r.cadence_step_to, 0.1, 10.0,
-                      "cadence after the onset");
+                      "cadence after the onset")
+        ->type_name("SCALE");
     add_number_option(sub, "--start-phase", r.start_phase_cycles, -1.0, 1.0,
-                      "phase at t = 0 (cycles)");
+                      "phase at t = 0 (cycles)")
+        ->type_name("CYCLES");
     add_number_option(sub, "--offset", r.human_offset_cycles, -1.0, 1.0,
-                      "human-only offset at onset (cycles)");
+                      "human-only offset at onset (cycles)")
+        ->type_name("CYCLES");
     add_number_option(sub, "--shift", r.common_shift_cycles, -1.0, 1.0,
-                      "common shift at onset (cycles)");
-    add_number_option(sub, "--warmup", r.warmup_s, 0.0, 600.0, "FC warm-up before the onset (s)");
+                      "common shift at onset (cycles)")
+        ->type_name("CYCLES");
+    add_number_option(sub, "--warmup", r.warmup_s, 0.0, 600.0, "FC warm-up before the onset (s)")
+        ->type_name("SECONDS");
     add_number_option(sub, "--length", r.duration_s, 0.1, 3600.0,
-                      "evaluation length after the onset (s)");
+                      "evaluation length after the onset (s)")
+        ->type_name("SECONDS");
   }
+  bool single_trial() const override { return true; }
 
  private:
   SingleRolloutOptions r_;
