@@ -1,5 +1,7 @@
 // End-to-end rollouts in CI: harness mode with the reference feed-through policy must not fall,
 // and HCA's human-clock error must come out below RRC's (issue 3, Tests).
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
@@ -105,6 +107,29 @@ TEST_CASE("the shipped safetensors GRU test policy loads and drives the exoskele
   CHECK(spread > 1e-3);
   CHECK_THROWS_WITH(make_policy_factory(here),
                     Catch::Contains("safetensors") || Catch::Contains(here));
+}
+
+TEST_CASE("an installed program reads share/phasesync beside its bin/ once the source is gone",
+          "[rollout][policy]") {
+  namespace fs = std::filesystem;
+  const std::string share = installed_share_dir();  // <this test's folder>/../share/phasesync
+  REQUIRE_FALSE(share.empty());
+  const std::string gone = "/nonexistent/phasesync-source/data";
+  const std::string probe = "probe_" + std::to_string(::getpid());
+  // Nothing installed either: the source path, so the loader's message names it.
+  CHECK(source_or_installed(gone, probe) == gone);
+  const bool had_share = fs::exists(share);
+  fs::create_directories(share + "/" + probe);
+  CHECK(source_or_installed(gone, probe) == share + "/" + probe);
+  // A source tree that is there wins (a build next to its sources).
+  const std::string here = __FILE__;
+  CHECK(source_or_installed(here, probe) == here);
+  fs::remove_all(share + "/" + probe);
+  if (!had_share) {  // what this test made; remove() leaves a folder that is not empty
+    std::error_code ec;
+    fs::remove(share, ec);
+    fs::remove(fs::path(share).parent_path(), ec);
+  }
 }
 
 TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks in free mode",
