@@ -101,8 +101,8 @@ def compare_file(rel, base, new, ignored, aliases):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("baseline")
-    p.add_argument("new")
+    p.add_argument("baseline", metavar="BASELINE_JSON", help="the reference summary.json")
+    p.add_argument("new", metavar="NEW_JSON", help="the summary.json compared with it")
     p.add_argument("--ignore-key", action="append", default=list(DEFAULT_IGNORED_KEYS),
                    help="JSON key ignored at any depth (default: wall_time_s)")
     p.add_argument("--no-csv", action="store_true", help="compare summaries and tables only")

@@ -329,7 +329,8 @@ def main(argv):
     p.add_argument("--action-clip", metavar="B|none",
                    help="bound of the mean action in [0.01, 100], or none (rsl_rl and Isaac Lab "
                         "do not clip by default)")
-    p.add_argument("--dtype", choices=["f32", "f64"], default="f32")
+    p.add_argument("--dtype", choices=["f32", "f64"], default="f32",
+                   help="tensor type of the written actor (default f32)")
     p.add_argument("--selftest", metavar="OUTDIR",
                    help="build a tiny torch actor, convert it and write torch's outputs")
     a = p.parse_args(argv)

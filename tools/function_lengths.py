@@ -83,9 +83,12 @@ def functions(path):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("paths", nargs="+")
-    p.add_argument("--top", type=int, default=15)
-    p.add_argument("--over", type=int, default=None)
+    p.add_argument("paths", nargs="+", metavar="PATH", help="source files or folders to scan")
+    p.add_argument("--top", type=int, default=15, metavar="N",
+                   help="list the N longest functions (default 15)")
+    p.add_argument("--over", type=int, default=None, metavar="LINES",
+                   help="list only functions longer than LINES (at most --top), and exit 1 if "
+                        "there is one")
     args = p.parse_args()
     found = []
     for root in args.paths:

@@ -74,10 +74,12 @@ def analyse(rows, from_s, max_lag):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("csv")
-    p.add_argument("--from-s", type=float, default=4.0)
-    p.add_argument("--max-lag-steps", type=int, default=10)
-    p.add_argument("--json")
+    p.add_argument("csv", metavar="ROLLOUT_CSV", help="a phasesync-sim rollouts/<name>.csv")
+    p.add_argument("--from-s", type=float, default=4.0, metavar="SECONDS",
+                   help="score from this time on (default 4)")
+    p.add_argument("--max-lag-steps", type=int, default=10, metavar="STEPS",
+                   help="largest lag searched, control steps (default 10)")
+    p.add_argument("--json", metavar="FILE", help="also write the figures as JSON here")
     a = p.parse_args()
     try:
         with open(a.csv, encoding="utf-8", newline="") as f:

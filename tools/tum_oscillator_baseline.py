@@ -102,10 +102,11 @@ def score(t, truth, phase, skip_s, offset=None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("recordings", nargs="+")
+    ap.add_argument("recordings", nargs="+", metavar="CSV", help="recording CSVs (data/real/)")
     ap.add_argument("--summary", help="phasesync-real-eval summary.json to print beside")
     ap.add_argument("--tum-src", help="folder holding adaptive_oscillator/")
-    ap.add_argument("--skip-s", type=float, default=15.0)
+    ap.add_argument("--skip-s", type=float, default=15.0, metavar="SECONDS",
+                    help="unscored start of every recording (default 15, as phasesync-real-eval)")
     ap.add_argument("--json", help="write the oscillator's figures here")
     args = ap.parse_args(argv)
     src = find_source(args.tum_src)
