@@ -48,13 +48,17 @@ if(TARGET phasesync_sim)
   add_test(NAME example_04_end_to_end COMMAND 04_end_to_end --duration 20)
   add_test(NAME example_04_end_to_end_harness COMMAND 04_end_to_end --duration 20 --harness)
   # --duration's range ends: 20 s above (the shortest whose checks pass) and 300 s; below the
-  # range the program says what it needs.
-  add_test(NAME example_04_end_to_end_longest COMMAND 04_end_to_end --duration 300)
+  # range the program says what it needs. The 300 s run takes 5 s of CPU in Release and about
+  # 400 s in the sanitized Debug build (20 s: 26 s), so that build runs the 20 s end only.
+  set(PHASESYNC_EXAMPLE_04_TESTS example_04_end_to_end example_04_end_to_end_harness)
+  if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+    add_test(NAME example_04_end_to_end_longest COMMAND 04_end_to_end --duration 300)
+    list(APPEND PHASESYNC_EXAMPLE_04_TESTS example_04_end_to_end_longest)
+  endif()
   phasesync_add_expect_test(NAME example_04_end_to_end_too_short EXIT nonzero LABELS example
     MATCHES "--duration: Value 10 not in range 20.000000 to 300.000000"
     COMMAND 04_end_to_end --duration 10)
-  set_tests_properties(example_04_end_to_end example_04_end_to_end_harness
-    example_04_end_to_end_longest PROPERTIES LABELS example TIMEOUT 120)
+  set_tests_properties(${PHASESYNC_EXAMPLE_04_TESTS} PROPERTIES LABELS example TIMEOUT 120)
 endif()
 
 # --help of every example: a description, a typed placeholder and a default inside its range for
