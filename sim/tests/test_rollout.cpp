@@ -109,17 +109,49 @@ TEST_CASE("the shipped safetensors GRU test policy loads and drives the exoskele
                     Catch::Contains("safetensors") || Catch::Contains(here));
 }
 
+TEST_CASE("an installed program reads share/phasesync beside its bin/ once the source is gone",
+          "[rollout][policy]") {
+  namespace fs = std::filesystem;
+  const std::string share = installed_share_dir();  // <this test's folder>/../share/phasesync
+  REQUIRE_FALSE(share.empty());
+  const std::string gone = "/nonexistent/phasesync-source/data";
+  const std::string probe = "probe_" + std::to_string(::getpid());
+  // Nothing installed either: the source path, so the loader's message names it.
+  CHECK(source_or_installed(gone, probe) == gone);
+  const bool had_share = fs::exists(share);
+  fs::create_directories(share + "/" + probe);
+  CHECK(source_or_installed(gone, probe) == share + "/" + probe);
+  // A source tree that is there wins (a build next to its sources).
+  const std::string here = __FILE__;
+  CHECK(source_or_installed(here, probe) == here);
+  fs::remove_all(share + "/" + probe);
+  if (!had_share) {  // what this test made; remove() leaves a folder that is not empty
+    std::error_code ec;
+    fs::remove(share, ec);
+    fs::remove(fs::path(share).parent_path(), ec);
+  }
+}
+
 TEST_CASE("the shipped WFC policy: --policy auto/wfc resolve to it, and it walks in free mode",
           "[rollout][policy]") {
   const std::string here = __FILE__;
   const std::string shipped =
       here.substr(0, here.rfind("/sim/tests/")) + "/data/models/wfc_policy.safetensors";
-  CHECK(shipped_policy_path() == shipped);
+  // The same file: this __FILE__ is relative under ccache's CCACHE_BASEDIR, the library's path
+  // absolute (sim/CMakeLists.txt, PHASESYNC_SOURCE_DIR).
+  const auto same_file = [](const std::string& a, const std::string& b) {
+    return std::filesystem::equivalent(a, b);
+  };
+  CHECK(same_file(shipped_policy_path(), shipped));
   CHECK(resolve_policy_spec("auto", true) == "feed-through");
-  CHECK(resolve_policy_spec("auto", false) == shipped);
-  CHECK(resolve_policy_spec("wfc", true) == shipped);
+  CHECK(same_file(resolve_policy_spec("auto", false), shipped));
+  CHECK(same_file(resolve_policy_spec("wfc", true), shipped));
   CHECK(resolve_policy_spec("feed-through", false) == "feed-through");
   CHECK(resolve_policy_spec("/x/p.safetensors", false) == "/x/p.safetensors");
+  // Neither a name nor an actor file: refused with the allowed values.
+  CHECK_THROWS_WITH(resolve_policy_spec("feedthrough", false),
+                    "--policy: unknown policy 'feedthrough' (expected auto, wfc, feed-through or "
+                    "an actor .safetensors file)");
   // It is the paper-size actor (GRU 256, 512-256-128) and keeps the exoskeleton up on its own
   // for 4 s at the nominal cadence, where feed-through falls within a second.
   std::unique_ptr<Policy> policy = make_policy_factory("wfc")();

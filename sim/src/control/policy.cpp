@@ -90,6 +90,16 @@ std::string shipped_policy_path() {
 std::string resolve_policy_spec(const std::string& spec, bool harness) {
   if (spec == "auto") return harness ? "feed-through" : shipped_policy_path();
   if (spec == "wfc") return shipped_policy_path();
+  // Anything else must be an actor file; a mistyped name ("feedthrough") would otherwise be
+  // reported as a missing file.
+  const std::string suffix = ".safetensors";
+  if (spec != "feed-through" &&
+      (spec.size() <= suffix.size() ||
+       spec.compare(spec.size() - suffix.size(), suffix.size(), suffix))) {
+    throw std::invalid_argument("--policy: unknown policy '" + spec.substr(0, 64) +
+                                "' (expected auto, wfc, feed-through or an actor .safetensors "
+                                "file)");
+  }
   return spec;
 }
 
