@@ -13,7 +13,7 @@ int main(int argc, char* argv[]) {
   Catch::Session session;
   if (const int rc = session.applyCommandLine(argc, argv)) return rc;
   Catch::ConfigData& config = session.configData();
-  config.warnings = static_cast<Catch::WarnAbout::What>(config.warnings | Catch::WarnAbout::NoTests |
-                                                        Catch::WarnAbout::NoAssertions);
+  config.warnings = static_cast<Catch::WarnAbout::What>(
+      config.warnings | Catch::WarnAbout::NoTests | Catch::WarnAbout::NoAssertions);
   return session.run();
 }

@@ -30,7 +30,7 @@ std::string source_or_installed(const std::string& source_path, const std::strin
 
 std::string default_data_dir() {
   if (const char* env = std::getenv("PHASESYNC_DATA_DIR")) return env;
-  // sim/src/common/paper_bank.cpp -> <repo>/data
+    // sim/src/common/paper_bank.cpp -> <repo>/data
 #ifdef PHASESYNC_SOURCE_DIR
   const std::string here = PHASESYNC_SOURCE_DIR "/sim/src/common/paper_bank.cpp";
 #else

@@ -1,6 +1,6 @@
 // Actuation model of the simulator as pure functions (Section VI-F, Eq. 7; docs/actuation.md):
-// the action-to-target mapping (the library's, phasesync/joint_targets.hpp), the joint PD law and the torque-speed envelope of the motor
-// modules.
+// the action-to-target mapping (the library's, phasesync/joint_targets.hpp), the joint PD law and
+// the torque-speed envelope of the motor modules.
 //
 // Envelope (per joint, output side, |omega| = |joint velocity|):
 //   motoring quadrant (torque and velocity of the same sign): the limit is piecewise linear through

@@ -4,8 +4,9 @@
 // apart from the rollout layer's rollout.cpp) and one line in sim/src/studies/registry.cpp: its
 // name and help text (a StudyEntry), its options, and either
 //  - a TrialStudy: the rules it runs by default, its trial list, its own per-trial analysis, and
-//    the study-specific parts of its summary.json, its table.md and its figures; the shared machinery (common options, the
-//    thread pool, trials files, shards and merge, the output directory) does the rest; or
+//    the study-specific parts of its summary.json, its table.md and its figures; the shared
+//    machinery (common options, the thread pool, trials files, shards and merge, the output
+//    directory) does the rest; or
 //  - any other Study, which runs itself (the human-side chain: `human`).
 // phasesync-sim builds one subcommand per registry entry; `paper` runs the entries marked
 // in_paper and `merge` finds a shard's study by the name its trials file records.
