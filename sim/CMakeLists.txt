@@ -292,11 +292,12 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/check_acceptance.py ${PHASESYNC_SIM_SMOKE}/free)
     # The README's shell blocks, in order, as run after its two commands (tests/readme_commands.py
     # says which blocks are skipped and how they are marked); this tree stands for ./build.
-    add_test(NAME readme_commands COMMAND ${Python3_EXECUTABLE}
+    phasesync_add_expect_test(NAME readme_commands EXIT 0 LABELS readme
+      MATCHES "README shell blocks: [1-9][0-9]* run"
+      COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tests/readme_commands.py --source ${PROJECT_SOURCE_DIR}
       --build ${PROJECT_BINARY_DIR})
-    set_tests_properties(readme_commands PROPERTIES LABELS readme TIMEOUT 300
-      PASS_REGULAR_EXPRESSION "README shell blocks: [1-9][0-9]* run")
+    set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
     # --help of every program: a description, a typed placeholder and a default inside its range
     # for each option (tools/check_help.py).
     add_test(NAME sim_help_text COMMAND ${Python3_EXECUTABLE}

@@ -72,8 +72,9 @@ if(PHASESYNC_CONSUMER_MODE STREQUAL "installed")
   add_executable(phasesync_consumer_quickstart quickstart.cpp)
   target_link_libraries(phasesync_consumer_quickstart PRIVATE phasesync::phasesync)
   target_compile_options(phasesync_consumer_quickstart PRIVATE -Wall -Wextra -Wpedantic -Werror)
-  add_test(NAME phasesync_consumer_quickstart COMMAND phasesync_consumer_quickstart
-           "${PHASESYNC_DATA_DIR}/nominal_gait_fukuchi2018.csv")
-  set_tests_properties(phasesync_consumer_quickstart PROPERTIES
-                       PASS_REGULAR_EXPRESSION "600 of 600 steps sent a reference, 0 held")
+  # Exit code and output together (the project's test helper, cmake/phasesync_testing.cmake).
+  include("${CMAKE_CURRENT_SOURCE_DIR}/../../cmake/phasesync_testing.cmake")
+  phasesync_add_expect_test(NAME phasesync_consumer_quickstart EXIT 0
+    MATCHES "600 of 600 steps sent a reference, 0 held"
+    COMMAND phasesync_consumer_quickstart "${PHASESYNC_DATA_DIR}/nominal_gait_fukuchi2018.csv")
 endif()
