@@ -3,7 +3,7 @@
 #   installed     - a fresh configure + install of this source tree into a prefix under the build
 #                   dir (removed first), then find_package(phasesync CONFIG REQUIRED), a check
 #                   that PHASESYNC_INCLUDE_DIR and PHASESYNC_DATA_DIR point into that prefix, and
-#                   the README's C++ quick start (consumer/quickstart.cpp) on the installed data;
+#                   the README's C++ quick start (its main.cpp blocks, extracted) on the installed data;
 #   subdirectory  - add_subdirectory() of this source tree, which must add no tests/examples;
 #   no_exceptions - subdirectory again, with -fno-exceptions -fno-rtti;
 #   pkgconfig     - the compiler alone, with the flags `pkg-config --cflags phasesync` gives.

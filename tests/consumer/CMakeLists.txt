@@ -67,14 +67,37 @@ endif()
 enable_testing()
 add_test(NAME phasesync_consumer COMMAND phasesync_consumer)
 
-# The README's C++ quick start, complete, on the installed gait file.
+# The README's C++ quick start, exactly as printed: the code blocks the README marks
+# `<!-- readme-test: file main.cpp -->`, joined in order, built against the installed package and
+# run on the installed gait file.
 if(PHASESYNC_CONSUMER_MODE STREQUAL "installed")
-  add_executable(phasesync_consumer_quickstart quickstart.cpp)
+  file(READ "${PHASESYNC_SOURCE_DIR}/README.md" readme)
+  set(marker "<!-- readme-test: file main.cpp -->\n```cpp\n")
+  set(quickstart "")
+  while(TRUE)
+    string(FIND "${readme}" "${marker}" start)
+    if(start EQUAL -1)
+      break()
+    endif()
+    string(LENGTH "${marker}" marker_length)
+    math(EXPR start "${start} + ${marker_length}")
+    string(SUBSTRING "${readme}" ${start} -1 readme)
+    string(FIND "${readme}" "\n```" end)
+    math(EXPR end "${end} + 1")
+    string(SUBSTRING "${readme}" 0 ${end} block)
+    string(APPEND quickstart "${block}")
+    string(SUBSTRING "${readme}" ${end} -1 readme)
+  endwhile()
+  if(NOT quickstart MATCHES "int main")
+    message(FATAL_ERROR "README.md: no complete quick start (readme-test: file main.cpp blocks)")
+  endif()
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/readme_quickstart.cpp" "${quickstart}")
+  add_executable(phasesync_consumer_quickstart "${CMAKE_CURRENT_BINARY_DIR}/readme_quickstart.cpp")
   target_link_libraries(phasesync_consumer_quickstart PRIVATE phasesync::phasesync)
   target_compile_options(phasesync_consumer_quickstart PRIVATE -Wall -Wextra -Wpedantic -Werror)
   # Exit code and output together (the project's test helper, cmake/phasesync_testing.cmake).
   include("${CMAKE_CURRENT_SOURCE_DIR}/../../cmake/phasesync_testing.cmake")
   phasesync_add_expect_test(NAME phasesync_consumer_quickstart EXIT 0
-    MATCHES "600 of 600 steps sent a reference, 0 held"
+    MATCHES "e_h = [+-][0-9.]+ cycle after 10 s"
     COMMAND phasesync_consumer_quickstart "${PHASESYNC_DATA_DIR}/nominal_gait_fukuchi2018.csv")
 endif()
