@@ -25,7 +25,8 @@ class CoreWalkEnv {
  public:
   CoreWalkEnv(int num_envs, int num_threads, std::uint64_t seed, bool harness, bool randomize,
               const std::string& rule, double episode_length_s, double action_clip,
-              const std::string& curriculum, double curriculum_progress, py::object fixed_start) {
+              const std::string& curriculum, double curriculum_progress, py::object fixed_start,
+              bool early_termination) {
     bank_ = phasesync_sim::build_paper_bank();
     WalkEnvConfig c;
     c.num_envs = num_envs;
@@ -36,6 +37,11 @@ class CoreWalkEnv {
     c.rule = rule_from_name(rule);
     c.episode_length_s = episode_length_s;
     c.action_clip = action_clip;
+    if (!early_termination) {  // time limits only: the reference run of the final-obs tests
+      c.termination.on_fall = false;
+      c.termination.max_body_position_error_m = 0;
+      c.termination.max_torso_height_error_m = 0;
+    }
     if (curriculum == "WFC") {
       c.curriculum.kind = phasesync_sim::Curriculum::Wfc;
     } else if (curriculum == "ACC") {
@@ -86,6 +92,9 @@ class CoreWalkEnv {
     }
     py::dict extra = info();
     extra["reward_terms"] = env_->reward_terms();
+    extra["final_obs"] = env_->final_actor_obs();
+    extra["final_critic_obs"] = env_->final_critic_obs();
+    extra["end_reason"] = env_->end_reasons();
     return py::make_tuple(env_->actor_obs(), env_->rewards(), terminated, truncated, extra);
   }
 
@@ -126,11 +135,11 @@ void bind_sim(py::module_& m) {
   py::class_<CoreWalkEnv>(m, "CoreWalkEnv",
                           "The simulator's batched WalkEnv (use phasesync.env.WalkEnv).")
       .def(py::init<int, int, std::uint64_t, bool, bool, const std::string&, double, double,
-                    const std::string&, double, py::object>(),
+                    const std::string&, double, py::object, bool>(),
            py::arg("num_envs"), py::arg("num_threads"), py::arg("seed"), py::arg("harness"),
            py::arg("randomize"), py::arg("rule"), py::arg("episode_length_s"),
            py::arg("action_clip"), py::arg("curriculum"), py::arg("curriculum_progress"),
-           py::arg("fixed_start"))
+           py::arg("fixed_start"), py::arg("early_termination") = true)
       .def_property_readonly("num_envs", &CoreWalkEnv::num_envs)
       .def("reset", &CoreWalkEnv::reset)
       .def("step", &CoreWalkEnv::step, py::arg("actions"))

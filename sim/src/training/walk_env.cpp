@@ -146,9 +146,11 @@ struct Env {
   // Per-step outputs, copied into the batch matrices by the caller's thread.
   ActorObservation actor{};
   CriticObservation critic{};
+  ActorObservation final_actor{};  // of the ending step, when done
+  CriticObservation final_critic{};
   RewardTerms terms{};
   bool done = false, truncated = false;
-  int end_kind = 0;  // 0 none, 1 fall, 2 tracking, 3 timeout
+  int end_kind = 0;  // WalkEnv::EndReason: 0 none, 1 fall, 2 tracking, 3 time limit
   double end_length = 0, end_return = 0;
 
   Env(const SimConfig& c) : sim(c) {}
@@ -166,7 +168,8 @@ struct WalkEnv::Impl {
   long episode_steps_max = 600;
   Eigen::MatrixXd actor, critic, terms;
   Eigen::VectorXd rewards;
-  Eigen::VectorXi dones, truncated, ep_steps;
+  Eigen::VectorXi dones, truncated, ep_steps, end_reasons;
+  Eigen::MatrixXd final_actor, final_critic;
   EpisodeStats stats;
 
   Impl(const WalkEnvConfig& c, const phasesync::MotionBankView<double>* b)
@@ -363,6 +366,9 @@ struct WalkEnv::Impl {
     if (e.done) {
       e.end_length = e.steps;
       e.end_return = e.episode_return;
+      build_obs(e);  // no side effects: the reset below draws the same numbers
+      e.final_actor = e.actor;
+      e.final_critic = e.critic;
       reset_env(e);
     } else {
       build_obs(e);
@@ -403,6 +409,15 @@ struct WalkEnv::Impl {
       actor.row(i) = e.actor.transpose();
       critic.row(i) = e.critic.transpose();
       ep_steps[i] = e.steps;
+      const bool ended = after_step && e.done;
+      end_reasons[i] = ended ? e.end_kind : 0;
+      if (ended) {
+        final_actor.row(i) = e.final_actor.transpose();
+        final_critic.row(i) = e.final_critic.transpose();
+      } else {
+        final_actor.row(i).setZero();
+        final_critic.row(i).setZero();
+      }
       if (!after_step) {
         rewards[i] = 0;
         terms.row(i).setZero();
@@ -504,6 +519,9 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
   s.dones.setZero(n);
   s.truncated.setZero(n);
   s.ep_steps.setZero(n);
+  s.end_reasons.setZero(n);
+  s.final_actor.setZero(n, kActorObsDim);
+  s.final_critic.setZero(n, kCriticObsDim);
 }
 
 WalkEnv::~WalkEnv() = default;
@@ -553,6 +571,15 @@ const Eigen::VectorXi& WalkEnv::truncated() const noexcept {
 }
 const Eigen::VectorXi& WalkEnv::episode_steps() const noexcept {
   return impl_->ep_steps;
+}
+const Eigen::MatrixXd& WalkEnv::final_actor_obs() const noexcept {
+  return impl_->final_actor;
+}
+const Eigen::MatrixXd& WalkEnv::final_critic_obs() const noexcept {
+  return impl_->final_critic;
+}
+const Eigen::VectorXi& WalkEnv::end_reasons() const noexcept {
+  return impl_->end_reasons;
 }
 
 void WalkEnv::set_curriculum_progress(double progress) noexcept {

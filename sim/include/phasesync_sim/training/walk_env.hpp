@@ -9,7 +9,8 @@
 // robot is put in the reference frame's state by initial_state_from_reference), early termination
 // on falls and, optionally, on a large tracking error (DeepMimic). A finished environment resets
 // itself inside step(); the observations returned are then those of the new episode (the rsl_rl /
-// Isaac Lab convention), and `truncated` tells the trainer to bootstrap the time-out.
+// Isaac Lab convention), final_actor_obs()/final_critic_obs() keep those of the ending step, and
+// `truncated` tells the trainer to bootstrap the time-out.
 //
 // Rewards (Section VI-F): five exponential tracking kernels against the synchronized reference
 // frame plus six penalties; every weight and width is in RewardConfig and docs/training.md.
@@ -262,6 +263,13 @@ class WalkEnv {
   const Eigen::VectorXi& dones() const noexcept;          // 1: the episode ended (and was reset)
   const Eigen::VectorXi& truncated() const noexcept;      // 1: ended by the time limit
   const Eigen::VectorXi& episode_steps() const noexcept;  // steps into the current episode
+  // For the environments that ended in the last step (dones() == 1): the observations of the
+  // ending step, built before the reset (what a trainer bootstraps a time-out from), and why it
+  // ended (EndReason). Rows of the others are zero and their reason is None.
+  enum class EndReason : int { None = 0, Fall = 1, Tracking = 2, TimeLimit = 3 };
+  const Eigen::MatrixXd& final_actor_obs() const noexcept;   // N x 70
+  const Eigen::MatrixXd& final_critic_obs() const noexcept;  // N x 139
+  const Eigen::VectorXi& end_reasons() const noexcept;       // N, EndReason values
 
   // Curriculum progress in [0, 1] (clamped); takes effect at each environment's next reset.
   void set_curriculum_progress(double progress) noexcept;
