@@ -17,7 +17,8 @@
 #   ./scripts/install-deps.sh --python    also the Python module and its tests (docs/python.md):
 #                                         pybind11, NumPy, pytest, matplotlib, and torch for the
 #                                         rsl_rl checkpoint converter's tests (python3-torch is
-#                                         large, about 800 MB installed)
+#                                         large, about 800 MB installed); python3-git, which
+#                                         rsl_rl 2.3.3 imports (the round-trip tests)
 set -euo pipefail
 
 # clang and libclang-rt-14-dev: the libFuzzer harnesses of tests/fuzz/ (docs/fuzzing.md).
@@ -33,7 +34,7 @@ for arg in "$@"; do
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
     --python)
       packages+=(pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
-        python3-torch)
+        python3-torch python3-git)
       ;;
     *)
       echo "install-deps: unknown option $arg (expected --firmware, --checks, --trainer or --python)" >&2

@@ -32,28 +32,37 @@ jobs="${PHASESYNC_JOBS:-2}"
 # first python3 on PATH, which may lack numpy.
 python=/usr/bin/python3
 # A skip is not a pass: this script installs every test's precondition itself (numpy and scipy,
-# the ARM toolchain, QEMU), so any skipped test fails the run. The one exception is a source this
-# script cannot install: the TUM walks and their oscillator in ../shared (docs/real-data.md).
+# the ARM toolchain, QEMU), so any skipped test fails the run. The exceptions are sources this
+# script cannot install: the TUM walks and their oscillator in ../shared (docs/real-data.md), and
+# rsl_rl 2.3.3 in ../shared/vendor (the pytest stage).
 tum_source=../shared/data/real/tum-aries-walks
-run_ctest() {
-  local log rc skipped
-  log=$(mktemp "${TMPDIR:-/tmp}/phasesync_ctest_$$.XXXXXX")
+# run_no_skips SKIP_PATTERN SOURCE EXEMPT_PATTERN COMMAND...: runs COMMAND (output teed) and fails
+# when it fails or when an output line matches SKIP_PATTERN (a skipped test), except the lines
+# matching EXEMPT_PATTERN while SOURCE, which this script cannot install, is absent.
+run_no_skips() {
+  local pattern=$1 source=$2 exempt=$3 log rc skipped
+  shift 3
+  log=$(mktemp "${TMPDIR:-/tmp}/phasesync_tests_$$.XXXXXX")
   set +e
-  ctest "$@" 2>&1 | tee "$log"
+  "$@" 2>&1 | tee "$log"
   rc=${PIPESTATUS[0]}
   set -e
-  skipped=$(grep -E '\((Skipped|Disabled|Not Run)\)$' "$log" || true)
+  skipped=$(grep -E "$pattern" "$log" || true)
   rm -f "$log"
   [ "$rc" -eq 0 ] || return "$rc"
-  if [ ! -d "$tum_source" ]; then
-    echo "test.sh: $tum_source is absent, so the TUM converter and oscillator checks may skip"
-    skipped=$(grep -vE ' - (tum_walks_converter|tum_oscillator_baseline) ' <<<"$skipped" || true)
+  if [ ! -d "$source" ]; then
+    echo "test.sh: $source is absent, so the tests that need it may skip"
+    skipped=$(grep -vE "$exempt" <<<"$skipped" || true)
   fi
   if [ -n "$skipped" ]; then
     echo "test.sh: these tests were skipped although their preconditions are installed:" >&2
     echo "$skipped" >&2
     return 1
   fi
+}
+run_ctest() {
+  run_no_skips '\((Skipped|Disabled|Not Run)\)$' "$tum_source" \
+    ' - (tum_walks_converter|tum_oscillator_baseline) ' ctest "$@"
 }
 # Each stage prints its wall time, so a slow stage shows in the CI log.
 stage_start=$SECONDS
@@ -101,7 +110,11 @@ PHASESYNC_PROPERTY_CASES="$property_cases" \
 stage_done "build-release tests"
 
 echo "== pytest: the Python module (docs/python.md) =="
-PYTHONPATH=build-release/python PHASESYNC_BUILD_DIR=build-release \
+# The same rule as run_ctest: a skip fails the run. The one exception is the rsl_rl round trip
+# (tests/python/test_rsl_rl.py) when ../shared/vendor/rsl_rl-2.3.3, which this script cannot
+# install, is absent; then it says that those tests skipped.
+run_no_skips '^SKIPPED' ../shared/vendor/rsl_rl-2.3.3 'test_rsl_rl\.py.*rsl_rl 2\.3\.3 not found' \
+  env PYTHONPATH=build-release/python PHASESYNC_BUILD_DIR=build-release \
   "$python" -m pytest -q -p no:cacheprovider -rs tests/python
 stage_done "pytest"
 
