@@ -170,3 +170,15 @@ def test_adapter_contract_and_curriculum():
     assert not extras["time_outs"][ended_early].any()
     assert progress == [0.5] * 5 + [0.75] * 5 + [1.0] * 2  # iterations 2, 3, 4 of 4
     assert env.iteration == 4
+
+
+def test_the_example_runs_the_loop(sim_exe, tmp_path):
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, str(REPO / "examples" / "python" / "03_train_rsl_rl.py"),
+                        "--rsl-rl", str(RSL_RL), "--envs", "8", "--threads", "1",
+                        "--iterations", "1", "--length", "2", "--out", str(out), "--sim", sim_exe],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "iteration 0: mean step reward" in r.stdout
+    assert (out / "policy.safetensors").is_file()
+    assert (out / "rollout" / "rollouts" / "rollout_FC.csv").is_file()
