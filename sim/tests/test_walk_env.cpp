@@ -108,6 +108,11 @@ TEST_CASE("A fall ends the episode and the environment resets itself", "[walk_en
       CHECK(env.truncated()[0] == 0);
       CHECK(env.episode_steps()[0] == 0);  // the new episode has started
       CHECK_FALSE(env.sim(0).fallen());
+      CHECK(env.end_reasons()[0] == int(WalkEnv::EndReason::Fall));
+      CHECK(env.final_actor_obs().row(0) != env.actor_obs().row(0));  // the ending step's
+    } else {
+      CHECK(env.end_reasons()[0] == int(WalkEnv::EndReason::None));
+      CHECK(env.final_actor_obs().row(0).isZero());
     }
   }
   REQUIRE(ended);
@@ -124,14 +129,26 @@ TEST_CASE("Time limit truncates the episode", "[walk_env]") {
   c.sim.harness.enabled = true;
   c.sim.randomization = DomainRandomization{};
   WalkEnv env(c, &view);
+  c.episode_length_s = 1.0;  // the same run, not ending at step 6
+  WalkEnv twin(c, &view);
   env.reset_all();
+  twin.reset_all();
   for (int k = 0; k < 5; ++k) {
-    env.step(feed_through(env.actor_obs()));
+    const Eigen::MatrixXd a = feed_through(env.actor_obs());
+    env.step(a);
+    twin.step(a);
     REQUIRE(env.dones()[0] == 0);
   }
-  env.step(feed_through(env.actor_obs()));
+  const Eigen::MatrixXd a = feed_through(env.actor_obs());
+  env.step(a);
+  twin.step(a);
   CHECK(env.dones()[0] == 1);
   CHECK(env.truncated()[0] == 1);
+  CHECK(env.end_reasons()[0] == int(WalkEnv::EndReason::TimeLimit));
+  // The observations of the ending step, as the twin produced them, bit for bit.
+  CHECK(env.final_actor_obs() == twin.actor_obs());
+  CHECK(env.final_critic_obs() == twin.critic_obs());
+  CHECK(twin.dones()[0] == 0);
 }
 
 TEST_CASE("Reward terms are bounded and maximal when the robot equals the reference",
