@@ -50,8 +50,8 @@ def main():
                     str(checkpoint), str(policy), "--activation", "elu",
                     "--action-clip", str(env.env.action_clip)], check=True)
     subprocess.run([a.sim, "rollout", "--quiet", "--policy", str(policy), "--rule", "FC",
-                    "--length", str(a.length), "--seed", str(a.seed), "--out", str(out / "rollout"), "--overwrite"],
-                   check=True)
+                    "--length", str(a.length), "--seed", str(a.seed), "--out", str(out / "rollout"),
+                    "--overwrite"], check=True)
     print(f"wrote {checkpoint}, {policy} and {out / 'rollout'}")
 
 
