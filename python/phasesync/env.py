@@ -37,10 +37,12 @@ SEED_MAX = 2**64 - 1  # the C++ seed is a std::uint64_t
 
 try:  # the real spaces when Gymnasium is there; the same fields without it
     from gymnasium.spaces import Box
+except ImportError:
+    Box = None
+try:  # Gymnasium 1.0 and later
     from gymnasium.vector import AutoresetMode
     AUTORESET_MODE = AutoresetMode.SAME_STEP
 except ImportError:
-    Box = None
     AUTORESET_MODE = "SameStep"  # gymnasium.vector.AutoresetMode.SAME_STEP.value
 
 

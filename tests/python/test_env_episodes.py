@@ -74,10 +74,8 @@ def test_fall_final_obs_and_the_termination_split():
 def test_spaces_and_metadata():
     env = psenv.WalkEnv(num_envs=3, action_clip=2.5)
     obs, info = env.reset(seed=2)
-    assert env.metadata["autoreset_mode"] in ("SameStep", getattr(psenv.AUTORESET_MODE, "value",
-                                                                  None))
-    assert str(getattr(env.metadata["autoreset_mode"], "value",
-                       env.metadata["autoreset_mode"])) == "SameStep"
+    mode = env.metadata["autoreset_mode"]  # AutoresetMode.SAME_STEP, or its value
+    assert getattr(mode, "value", mode) == "SameStep"
     assert env.single_observation_space.shape == (70,)
     assert env.single_critic_observation_space.shape == (139,)
     assert env.observation_space.shape == obs.shape == (3, 70)
