@@ -64,15 +64,19 @@ def problems(program, help_text):
             default = m.group(1)
         rng = RANGE_CLI11.search(placeholder) or RANGE_SIM.search(desc)
         if default is not None and rng:
-            try:
-                value = float(default)
-            except ValueError:
-                found.append(f"{program}: {name}: default '{default}' is not a number in "
-                             f"[{rng.group('lo')}, {rng.group('hi')}]")
-                continue
-            if not float(rng.group("lo")) <= value <= float(rng.group("hi")):
-                found.append(f"{program}: {name}: default {default} outside "
-                             f"[{rng.group('lo')}, {rng.group('hi')}]")
+            # A list option (CLI11 shows its default as [a,b,c]): the range holds for each element.
+            elements = default.strip("[]").split(",") if default.startswith("[") else [default]
+            for element in elements:
+                try:
+                    value = float(element)
+                except ValueError:
+                    found.append(f"{program}: {name}: default '{default}' is not a number in "
+                                 f"[{rng.group('lo')}, {rng.group('hi')}]")
+                    break
+                if not float(rng.group("lo")) <= value <= float(rng.group("hi")):
+                    found.append(f"{program}: {name}: default {default} outside "
+                                 f"[{rng.group('lo')}, {rng.group('hi')}]")
+                    break
     return found
 
 
