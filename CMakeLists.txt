@@ -8,6 +8,9 @@ option(PHASESYNC_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVE
 option(PHASESYNC_BUILD_EXAMPLES "Build the examples (needs CLI11)" ${PROJECT_IS_TOP_LEVEL})
 option(PHASESYNC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
 option(PHASESYNC_BUILD_SIM "Build the Bullet simulator" ${PROJECT_IS_TOP_LEVEL})
+# MuJoCo (Debian libmujoco-dev 2.2.2, find_package(mujoco)): the simulator's second physics
+# engine and the round trip of the exported robot files (docs/robot-files.md).
+option(PHASESYNC_WITH_MUJOCO "Build the simulator's MuJoCo parts (needs libmujoco-dev)" ON)
 option(PHASESYNC_BUILD_FIRMWARE
   "Build the flash-header tool, the firmware loop and (with arm-none-eabi-g++) its Cortex-M7 build"
   ${PROJECT_IS_TOP_LEVEL})

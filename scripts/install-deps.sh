@@ -8,7 +8,9 @@
 #                                         and qemu-system-arm: about 98 MB to download, 0.94 GB
 #                                         installed; docs/building.md)
 #   ./scripts/install-deps.sh --checks    also clang-format, for test.sh's format check
-#                                         (CONTRIBUTING.md)
+#                                         (CONTRIBUTING.md), and liburdfdom-tools: check_urdf,
+#                                         which must accept the exported URDF
+#                                         (docs/robot-files.md)
 #   ./scripts/install-deps.sh --trainer   also the optional libtorch trainers (docs/training.md):
 #                                         libtorch-dev (about 490 MB installed) and OpenBLAS, the
 #                                         OpenMP build (the pthread one oversubscribes the cores;
@@ -24,13 +26,16 @@ set -euo pipefail
 # clang and libclang-rt-14-dev: the libFuzzer harnesses of tests/fuzz/ (docs/fuzzing.md).
 packages=(cmake g++ make pkg-config libeigen3-dev catch2 libcli11-dev libbenchmark-dev
   libbullet-dev nlohmann-json3-dev clang libclang-rt-14-dev python3 python3-numpy python3-scipy)
+# MuJoCo 2.2.2, the simulator's second engine (docs/robot-files.md); its CMake config names
+# /usr/include/libqhull_r/, which only libqhull-dev provides (find_package fails without it).
+packages+=(libmujoco-dev libqhull-dev)
 for arg in "$@"; do
   case "$arg" in
     --firmware)
       packages+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev
         qemu-system-arm)
       ;;
-    --checks) packages+=(clang-format) ;;
+    --checks) packages+=(clang-format liburdfdom-tools) ;;
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
     --python)
       packages+=(pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib

@@ -26,6 +26,11 @@ target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/inc
 # options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.9 REQUIRED)
+# MuJoCo is included only by the .cpp files of the layers that use it (never by a public
+# phasesync_sim header); the tests of the robot files load them with it (docs/robot-files.md).
+if(PHASESYNC_WITH_MUJOCO)
+  find_package(mujoco REQUIRED)
+endif()
 target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
   nlohmann_json::nlohmann_json phasesync_native_options PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
@@ -40,6 +45,10 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     Catch2::Catch2 Threads::Threads)
   target_include_directories(phasesync_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   phasesync_discover_catch_tests(phasesync_sim_tests)
+  if(PHASESYNC_WITH_MUJOCO)
+    target_link_libraries(phasesync_sim_tests PRIVATE mujoco::mujoco)
+    target_compile_definitions(phasesync_sim_tests PRIVATE PHASESYNC_WITH_MUJOCO=1)
+  endif()
 endif()
 
 # The evaluation program phasesync-sim (docs/protocols.md) and CTest smoke runs of its CLI: a
@@ -60,13 +69,45 @@ target_link_libraries(phasesync-real-eval PRIVATE phasesync_sim CLI11::CLI11
 add_executable(phasesync-imu-corpus src/cli/phasesync-imu-corpus.cpp)
 target_link_libraries(phasesync-imu-corpus PRIVATE phasesync_sim CLI11::CLI11
   phasesync_project_options)
+# The robot as files (docs/robot-files.md): phasesync-model-export writes the URDF and the MJCF;
+# CTest checks that check_urdf accepts the URDF and that the shipped copies in data/robot/ equal a
+# fresh export byte for byte.
+add_executable(phasesync-model-export src/cli/phasesync-model-export.cpp)
+target_link_libraries(phasesync-model-export PRIVATE phasesync_sim CLI11::CLI11
+  phasesync_project_options)
+if(PHASESYNC_BUILD_SIM_TESTS)
+  set(PHASESYNC_ROBOT_FILES_DIR "${CMAKE_CURRENT_BINARY_DIR}/robot-files")
+  add_test(NAME model_export_cli COMMAND phasesync-model-export --quiet --overwrite
+    --out ${PHASESYNC_ROBOT_FILES_DIR})
+  set_tests_properties(model_export_cli PROPERTIES FIXTURES_SETUP model_export LABELS sim)
+  find_program(PHASESYNC_CHECK_URDF check_urdf)
+  if(PHASESYNC_CHECK_URDF)
+    phasesync_add_expect_test(NAME model_export_check_urdf EXIT 0 LABELS sim
+      FIXTURES_REQUIRED model_export
+      MATCHES "robot name is: phasesync_exo.*Successfully Parsed XML.*root Link: base has 1 child"
+      COMMAND ${PHASESYNC_CHECK_URDF} ${PHASESYNC_ROBOT_FILES_DIR}/phasesync_exo.urdf)
+  else()
+    # Debian liburdfdom-tools (./scripts/install-deps.sh --checks); skipped, and test.sh fails on it.
+    add_test(NAME model_export_check_urdf COMMAND ${CMAKE_COMMAND} -E echo
+      "PHASESYNC_TEST_SKIPPED: check_urdf not found (Debian liburdfdom-tools)")
+    set_tests_properties(model_export_check_urdf PROPERTIES LABELS sim
+      SKIP_REGULAR_EXPRESSION PHASESYNC_TEST_SKIPPED)
+  endif()
+  foreach(file phasesync_exo.urdf phasesync_exo.xml)
+    phasesync_add_expect_test(NAME model_export_shipped_${file} EXIT 0 LABELS sim
+      FIXTURES_REQUIRED model_export MATCHES "equals the shipped"
+      COMMAND ${CMAKE_COMMAND} -DFRESH=${PHASESYNC_ROBOT_FILES_DIR}/${file}
+      -DSHIPPED=${PROJECT_SOURCE_DIR}/data/robot/${file}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/robot_files_shipped.cmake)
+  endforeach()
+endif()
 # `cmake --install` puts the programs the README runs into <prefix>/bin; the shipped policy is in
 # data/models/, installed with the data in <prefix>/share/phasesync/data, where an installed
 # program looks when the source tree it was built from is gone (source_or_installed(),
 # common/paper_bank.hpp).
 include(GNUInstallDirs)
 if(PHASESYNC_INSTALL)
-  install(TARGETS phasesync-sim phasesync-real-eval phasesync-imu-corpus
+  install(TARGETS phasesync-sim phasesync-real-eval phasesync-imu-corpus phasesync-model-export
     RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
 endif()
 file(RELATIVE_PATH PHASESYNC_SIM_SHARE_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}"

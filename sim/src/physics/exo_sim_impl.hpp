@@ -30,11 +30,10 @@ using phasesync::kNumBodies;
 using phasesync::kNumJoints;
 using phasesync::kPadsPerFoot;
 
-inline constexpr double kGravity = 9.81;
-// Virtual root links (prismatic x, prismatic z): tiny but non-zero mass keeps Bullet's
-// articulated-body factorization regular; 2e-4 kg against 19.8 kg of device (1e-5 relative).
-inline constexpr double kVirtualMassKg = 1e-4;
-inline constexpr double kVirtualInertia = 1e-8;
+inline constexpr double kGravity = kGravityMps2;
+// Virtual root links (prismatic x, prismatic z), as in exo_sim.hpp.
+inline constexpr double kVirtualMassKg = kVirtualRootLinkMassKg;
+inline constexpr double kVirtualInertia = kVirtualRootLinkInertiaKgm2;
 inline constexpr double kVirtualColliderRadius = 0.01;
 // Bullet link indices: 0 = prismatic x, 1 = prismatic z, 2 = torso (pitch), 3 + j = child of joint
 // j.

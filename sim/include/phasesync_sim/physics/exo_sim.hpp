@@ -51,6 +51,13 @@ inline constexpr int kSubsteps = 4;
 static_assert(phasesync::paper::kPhysicsRateHz == kSubsteps * phasesync::paper::kControlRateHz,
               "240 Hz physics / 60 Hz control");
 inline constexpr int kMaxSensingDelaySteps = 2;
+// Gravity along -z, the same in every engine and in the exported robot files.
+inline constexpr double kGravityMps2 = 9.81;
+// The planar root's two virtual links (prismatic x, then z, under the torso's pitch joint): tiny
+// but non-zero mass keeps an articulated-body factorization regular (Bullet's, and MuJoCo's check
+// of moving bodies in the exported URDF); 2e-4 kg against 19.8 kg of device (1e-5 relative).
+inline constexpr double kVirtualRootLinkMassKg = 1e-4;
+inline constexpr double kVirtualRootLinkInertiaKgm2 = 1e-8;
 
 // Nominal ground contact. Bullet combines the two bodies' coefficients by product; the robot's
 // colliders carry 1.0, so these are the effective coefficients.
