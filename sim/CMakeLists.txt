@@ -93,6 +93,15 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     set_tests_properties(model_export_check_urdf PROPERTIES LABELS sim
       SKIP_REGULAR_EXPRESSION PHASESYNC_TEST_SKIPPED)
   endif()
+  # A second export without --overwrite is refused; a file it did not write is refused even with
+  # it (robot_file_output.hpp).
+  phasesync_add_expect_test(NAME model_export_refuses_earlier EXIT 1 LABELS sim
+    FIXTURES_REQUIRED model_export MATCHES "phasesync_exo.xml: holds an earlier export; pass --overwrite"
+    COMMAND phasesync-model-export --mjcf ${PHASESYNC_ROBOT_FILES_DIR}/phasesync_exo.xml)
+  file(WRITE "${PHASESYNC_ROBOT_FILES_DIR}-user/mine.xml" "<mujoco model=\"a user's own\"/>\n")
+  phasesync_add_expect_test(NAME model_export_refuses_foreign EXIT 1 LABELS sim
+    MATCHES "mine.xml: exists and is not a file phasesync-model-export wrote; it is never replaced, even with --overwrite"
+    COMMAND phasesync-model-export --overwrite --mjcf ${PHASESYNC_ROBOT_FILES_DIR}-user/mine.xml)
   foreach(file phasesync_exo.urdf phasesync_exo.xml)
     phasesync_add_expect_test(NAME model_export_shipped_${file} EXIT 0 LABELS sim
       FIXTURES_REQUIRED model_export MATCHES "equals the shipped"
@@ -348,8 +357,10 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-real-eval>)
     add_test(NAME imu_corpus_help_text COMMAND ${Python3_EXECUTABLE}
       ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-imu-corpus>)
-    set_tests_properties(sim_help_text real_eval_help_text imu_corpus_help_text PROPERTIES
-      LABELS sim)
+    add_test(NAME model_export_help_text COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/check_help.py $<TARGET_FILE:phasesync-model-export>)
+    set_tests_properties(sim_help_text real_eval_help_text imu_corpus_help_text
+      model_export_help_text PROPERTIES LABELS sim)
     # Per-joint tracking of one rollout (tools/joint_tracking.py; docs/results.md).
     phasesync_add_expect_test(NAME joint_tracking_cli EXIT 0
       MATCHES "\\| left hip \\| [0-9.]+ \\| [+-][0-9]+ \\|.*mean filtered robot-minus-delivered error: [+-][0-9.]+ cycle"
