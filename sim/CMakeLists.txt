@@ -102,6 +102,12 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   phasesync_add_expect_test(NAME model_export_refuses_foreign EXIT 1 LABELS sim
     MATCHES "mine.xml: exists and is not a file phasesync-model-export wrote; it is never replaced, even with --overwrite"
     COMMAND phasesync-model-export --overwrite --mjcf ${PHASESYNC_ROBOT_FILES_DIR}-user/mine.xml)
+  phasesync_add_expect_test(NAME model_export_same_file EXIT 2 LABELS sim
+    MATCHES "--urdf and --mjcf name the same file"
+    COMMAND phasesync-model-export --urdf ${PHASESYNC_ROBOT_FILES_DIR}-user/exo
+      --mjcf ${PHASESYNC_ROBOT_FILES_DIR}-user/exo)
+  phasesync_add_expect_test(NAME model_export_no_output EXIT 2 LABELS sim
+    MATCHES "give --out DIR, or --urdf FILE and/or --mjcf FILE" COMMAND phasesync-model-export)
   foreach(file phasesync_exo.urdf phasesync_exo.xml)
     phasesync_add_expect_test(NAME model_export_shipped_${file} EXIT 0 LABELS sim
       FIXTURES_REQUIRED model_export MATCHES "equals the shipped"

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <catch2/catch.hpp>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -39,6 +40,12 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
+// The files' number spelling (std::to_chars' shortest round trip).
+std::string shortest(double v) {
+  char buf[64];
+  return std::string(buf, std::to_chars(buf, buf + sizeof(buf), v).ptr);
+}
+
 std::filesystem::path fresh_dir(const std::string& name) {
   const auto p = std::filesystem::temp_directory_path() /
                  ("phasesync_robot_files_" + std::to_string(getpid()) + "_" + name);
@@ -63,6 +70,29 @@ TEST_CASE("robot files: the export is deterministic and follows the options", "[
   for (const std::string& text : {export_mjcf(kModel), export_urdf(kModel)}) {
     const std::size_t second = text.find('\n') + 1;
     CHECK(text.compare(second, std::strlen(kRobotFileMark), kRobotFileMark) == 0);
+  }
+}
+
+TEST_CASE("robot files: the URDF's transmissions and limits in phasesync joint order",
+          "[robot_files]") {
+  const std::string urdf = export_urdf(kModel);
+  std::size_t previous = 0;
+  for (int j = 0; j < phasesync::kNumJoints; ++j) {
+    INFO(phasesync::joint_name(j));
+    const std::string name = phasesync::joint_name(j);
+    const std::size_t at = urdf.find("<transmission name=\"" + name + "_transmission\">");
+    REQUIRE(at != std::string::npos);
+    CHECK(at > previous);
+    previous = at;
+    // <limit effort velocity>: the stall torque and the no-load speed of the joint's actuator.
+    const auto& act = kModel.actuators[static_cast<std::size_t>(phasesync::joint_group(j))];
+    const std::size_t joint = urdf.find("<joint name=\"" + name + "\" type=\"revolute\">");
+    REQUIRE(joint != std::string::npos);
+    const std::size_t limit = urdf.find("<limit ", joint);
+    const std::string line = urdf.substr(limit, urdf.find('\n', limit) - limit);
+    CHECK_THAT(line,
+               Catch::Contains("effort=\"" + shortest(act.stall_torque_Nm) + "\" velocity=\"" +
+                               shortest(rpm_to_radps(act.no_load_speed_rpm)) + "\""));
   }
 }
 
