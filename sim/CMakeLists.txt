@@ -324,6 +324,11 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
       ${PHASESYNC_TUM_WALKS_DIR})
     set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
+    # The changing-gait error breakdown (tools/phase_error_breakdown.py, docs/changing-gait.md)
+    # on series with a known split.
+    add_test(NAME phase_error_breakdown COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/test_phase_error_breakdown.py)
+    set_tests_properties(phase_error_breakdown PROPERTIES LABELS sim)
     # The TUM oscillator beside phasesync on one walk: both pooled RMSEs must be below 3 % of a
     # cycle (measured: 1.13 % for the oscillator; a random phase gives 29 %). Without the
     # oscillator's source (../shared) or numpy it exits 77: skipped, never passed.

@@ -252,6 +252,10 @@ HumanEvalRepeat run_human_eval_repeat(const HumanEvalOptions& o, const HumanSens
     ser.time_based_valid.push_back(tb_valid ? 1 : 0);
     ser.true_hip_deg.push_back(phasesync::rad_to_deg(rec.angles_rad[k][0]));
     ser.reconstructed_hip_deg.push_back(recon_ok ? phasesync::rad_to_deg(rout.hip_rad()) : kNaN);
+    ser.estimator_mode.push_back(est_valid ? (unsigned char)eout.diagnostics.mode : 0);
+    ser.estimator_frequency_hz.push_back(eout.frequency_hz);
+    ser.true_frequency_hz.push_back(profile.script.at(t).cadence_scale *
+                                    bank.nominal_cycle_frequency_hz());
   }
   rep.estimator = est_score.finish();
   rep.time_based = tb_score.finish();

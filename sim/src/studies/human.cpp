@@ -14,6 +14,7 @@
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/joint_angle_reconstructor.hpp"
 #include "phasesync_sim/common/strict_number.hpp"
+#include "phasesync_sim/human/estimator_settings.hpp"
 #include "phasesync_sim/human/human_eval.hpp"
 #include "phasesync_sim/report/json_output.hpp"
 #include "phasesync_sim/report/output_directory.hpp"
@@ -185,13 +186,15 @@ void write_svg(const std::string& path, const HumanEvalOptions& o, const HumanEv
 std::string series_csv(const HumanEvalSeries& s) {
   std::string out =
       "t_s,true_phase,estimator_phase,estimator_valid,time_based_phase,time_based_valid,"
-      "true_hip_deg,reconstructed_hip_deg\n";
-  char line[256];
+      "true_hip_deg,reconstructed_hip_deg,estimator_mode,estimator_frequency_hz,"
+      "true_frequency_hz\n";
+  char line[320];
   for (std::size_t i = 0; i < s.t_s.size(); ++i) {
-    std::snprintf(line, sizeof line, "%.4f,%.6f,%.6f,%d,%.6f,%d,%.4f,%.4f\n", s.t_s[i],
+    std::snprintf(line, sizeof line, "%.4f,%.6f,%.6f,%d,%.6f,%d,%.4f,%.4f,%d,%.5f,%.5f\n", s.t_s[i],
                   s.true_phase[i], s.estimator_phase[i], int(s.estimator_valid[i]),
                   s.time_based_phase[i], int(s.time_based_valid[i]), s.true_hip_deg[i],
-                  s.reconstructed_hip_deg[i]);
+                  s.reconstructed_hip_deg[i], int(s.estimator_mode[i]), s.estimator_frequency_hz[i],
+                  s.true_frequency_hz[i]);
     out += line;
   }
   return out;
@@ -436,6 +439,24 @@ class HumanStudy final : public Study {
         ->type_name("SEED");
     add_number_option(cmd, "--repeats", o.repeats, 1, 1000, "repeats with different IMU seeds")
         ->type_name("COUNT");
+    // The walk's profile (human_eval.hpp), e.g. a cadence ramp 0.6 -> 1.4 over 10 s:
+    // --cadences 0.6,1.4 --segment-s 30 --cadence-ramp-s 10 (docs/changing-gait.md).
+    cmd.add_option("--cadences", o.cadences, "cadence of each segment, comma-separated")
+        ->type_name("LIST")
+        ->delimiter(',')
+        ->check(CLI::Range(0.3, 2.5));
+    add_number_option(cmd, "--segment-s", o.segment_s, 1.0, 600.0, "duration of each segment")
+        ->type_name("S");
+    add_number_option(cmd, "--cadence-ramp-s", o.cadence_ramp_s, 0.05, 60.0,
+                      "duration of each cadence change (smoothstep)")
+        ->type_name("S");
+    add_number_option(cmd, "--standstill-s", o.standstill_s, 0.0, 600.0,
+                      "hold of the standstill after the segments")
+        ->type_name("S");
+    cmd.add_option("--set", sets_, "override an estimator field, name=value (repeatable)")
+        ->type_name("NAME=VALUE")
+        ->allow_extra_args(false)
+        ->take_all();
     cmd.add_flag(
         "--no-gyro", [&o](std::int64_t) { o.use_thigh_gyro = false; },
         "do not give the thigh gyro to the estimator");
@@ -445,6 +466,10 @@ class HumanStudy final : public Study {
   }
 
   void run(const StudyContext& context) override {
+    for (const std::string& kv : sets_) {
+      std::string error;
+      if (!set_estimator_field(o_.estimator, kv, error)) throw std::invalid_argument(error);
+    }
     StagedOutput stage(o_.out_dir, overwrite_);  // output_directory.hpp: complete or absent
     const HumanEvalResult r = run_human_eval(o_, context.bank);
     HumanEvalOptions staged = o_;
@@ -459,6 +484,7 @@ class HumanStudy final : public Study {
 
  private:
   HumanEvalOptions o_;
+  std::vector<std::string> sets_;
   bool overwrite_ = false;
 };
 

@@ -87,6 +87,10 @@ struct HumanEvalSeries {
   std::vector<double> t_s, true_phase, estimator_phase, time_based_phase;  // phases wrapped
   std::vector<double> true_hip_deg, reconstructed_hip_deg;                 // NaN during warm-up
   std::vector<unsigned char> estimator_valid, time_based_valid;
+  // The estimator's mode (HumanPhaseMode) and frequency, and the walk's commanded cadence as a
+  // frequency, for the error breakdown of tools/phase_error_breakdown.py.
+  std::vector<unsigned char> estimator_mode;
+  std::vector<double> estimator_frequency_hz, true_frequency_hz;
 };
 
 struct HumanEvalRepeat {
