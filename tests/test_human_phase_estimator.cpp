@@ -218,6 +218,38 @@ TEMPLATE_TEST_CASE("human phase estimator tracks cadence steps", "[human_phase_e
   }
 }
 
+// A steady cadence ramp (docs/changing-gait.md): 0.7 -> 1.3 over 10 s, linear. A single-EMA
+// stability test unlocked the oscillator for the whole ramp (omega runs ahead of its 1 s average
+// by tau d(omega)/dt, 6 % here) and left most of the ramp to the portrait; the trend-aware test
+// keeps it locked.
+TEMPLATE_TEST_CASE("human phase estimator stays locked through a cadence ramp",
+                   "[human_phase_estimator]", float, double) {
+  using S = TestType;
+  SyntheticHip<S> hip(0.5);
+  auto est = make_estimator(hip.view());
+  walk(est, hip, 0.7, 20.0, 0.05, 0.0);
+  CircularErrorStats<double> stats;
+  HumanPhaseEstimatorOutput<S> out;
+  const long steps = std::lround(10.0 / hip.dt());
+  long valid = 0, oscillator = 0;
+  for (long k = 0; k < steps; ++k) {
+    const double s = 0.7 + 0.6 * double(k) / double(steps);
+    REQUIRE(!is_error(est.step(hip.walk(s), out)));
+    check_finite(out);
+    if (!out.valid) continue;
+    ++valid;
+    oscillator += out.diagnostics.mode == HumanPhaseMode::Oscillator ? 1 : 0;
+    stats.add_error(circular_difference_cycles(double(out.phase_cycles), hip.sampled_phase()));
+  }
+  // Measured (float and double): valid at every ramp sample, in Oscillator mode at 95 % of them,
+  // RMSE 1.94 %; with the single-EMA lock test instead, Oscillator mode at 22 % and RMSE 2.57 %.
+  // Bounds 90 %, 2.3 %.
+  INFO("valid " << valid << ", oscillator " << oscillator << " of " << steps);
+  CHECK(double(valid) / double(steps) > 0.9);
+  CHECK(double(oscillator) / double(steps) > 0.9);
+  CHECK(100.0 * stats.rmse_cycles() < 2.3);
+}
+
 TEMPLATE_TEST_CASE("human phase estimator goes invalid at standstill and recovers",
                    "[human_phase_estimator]", float, double) {
   using S = TestType;
@@ -425,7 +457,11 @@ TEMPLATE_TEST_CASE("human phase estimator: no outlier at the first valid sample"
     INFO("noise " << noise_deg << " deg, worst valid error " << worst << " cycle at " << worst_t
                   << " s; first valid at " << first_t << " s, error " << first_err);
     REQUIRE(valid_samples > 10 * 60);
-    CHECK(first_err < 0.02);  // measured 3e-4 and 2.5e-3
-    CHECK(worst < 0.08);      // measured 0.038 (no noise) and 0.044 (0.5 deg); 0.15 and 0.17 before
+    // Measured 0.052 for both noise levels since min_cycles is 2 (docs/changing-gait.md): the first
+    // valid sample is the bootstrap crossing's phase, before the lock-in offset has settled (3e-4
+    // and 2.5e-3 with min_cycles 3, one stride later). Bound 0.06, inside the 5 % band plus
+    // margin; the outliers this test guards against were 0.15-0.4 cycle.
+    CHECK(first_err < 0.06);
+    CHECK(worst < 0.08);  // measured 0.038 (no noise) and 0.044 (0.5 deg); 0.15 and 0.17 before
   }
 }

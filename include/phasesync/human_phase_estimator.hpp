@@ -72,10 +72,20 @@ inline constexpr double kNormalizerTimeConstantS = 2.0;
 // bias at nominal cadence below 0.04 rad (calibrated away by the portrait offset anyway).
 inline constexpr double kIntegralLeakTimeConstantS = 4.0;
 // Oscillator gains: averaged phase-error dynamics e'' = -(K/2) e' - (eta/2) e for a unit
-// fundamental, so K = 2, eta = 0.5 is critically damped (natural frequency 0.5 rad/s); the
-// crossing-period pull below does most of the frequency work after a cadence change.
-inline constexpr double kCouplingGain = 2.0;
-inline constexpr double kFrequencyGain = 0.5;
+// fundamental, so K = 4, eta = 2 is critically damped with natural frequency 1 rad/s, a time
+// constant of about one stride (docs/decisions.md, "Changing gait": the earlier 0.5 rad/s, K = 2,
+// eta = 0.5, lagged every cadence change; on the simulator's ramps and steps 2.6-3.6 % RMSE).
+inline constexpr double kCouplingGain = 4.0;
+inline constexpr double kFrequencyGain = 2.0;
+// Faster frequency adaptation while the walk changes (docs/decisions.md, "Changing gait"): after a
+// change is seen (a crossing period more than frequency_stability_tolerance away from omega, or
+// omega off its trend) the loop's natural frequency is multiplied by this boost, K by the boost
+// and eta by its square so the loop stays critically damped (omega_n 1.5 rad/s instead of 1), and
+// the boost fades linearly back to 1 over the hold. In steady walking the slower loop keeps its
+// lower noise (a fixed 2x boost raised the steady TUM walks' error by 0.1-0.2 % of a cycle).
+inline constexpr double kChangeGainBoost = 1.5;
+// About four strides: the boosted loop settles within 3-4 s.
+inline constexpr double kChangeBoostHoldS = 4.0;
 // Share of the gap between the crossing-period frequency and omega closed at every crossing.
 inline constexpr double kPeriodPullGain = 0.2;
 // Learning rate of the shape's Fourier coefficients (LMS; time constant 2 / rate = 2 s).
@@ -91,8 +101,10 @@ inline constexpr double kCalibrationTimeConstantS = 10.0;
 inline constexpr double kPortraitCalibrationTimeConstantS = 2.0;
 // Zero-crossing hysteresis on x (in units of the amplitude) against noise double-counting.
 inline constexpr double kCrossingHysteresis = 0.3;
-// Converged: this many upward crossings since (re)start, ...
-inline constexpr int kMinCycles = 3;
+// Converged: this many upward crossings since (re)start (the second gives the first measured
+// period and bootstraps the oscillator), ... Two, not three: valid again within 3 s after a
+// standstill even at 0.6x cadence (1.7 s strides; docs/decisions.md, "Changing gait").
+inline constexpr int kMinCycles = 2;
 // ... and omega within 4 % of its 1 s average (a cadence change unlocks it).
 inline constexpr double kFrequencyStabilityTolerance = 0.04;
 inline constexpr double kFrequencyAverageTimeConstantS = 1.0;
@@ -132,6 +144,8 @@ struct HumanPhaseEstimatorConfig {
   S max_cadence_scale = S(human_phase_defaults::kMaxCadenceScale);
   S reseed_ratio = S(human_phase_defaults::kReseedRatio);
   S period_pull_gain = S(human_phase_defaults::kPeriodPullGain);
+  S change_gain_boost = S(human_phase_defaults::kChangeGainBoost);
+  S change_boost_hold_s = S(human_phase_defaults::kChangeBoostHoldS);
   S shape_learning_rate = S(human_phase_defaults::kShapeLearningRate);
   S calibration_time_constant_s = S(human_phase_defaults::kCalibrationTimeConstantS);
   S portrait_calibration_time_constant_s =
@@ -178,6 +192,11 @@ struct HumanPhaseEstimatorConfig {
     }
     if (!pos(reseed_ratio) || !pos(frequency_stability_tolerance)) {
       return {Result::ErrorInvalidConfig, "human phase: tolerances must be > 0"};
+    }
+    if (!(change_gain_boost >= S(1)) || !(change_gain_boost <= S(10)) ||
+        !pos(change_boost_hold_s)) {
+      return {Result::ErrorInvalidConfig,
+              "human phase: change_gain_boost in [1, 10], change_boost_hold_s > 0"};
     }
     if (!(period_pull_gain >= S(0)) || !(period_pull_gain <= S(1))) {
       return {Result::ErrorInvalidConfig, "human phase: period_pull_gain must be in [0, 1]"};
@@ -309,6 +328,7 @@ class HumanPhaseEstimator {
     State s;
     s.omega = S(2) * kPi<S> * config_.nominal_frequency_hz;
     s.omega_average = s.omega;
+    s.omega_average2 = s.omega;
     state_ = s;
   }
 
@@ -360,6 +380,8 @@ class HumanPhaseEstimator {
     S phi = S(0);
     S omega = S(0);
     S omega_average = S(0);
+    S omega_average2 = S(0);  // EMA of omega_average (Brown's double smoothing, assess_lock)
+    S since_change = S(0);    // time since the last cadence change seen (gain boost)
     S c1_re = S(0), c1_im = S(0), c2_re = S(0), c2_im = S(0);
     bool portrait_calibrated = false;
     S p_re = S(1), p_im = S(0);
@@ -379,6 +401,7 @@ class HumanPhaseEstimator {
              time_since_crossing == o.time_since_crossing && period == o.period &&
              crossings == o.crossings && armed == o.armed && bootstrapped == o.bootstrapped &&
              phi == o.phi && omega == o.omega && omega_average == o.omega_average &&
+             omega_average2 == o.omega_average2 && since_change == o.since_change &&
              c1_re == o.c1_re && c1_im == o.c1_im && c2_re == o.c2_re && c2_im == o.c2_im &&
              portrait_calibrated == o.portrait_calibrated && p_re == o.p_re && p_im == o.p_im &&
              weight == o.weight && locked_time == o.locked_time &&
@@ -415,6 +438,7 @@ class HumanPhaseEstimator {
       s = State{};
       s.omega = two_pi_ * c.nominal_frequency_hz;
       s.omega_average = s.omega;
+      s.omega_average2 = s.omega;
       s.restarts = restarts;
       k.gap = true;
       k.dt = S(1) / S(paper::kControlRateHz);
@@ -495,6 +519,7 @@ class HumanPhaseEstimator {
       s.bootstrapped = true;
       s.omega = omega_t;
       s.omega_average = omega_t;
+      s.omega_average2 = omega_t;
       // x crosses zero upward where its fundamental cos(phi) does: phi = -pi/2 there, plus
       // the time since the interpolated crossing. (The portrait angle would do as well once
       // the normalizer has settled, but it is distorted while the running mean converges.)
@@ -503,7 +528,12 @@ class HumanPhaseEstimator {
       s.harmonic[1] = S(1);  // x is normalized: a sinusoid has amplitude 1
       s.c1_re = s.c2_re = S(0.5);
       s.c1_im = s.c2_im = S(0);
-    } else if (std::fabs(omega_t - s.omega) > c.reseed_ratio * s.omega) {
+      return;
+    }
+    if (std::fabs(omega_t - s.omega) > c.frequency_stability_tolerance * s.omega) {
+      s.since_change = S(0);
+    }
+    if (std::fabs(omega_t - s.omega) > c.reseed_ratio * s.omega) {
       s.omega = omega_t;
       ++s.reseeds;
     } else {
@@ -533,6 +563,10 @@ class HumanPhaseEstimator {
                s.harmonic[2 * h] * std::sin(S(h) * phi_pred);
     }
     const S residual = k.x - x_hat;
+    // The boost fades linearly from change_gain_boost to 1 over change_boost_hold_s.
+    s.since_change += dt;
+    const S boost = S(1) + (c.change_gain_boost - S(1)) *
+                               std::fmax(S(0), S(1) - s.since_change / c.change_boost_hold_s);
     const S eta = c.shape_learning_rate * dt;
     s.harmonic[0] += eta * residual;
     s.harmonic[1] += S(2) * eta * residual * std::cos(phi_pred);
@@ -541,8 +575,8 @@ class HumanPhaseEstimator {
       s.harmonic[2 * h] += S(2) * eta * residual * std::sin(S(h) * phi_pred);
     }
     const S drive = -residual * std::sin(phi_pred);
-    s.phi = phi_pred + dt * c.coupling_gain * drive;
-    s.omega += dt * c.frequency_gain * drive;
+    s.phi = phi_pred + dt * boost * c.coupling_gain * drive;
+    s.omega += dt * boost * boost * c.frequency_gain * drive;
     s.omega = std::fmin(std::fmax(s.omega, k.omega_min), k.omega_max);
     s.phi = std::remainder(s.phi, two_pi_);  // keep it bounded; only its circle matters
   }
@@ -556,6 +590,7 @@ class HumanPhaseEstimator {
     const S dt = k.dt;
     const S a_freq = S(1) - std::exp(-dt / c.frequency_average_time_constant_s);
     s.omega_average += a_freq * (s.omega - s.omega_average);
+    s.omega_average2 += a_freq * (s.omega_average - s.omega_average2);
     if (s.bootstrapped) {
       const S a_cal = S(1) - std::exp(-dt / c.calibration_time_constant_s);
       s.c1_re += a_cal * (k.x * std::cos(s.phi) - s.c1_re);
@@ -586,8 +621,15 @@ class HumanPhaseEstimator {
     k.standstill =
         s.time_since_crossing > timeout || (s.crossings > 0 && k.amplitude < c.min_amplitude_rad);
     if (k.standstill && s.crossings > 0) lose_convergence(s, k.x);
+    // Stable: omega follows a locally linear trend. Brown's double exponential smoothing,
+    // 2 EMA - EMA(EMA), estimates the trend's current level without the lag tau * d(omega)/dt
+    // a single EMA has, so a steady cadence ramp (walking faster over several strides) keeps the
+    // oscillator locked, while a step still unlocks it until omega settles (docs/decisions.md,
+    // "Changing gait").
+    const S omega_trend = S(2) * s.omega_average - s.omega_average2;
     const bool frequency_stable =
-        std::fabs(s.omega - s.omega_average) <= c.frequency_stability_tolerance * s.omega_average;
+        std::fabs(s.omega - omega_trend) <= c.frequency_stability_tolerance * s.omega_average;
+    if (!frequency_stable) s.since_change = S(0);
     k.converged = s.bootstrapped && s.crossings >= c.min_cycles && !k.standstill;
     // A calibrated portrait that disagrees with the oscillator by more than disagreement_cycles
     // means the oscillator is lagging a cadence change it has not yet seen in omega (the portrait
@@ -614,6 +656,7 @@ class HumanPhaseEstimator {
     s.last_x = x;
     s.omega = two_pi_ * config_.nominal_frequency_hz;
     s.omega_average = s.omega;
+    s.omega_average2 = s.omega;
     s.restarts = keep.restarts + 1;
     s.reseeds = keep.reseeds;
     s.portrait_calibrated = false;

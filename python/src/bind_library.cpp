@@ -420,6 +420,8 @@ void bind_human_estimator(py::module_& m) {
   PHASESYNC_FIELD(max_cadence_scale);
   PHASESYNC_FIELD(reseed_ratio);
   PHASESYNC_FIELD(period_pull_gain);
+  PHASESYNC_FIELD(change_gain_boost);
+  PHASESYNC_FIELD(change_boost_hold_s);
   PHASESYNC_FIELD(shape_learning_rate);
   PHASESYNC_FIELD(calibration_time_constant_s);
   PHASESYNC_FIELD(portrait_calibration_time_constant_s);

@@ -20,6 +20,8 @@ bool set_estimator_field(phasesync::HumanPhaseEstimatorConfig<double>& c, const 
       {"frequency_gain", &c.frequency_gain},
       {"reseed_ratio", &c.reseed_ratio},
       {"period_pull_gain", &c.period_pull_gain},
+      {"change_gain_boost", &c.change_gain_boost},
+      {"change_boost_hold_s", &c.change_boost_hold_s},
       {"shape_learning_rate", &c.shape_learning_rate},
       {"calibration_time_constant_s", &c.calibration_time_constant_s},
       {"portrait_calibration_time_constant_s", &c.portrait_calibration_time_constant_s},
