@@ -166,7 +166,11 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
       "text_in_number|text_in_number.csv:3: field 'hip_rad': not a number: '0.1x'"
       "time_backward|time_backward.csv:4: field 'time_s': not strictly increasing"
-      "empty|empty.csv:1: field 'time_s': empty file")
+      "empty|empty.csv:1: field 'time_s': empty file"
+      # The calibration walk's heel-contact column (docs/changing-gait.md): 0/1 only, and its
+      # contacts in time order (they are row flags, so that is the rows' time order).
+      "heel_contact_value|heel_contact_value.csv:5: field 'heel_contact': not 0 or 1: '0.5'"
+      "heel_contact_time_order|heel_contact_time_order.csv:5: field 'time_s': not strictly increasing")
     string(REPLACE "|" ";" parts "${case_regex}")
     list(GET parts 0 case)
     list(GET parts 1 regex)

@@ -34,6 +34,7 @@
 #include "phasesync/joint_angle_reconstructor_view.hpp"
 #include "phasesync/io/joint_angle_reconstructor.hpp"
 #include "phasesync/human_phase_estimator.hpp"
+#include "phasesync/heel_contact_calibration.hpp"
 
 // One control step (Section VI): cursor, robot-phase estimate, rate rule, frame query, and the
 // per-step object that ties them together.

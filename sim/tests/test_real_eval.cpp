@@ -148,6 +148,47 @@ TEST_CASE("real-data scoring recovers the offset, and calibrates on the other re
   CHECK(r.pooled[0].calibrated_rmse_pct > r.pooled[0].rmse_pct);
 }
 
+TEST_CASE("heel-contact calibration walk: the offset from the first strides only", "[real_eval]") {
+  // Recording 2 of the test above, whose leave-one-out offset misses by 0.09 cycle: the heel
+  // contacts of its own first strides give its offset, as a device's calibration walk would.
+  GaitSignal s = synthetic_walk(0.95, 0.30, 60, 3);
+  RealEvalConfig cfg;
+  const RealEvalResult truth_contacts = evaluate_real({s}, cfg);
+  const PhaseMetrics& m = truth_contacts.recordings[0].metrics[0];
+  REQUIRE(m.heel_calibrated);
+  CHECK(phasesync::wrap_signed_cycles(m.heel_offset_cycles - m.fitted_offset_cycles) ==
+        Approx(0.0).margin(0.01));
+  CHECK(m.heel_rmse_pct < 1.0);
+  CHECK(m.heel_window_end_s > 0.0);
+  CHECK(m.heel_scored < m.scored + 1);
+  REQUIRE(truth_contacts.pooled[0].heel_calibrated);
+
+  // A heel_contact column instead: contacts shifted by 0.1 cycle against the truth's 0.5 move the
+  // learned offset by the same 0.1, and contacts after the walk are never used.
+  s.has_heel_contact = true;
+  s.heel_contact.assign(s.size(), 0);
+  std::size_t marked = 0;
+  for (std::size_t k = 1; k < s.size(); ++k) {
+    const double a = phasesync::wrap_unit_cycles(s.truth_phase_cycles[k - 1] - 0.1);
+    const double b = phasesync::wrap_unit_cycles(s.truth_phase_cycles[k] - 0.1);
+    if (a < 0.5 && b >= 0.5) {
+      s.heel_contact[k] = 1;
+      ++marked;
+    }
+  }
+  REQUIRE(marked > 20);
+  const RealEvalResult shifted = evaluate_real({s}, cfg);
+  const PhaseMetrics& ms = shifted.recordings[0].metrics[0];
+  REQUIRE(ms.heel_calibrated);
+  CHECK(phasesync::wrap_signed_cycles(ms.heel_offset_cycles - m.heel_offset_cycles) ==
+        Approx(0.1).margin(0.03));
+  // Contacts after the calibration walk change nothing.
+  for (std::size_t k = s.size() / 2; k < s.size(); ++k) s.heel_contact[k] = 0;
+  const PhaseMetrics& mh = evaluate_real({s}, cfg).recordings[0].metrics[0];
+  CHECK(mh.heel_offset_cycles == ms.heel_offset_cycles);
+  CHECK_THAT(real_eval_table(shifted), Catch::Contains("heel-calibrated"));
+}
+
 TEST_CASE("real-data evaluation without truth reports no error figures", "[real_eval]") {
   GaitSignal s = synthetic_walk(1.0, 0.0, 30, 4);
   s.has_truth = false;

@@ -23,7 +23,7 @@ double hip_rate_sign() {
 }
 
 struct MinimalLayout {
-  int angle = -1, rate = -1, truth = -1;
+  int angle = -1, rate = -1, truth = -1, heel = -1;
   std::string angle_name;
 };
 
@@ -61,10 +61,12 @@ bool parse_minimal_header(const std::string& path, int line_number,
       slot = &layout.rate;
     } else if (f == kGaitSignalTruth) {
       slot = &layout.truth;
+    } else if (f == kGaitSignalHeelContact) {
+      slot = &layout.heel;
     } else {
       return fail(error, located_error(path, line_number, std::string(f.substr(0, 40)),
                                        "unknown column (expected hip_rad or thigh_rad, "
-                                       "thigh_gyro_radps, phase_cycles)"));
+                                       "thigh_gyro_radps, phase_cycles, heel_contact)"));
     }
     if (*slot >= 0) {
       return fail(error, located_error(path, line_number, std::string(f), "duplicate column"));
@@ -91,6 +93,7 @@ bool load_minimal(const std::string& path, phasesync::detail::CsvLineReader& rea
   sig.angle_name = layout.angle_name;
   sig.has_rate = layout.rate >= 0;
   sig.has_truth = layout.truth >= 0;
+  sig.has_heel_contact = layout.heel >= 0;
   std::string line, previous_time;
   std::vector<double> values(names.size());
   while (phasesync::detail::next_content_line(reader, line)) {
@@ -124,6 +127,16 @@ bool load_minimal(const std::string& path, phasesync::detail::CsvLineReader& rea
                                              std::string(fields[std::size_t(layout.truth)]) + "'"));
       }
       sig.truth_phase_cycles.push_back(p);
+    }
+    if (sig.has_heel_contact) {
+      // A contact is a row flag, so contacts are in the rows' (strictly increasing) time order.
+      const double h = values[std::size_t(layout.heel)];
+      if (h != 0.0 && h != 1.0) {
+        return fail(error, located_error(path, ln, kGaitSignalHeelContact,
+                                         "not 0 or 1: '" +
+                                             std::string(fields[std::size_t(layout.heel)]) + "'"));
+      }
+      sig.heel_contact.push_back(h == 1.0 ? 1 : 0);
     }
     previous_time = std::string(fields[0].substr(0, 40));
     sig.time_s.push_back(values[0]);

@@ -242,6 +242,66 @@ PhaseMetrics score_fitted(const GaitSignal& s, const PhaseTrace& tr, const RealE
   return m;
 }
 
+// Heel contacts of the recorded leg: the file's heel_contact rows (at the row's time), or, for a
+// recording with a heel-strike truth and no such column, where the truth passes 0.5 (the own
+// leg's foot-IMU heel strike, docs/real-data.md), at the interpolated instant.
+struct Contact {
+  std::size_t k;  // the first sample at or after the contact
+  double t;
+};
+std::vector<Contact> heel_contacts(const GaitSignal& s, double contact_phase) {
+  std::vector<Contact> c;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    if (s.has_heel_contact) {
+      if (s.heel_contact[k]) c.push_back({k, s.time_s[k]});
+    } else if (s.has_truth && k > 0) {
+      const double a = s.truth_phase_cycles[k - 1], b = s.truth_phase_cycles[k];
+      if (a < contact_phase && b >= contact_phase && b - a < 0.5) {
+        const double f = (contact_phase - a) / (b - a);
+        c.push_back({k, s.time_s[k - 1] + f * (s.time_s[k] - s.time_s[k - 1])});
+      }
+    }
+  }
+  return c;
+}
+
+// The calibration walk a device can do: the estimate at each of the first contacts (carried back
+// from the next sample at the estimate's own rate, as a device timestamping the contact would),
+// the offset from them (HeelContactCalibration), and the error only after the walk.
+void heel_calibrate(const GaitSignal& s, const PhaseTrace& tr, const RealEvalConfig& cfg,
+                    PhaseMetrics& m) {
+  if (!s.has_truth || tr.phase_cycles.empty()) return;
+  phasesync::HeelContactCalibration<double> cal;
+  if (phasesync::is_error(cal.configure(cfg.calibration))) return;
+  double end_s = 0;
+  for (const Contact& c : heel_contacts(s, cfg.calibration.contact_phase_cycles)) {
+    if (cal.done()) break;
+    const std::size_t k = c.k;
+    double phase = tr.phase_cycles[k];
+    if (k > 0 && s.time_s[k] > c.t) {
+      const double rate = phasesync::wrap_unit_cycles(tr.phase_cycles[k] - tr.phase_cycles[k - 1]) /
+                          (s.time_s[k] - s.time_s[k - 1]);
+      phase -= rate * (s.time_s[k] - c.t);
+    }
+    cal.add_contact(phase, tr.valid[k] && (k == 0 || tr.valid[k - 1]));
+    end_s = s.time_s[k] - s.time_s[0];
+  }
+  if (!cal.done()) return;
+  std::vector<double> e;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const double t = s.time_s[k] - s.time_s[0];
+    if (t < cfg.skip_s || t <= end_s || !tr.valid[k]) continue;
+    e.push_back(phasesync::wrap_signed_cycles(tr.phase_cycles[k] - s.truth_phase_cycles[k] -
+                                              cal.offset_cycles()));
+  }
+  if (e.empty()) return;
+  m.heel_calibrated = true;
+  m.heel_offset_cycles = cal.offset_cycles();
+  m.heel_window_end_s = end_s;
+  m.heel_scored = e.size();
+  rms_and_mae_pct(e, m.heel_rmse_pct, m.heel_mae_pct);
+}
+
 // The leave-one-out offset of recording i: the circular mean of the others' fitted offsets.
 void calibrate(const std::vector<GaitSignal>& signals, RealEvalResult& result, int e,
                const RealEvalConfig& cfg) {
@@ -267,9 +327,9 @@ void calibrate(const std::vector<GaitSignal>& signals, RealEvalResult& result, i
 PooledMetrics pool(const std::vector<GaitSignal>& signals, const RealEvalResult& result, int e,
                    const RealEvalConfig& cfg) {
   PooledMetrics p;
-  std::vector<double> fitted, calibrated;
+  std::vector<double> fitted, calibrated, heel;
   double valid_weighted = 0, considered = 0;
-  bool all_calibrated = true;
+  bool all_calibrated = true, all_heel = true;
   for (std::size_t i = 0; i < result.recordings.size(); ++i) {
     const PhaseMetrics& m = result.recordings[i].metrics[std::size_t(e)];
     const PhaseTrace& tr = result.recordings[i].traces[std::size_t(e)];
@@ -287,6 +347,16 @@ PooledMetrics pool(const std::vector<GaitSignal>& signals, const RealEvalResult&
     } else {
       all_calibrated = false;
     }
+    if (m.heel_calibrated) {
+      for (std::size_t k = 0; k < signals[i].size(); ++k) {
+        const double t = signals[i].time_s[k] - signals[i].time_s[0];
+        if (t < cfg.skip_s || t <= m.heel_window_end_s || !tr.valid[k]) continue;
+        heel.push_back(phasesync::wrap_signed_cycles(
+            tr.phase_cycles[k] - signals[i].truth_phase_cycles[k] - m.heel_offset_cycles));
+      }
+    } else {
+      all_heel = false;
+    }
   }
   if (fitted.empty()) return p;
   p.available = true;
@@ -295,6 +365,8 @@ PooledMetrics pool(const std::vector<GaitSignal>& signals, const RealEvalResult&
   rms_and_mae_pct(fitted, p.rmse_pct, p.mae_pct);
   p.calibrated = all_calibrated && !calibrated.empty();
   if (p.calibrated) rms_and_mae_pct(calibrated, p.calibrated_rmse_pct, p.calibrated_mae_pct);
+  p.heel_calibrated = all_heel && !heel.empty();
+  if (p.heel_calibrated) rms_and_mae_pct(heel, p.heel_rmse_pct, p.heel_mae_pct);
   return p;
 }
 
@@ -343,6 +415,7 @@ RealEvalResult evaluate_real(const std::vector<GaitSignal>& signals, const RealE
     r.traces[2] = run_time_based(s, config);
     for (int e = 0; e < kRealEstimates; ++e) {
       r.metrics[std::size_t(e)] = score_fitted(s, r.traces[std::size_t(e)], config);
+      heel_calibrate(s, r.traces[std::size_t(e)], config, r.metrics[std::size_t(e)]);
     }
     result.recordings.push_back(std::move(r));
   }
@@ -377,11 +450,13 @@ nlohmann::json num(double v) {
 }
 
 std::string metric_cells(const PhaseMetrics& m) {
-  if (!m.available) return "| — | — | — | — | " + cell(100.0 * m.valid_share, 1) + " | — |";
+  const std::string heel = m.heel_calibrated ? cell(m.heel_rmse_pct, 2) : std::string("—");
+  if (!m.available) return "| — | — | — | — | " + cell(100.0 * m.valid_share, 1) + " | — | — |";
   return "| " + cell(m.rmse_pct, 2) + " | " + cell(m.mae_pct, 2) + " | " +
          (m.calibrated ? cell(m.calibrated_rmse_pct, 2) : std::string("—")) + " | " +
          fixed(m.fitted_offset_cycles, 3) + " | " + cell(100.0 * m.valid_share, 1) + " | " +
-         (m.convergence_s >= 0 ? fixed(m.convergence_s, 1) : std::string("never")) + " |";
+         (m.convergence_s >= 0 ? fixed(m.convergence_s, 1) : std::string("never")) + " | " + heel +
+         " |";
 }
 
 nlohmann::json metrics_json(const PhaseMetrics& m) {
@@ -407,6 +482,13 @@ nlohmann::json metrics_json(const PhaseMetrics& m) {
     j["calibrated_offset_cycles"] = m.calibrated_offset_cycles;
     j["calibrated_phase_rmse_pct"] = num(m.calibrated_rmse_pct);
     j["calibrated_phase_mae_pct"] = num(m.calibrated_mae_pct);
+  }
+  if (m.heel_calibrated) {
+    j["heel_calibration"] = {{"offset_cycles", m.heel_offset_cycles},
+                             {"window_end_s", m.heel_window_end_s},
+                             {"scored_samples", m.heel_scored},
+                             {"phase_rmse_pct", num(m.heel_rmse_pct)},
+                             {"phase_mae_pct", num(m.heel_mae_pct)}};
   }
   return j;
 }
@@ -474,6 +556,10 @@ nlohmann::json summary_json(const RealEvalResult& r) {
     if (p.calibrated) {
       jp["calibrated_phase_rmse_pct"] = num(p.calibrated_rmse_pct);
       jp["calibrated_phase_mae_pct"] = num(p.calibrated_mae_pct);
+    }
+    if (p.heel_calibrated) {
+      jp["heel_calibrated_phase_rmse_pct"] = num(p.heel_rmse_pct);
+      jp["heel_calibrated_phase_mae_pct"] = num(p.heel_mae_pct);
     }
     j["pooled"][estimate_key(e)] = jp;
   }
@@ -582,9 +668,12 @@ std::string real_eval_table(const RealEvalResult& r) {
     << "RMSE and MAE in % of a cycle against the heel-strike truth with the offset fitted per "
        "recording; calibrated = leave-one-out offset from the other recordings; convergence in s "
        "(valid and within "
-    << fixed(100.0 * r.config.converged_tolerance_cycles, 0) << " % from then on).\n\n"
+    << fixed(100.0 * r.config.converged_tolerance_cycles, 0) << " % from then on)"
+    << "; heel-calibrated = offset from the heel contacts of the first "
+    << r.config.calibration.strides
+    << " valid strides (the calibration walk), scored after them.\n\n"
     << "| recording | estimate | RMSE % | MAE % | calibrated RMSE % | offset cycles | valid % | "
-       "convergence s |\n|---|---|---|---|---|---|---|---|\n";
+       "convergence s | heel-calibrated RMSE % |\n|---|---|---|---|---|---|---|---|---|\n";
   std::vector<std::string> notes;
   for (const RealRecordingResult& rec : r.recordings) {
     for (int e = 0; e < kRealEstimates; ++e) {
@@ -609,7 +698,8 @@ std::string real_eval_table(const RealEvalResult& r) {
     t << "| **pooled** | " << real_estimate_name(RealEstimate(e)) << " | **" << cell(p.rmse_pct, 2)
       << "** | " << cell(p.mae_pct, 2) << " | "
       << (p.calibrated ? cell(p.calibrated_rmse_pct, 2) : std::string("—")) << " | | "
-      << cell(100.0 * p.valid_share, 1) << " | |\n";
+      << cell(100.0 * p.valid_share, 1) << " | | "
+      << (p.heel_calibrated ? cell(p.heel_rmse_pct, 2) : std::string("—")) << " |\n";
   }
   const auto& rec = r.pooled_reconstruction;
   if (rec[0].samples > 0) {

@@ -29,7 +29,12 @@ struct GaitSignal {
   std::vector<double> thigh_rate_radps;  // d(angle)/dt from the thigh gyro, + = flexion
   bool has_truth = false;
   std::vector<double> truth_phase_cycles;  // [0, 1)
-  bool has_imu = false;                    // a full recording: the chain can run
+  // Heel contacts of the recorded leg (heel_contact column, 1 = a contact at that row's time),
+  // used only for the calibration walk (docs/changing-gait.md). A full recording has none: its
+  // heel strikes are recovered from the truth phase instead (real_eval.cpp).
+  bool has_heel_contact = false;
+  std::vector<char> heel_contact;
+  bool has_imu = false;  // a full recording: the chain can run
   phasesync::ImuRecording imu;
   std::size_t size() const { return time_s.size(); }
 };
@@ -40,6 +45,7 @@ inline constexpr const char* kGaitSignalHip = "hip_rad";
 inline constexpr const char* kGaitSignalThigh = "thigh_rad";
 inline constexpr const char* kGaitSignalRate = "thigh_gyro_radps";
 inline constexpr const char* kGaitSignalTruth = "phase_cycles";
+inline constexpr const char* kGaitSignalHeelContact = "heel_contact";
 
 // Loads either format (decided by the header). A recording whose truth phase is missing, or a
 // minimal file without phase_cycles, loads with has_truth = false.

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "phasesync/heel_contact_calibration.hpp"
 #include "phasesync/human_phase_estimator.hpp"
 #include "phasesync_sim/human/gait_signal.hpp"
 
@@ -43,6 +44,9 @@ struct RealEvalConfig {
   // The baseline's event phase and running-mean time constant (time_based_phase.hpp).
   double baseline_event_phase_cycles = 0.0;
   double baseline_time_constant_s = 2.0;
+  // The calibration walk (docs/changing-gait.md): the offset learned from the heel contacts of
+  // the first calibration.strides strides at which the estimate is valid; scored only after them.
+  phasesync::HeelContactCalibrationConfig<double> calibration{};
 };
 
 struct PhaseTrace {
@@ -67,6 +71,13 @@ struct PhaseMetrics {
   double calibrated_offset_cycles = 0;
   double calibrated_rmse_pct = 0, calibrated_mae_pct = 0;  // leave-one-out offset
   double convergence_s = -1;                               // -1: never converged
+  // Heel-contact calibration walk: the offset from the first strides' contacts, scored over the
+  // valid samples after both skip_s and the walk's last contact (none: no contacts to use).
+  bool heel_calibrated = false;
+  double heel_offset_cycles = 0;
+  double heel_window_end_s = 0;  // time of the last calibration contact, s from the start
+  std::size_t heel_scored = 0;
+  double heel_rmse_pct = 0, heel_mae_pct = 0;
 };
 
 // Table I's figures for one joint of the chain's reconstruction against the recording's angle
@@ -98,6 +109,8 @@ struct PooledMetrics {
   bool calibrated = false;
   double calibrated_rmse_pct = 0, calibrated_mae_pct = 0;
   double valid_share = 0;
+  bool heel_calibrated = false;  // every available recording had a calibration walk
+  double heel_rmse_pct = 0, heel_mae_pct = 0;
 };
 
 struct RealEvalResult {
