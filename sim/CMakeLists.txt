@@ -143,15 +143,15 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_human_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human
     PASS_REGULAR_EXPRESSION "\"steady_phase_rmse_pct\"")
   # A changing-gait scenario through the whole chain (docs/changing-gait.md): a 0.6 -> 1.4 ramp
-  # over 5 s; and an unknown --set field refused before any output.
+  # over 5 s with an amplitude change; and an unknown --set field refused before any output.
   add_test(NAME sim_cli_human_ramp COMMAND phasesync-sim human --repeats 1 --quiet --overwrite
-    --cadences 0.6,1.4 --segment-s 12 --cadence-ramp-s 5 --standstill-s 2
+    --cadences 0.6,1.4 --variants 0,8 --segment-s 12 --cadence-ramp-s 5 --standstill-s 2
     --set change_gain_boost=1.5 --out ${PHASESYNC_SIM_SMOKE}/human_ramp)
   add_test(NAME sim_cli_human_ramp_summary
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/human_ramp/summary.json)
   set_tests_properties(sim_cli_human_ramp PROPERTIES FIXTURES_SETUP sim_cli_human_ramp LABELS sim)
   set_tests_properties(sim_cli_human_ramp_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human_ramp
-    LABELS sim PASS_REGULAR_EXPRESSION "\"cadence_ramp_s\": 5\\.0.*\"name\": \"to 1\\.4x\"")
+    LABELS sim PASS_REGULAR_EXPRESSION "\"variants\": \\[[^]]*8[^]]*\\],[^}]*\"cadence_ramp_s\": 5\\.0.*\"name\": \"to 1\\.4x\"")
   phasesync_add_expect_test(NAME sim_cli_human_bad_set EXIT 1 LABELS sim
     MATCHES "--set no_such_field=1: unknown field 'no_such_field' \\(expected one of"
     COMMAND phasesync-sim human --quiet --set no_such_field=1

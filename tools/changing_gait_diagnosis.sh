@@ -12,14 +12,15 @@ shift 2
 here=$(dirname "$0")
 sim=$build/sim/phasesync-sim
 mkdir -p "$out"
-# name | cadences | segment s | ramp s
-for spec in "ramp5|0.6,1.4|25|5" "ramp10|0.6,1.4|30|10" "ramp20|0.6,1.4|40|20" \
-  "ramp_down10|1.4,0.6|30|10" "steps|1.0,1.3,1.0,0.8,1.0|20|0.5"; do
-  IFS='|' read -r name cadences segment ramp <<SPEC
+# name | cadences | segment s | ramp s | amplitude variants (empty: variant 0)
+for spec in "ramp5|0.6,1.4|25|5|" "ramp10|0.6,1.4|30|10|" "ramp20|0.6,1.4|40|20|" \
+  "ramp_down10|1.4,0.6|30|10|" "steps|1.0,1.3,1.0,0.8,1.0|20|0.5|" \
+  "amplitude|1,1,1,1|20|2|0,16,0,8"; do
+  IFS='|' read -r name cadences segment ramp variants <<SPEC
 $spec
 SPEC
   "$sim" human --quiet --overwrite --repeats 1 --cadences "$cadences" --segment-s "$segment" \
-    --cadence-ramp-s "$ramp" --out "$out/$name" "$@"
+    --cadence-ramp-s "$ramp" ${variants:+--variants "$variants"} --out "$out/$name" "$@"
   echo "## $name (cadences $cadences, segments $segment s, changes over $ramp s, then a 5 s standstill)"
   sed -n '7,9p' "$out/$name/table.md"
   python3 "$here/phase_error_breakdown.py" "$out/$name/series_repeat0.csv" --skip-s 5 \

@@ -98,13 +98,22 @@ HumanEvalProfile make_human_eval_profile(const HumanEvalOptions& o) {
       !(o.cadence_ramp_s > 0) || !(o.standstill_ramp_s > 0)) {
     throw std::invalid_argument("human eval: empty profile or non-positive durations");
   }
+  if (!o.variants.empty() && o.variants.size() != o.cadences.size()) {
+    throw std::invalid_argument("human eval: give one variant per cadence segment");
+  }
+  const auto variant_of = [&o](std::size_t i) {
+    return o.variants.empty() ? o.variant : o.variants[i];
+  };
   HumanEvalProfile p;
   p.script.ramp_s = o.cadence_ramp_s;
   p.script.standstill_ramp_s = o.standstill_ramp_s;
   for (std::size_t i = 0; i < o.cadences.size(); ++i) {
     const double at = double(i) * o.segment_s;
-    p.script.segments.push_back(GaitSegment{at, o.cadences[i], o.variant});
-    const std::string name = i == 0 ? "start" : event_name(o.cadences[i - 1], o.cadences[i]);
+    p.script.segments.push_back(GaitSegment{at, o.cadences[i], variant_of(i)});
+    std::string name = i == 0 ? "start" : event_name(o.cadences[i - 1], o.cadences[i]);
+    if (i > 0 && name.empty() && variant_of(i) != variant_of(i - 1)) {
+      name = "to variant " + std::to_string(variant_of(i));
+    }
     if (!name.empty()) p.events.push_back({name, at, 0.0});
   }
   p.stop_start_s = double(o.cadences.size()) * o.segment_s;

@@ -242,6 +242,7 @@ Json config_json(const HumanEvalOptions& o, const HumanEvalResult& r) {
           {"thigh_gyro", o.use_thigh_gyro},
           {"segment_s", json_number(o.segment_s)},
           {"cadences", cadences},
+          {"variants", o.variants},
           {"cadence_ramp_s", json_number(o.cadence_ramp_s)},
           {"standstill_s", json_number(o.standstill_s)},
           {"standstill_ramp_s", json_number(o.standstill_ramp_s)},
@@ -445,6 +446,11 @@ class HumanStudy final : public Study {
         ->type_name("LIST")
         ->delimiter(',')
         ->check(CLI::Range(0.3, 2.5));
+    cmd.add_option("--variants", o.variants,
+                   "amplitude variant of each segment, comma-separated (default: --variant)")
+        ->type_name("LIST")
+        ->delimiter(',')
+        ->check(CLI::Range(0, 16));
     add_number_option(cmd, "--segment-s", o.segment_s, 1.0, 600.0, "duration of each segment")
         ->type_name("S");
     add_number_option(cmd, "--cadence-ramp-s", o.cadence_ramp_s, 0.05, 60.0,

@@ -36,6 +36,9 @@ struct HumanEvalOptions {
   bool use_thigh_gyro = true;
   double segment_s = 20.0;
   std::vector<double> cadences{1.0, 0.9, 1.0, 1.1, 1.0, 1.3, 1.0};
+  // Amplitude variant of each segment (same length as cadences); empty: `variant` throughout.
+  // An amplitude change at constant cadence is an event "to variant V".
+  std::vector<int> variants;
   double cadence_ramp_s = 0.5;     // GaitScript::ramp_s: a cadence step within about half a stride
   double standstill_s = 5.0;       // Standstill::hold_s
   double standstill_ramp_s = 0.8;  // GaitScript::standstill_ramp_s (its default)
