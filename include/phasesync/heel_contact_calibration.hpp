@@ -23,8 +23,8 @@ namespace phasesync {
 
 namespace heel_contact_defaults {
 // Ten strides, about 11 s at the TUM walks' cadence: the circular mean of ten contacts has a
-// standard error of SD / sqrt(10), 0.3 % of a cycle for the 1 % stride-to-stride spread measured
-// on the steady TUM walks (docs/changing-gait.md), and the walk is short enough for a fitting.
+// standard error of SD / sqrt(10), about 0.3 % of a cycle for the steady TUM walks' stride SD of
+// 9-17 ms in 1.0-1.2 s strides (docs/real-data.md), and the walk is short enough for a fitting.
 inline constexpr int kCalibrationStrides = 10;
 // The calibrated leg's own heel strike in the bank convention (phase 0 = contralateral strike).
 inline constexpr double kContactPhaseCycles = 0.5;
