@@ -184,7 +184,8 @@ TEST_CASE("heel-contact calibration walk: the offset from the first strides only
         Approx(0.1).margin(0.03));
   // Contacts after the calibration walk change nothing.
   for (std::size_t k = s.size() / 2; k < s.size(); ++k) s.heel_contact[k] = 0;
-  const PhaseMetrics& mh = evaluate_real({s}, cfg).recordings[0].metrics[0];
+  const RealEvalResult later_cut = evaluate_real({s}, cfg);
+  const PhaseMetrics& mh = later_cut.recordings[0].metrics[0];
   CHECK(mh.heel_offset_cycles == ms.heel_offset_cycles);
   CHECK_THAT(real_eval_table(shifted), Catch::Contains("heel-calibrated"));
 }
