@@ -198,6 +198,20 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_human PROPERTIES FIXTURES_SETUP sim_cli_human)
   set_tests_properties(sim_cli_human_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human
     PASS_REGULAR_EXPRESSION "\"steady_phase_rmse_pct\"")
+  # A changing-gait scenario through the whole chain (docs/changing-gait.md): a 0.6 -> 1.4 ramp
+  # over 5 s with an amplitude change; and an unknown --set field refused before any output.
+  add_test(NAME sim_cli_human_ramp COMMAND phasesync-sim human --repeats 1 --quiet --overwrite
+    --cadences 0.6,1.4 --variants 0,8 --segment-s 12 --cadence-ramp-s 5 --standstill-s 2
+    --set change_gain_boost=1.5 --out ${PHASESYNC_SIM_SMOKE}/human_ramp)
+  add_test(NAME sim_cli_human_ramp_summary
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/human_ramp/summary.json)
+  set_tests_properties(sim_cli_human_ramp PROPERTIES FIXTURES_SETUP sim_cli_human_ramp LABELS sim)
+  set_tests_properties(sim_cli_human_ramp_summary PROPERTIES FIXTURES_REQUIRED sim_cli_human_ramp
+    LABELS sim PASS_REGULAR_EXPRESSION "\"variants\": \\[[^]]*8[^]]*\\],[^}]*\"cadence_ramp_s\": 5\\.0.*\"name\": \"to 1\\.4x\"")
+  phasesync_add_expect_test(NAME sim_cli_human_bad_set EXIT 1 LABELS sim
+    MATCHES "--set no_such_field=1: unknown field 'no_such_field' \\(expected one of"
+    COMMAND phasesync-sim human --quiet --set no_such_field=1
+      --out ${PHASESYNC_SIM_SMOKE}/human_bad_set)
   # The real-data evaluation (docs/real-data.md): a short run on two committed TUM walks with the
   # chain, and the bad-input cases of the gait-signal CSV (each must name file, line and field).
   add_test(NAME real_eval_cli COMMAND phasesync-real-eval --quiet --overwrite
@@ -222,7 +236,11 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       "missing_column|missing_column.csv:1: field 'hip_rad': missing header column"
       "text_in_number|text_in_number.csv:3: field 'hip_rad': not a number: '0.1x'"
       "time_backward|time_backward.csv:4: field 'time_s': not strictly increasing"
-      "empty|empty.csv:1: field 'time_s': empty file")
+      "empty|empty.csv:1: field 'time_s': empty file"
+      # The calibration walk's heel-contact column (docs/changing-gait.md): 0/1 only, and its
+      # contacts in time order (they are row flags, so that is the rows' time order).
+      "heel_contact_value|heel_contact_value.csv:5: field 'heel_contact': not 0 or 1: '0.5'"
+      "heel_contact_time_order|heel_contact_time_order.csv:5: field 'time_s': not strictly increasing")
     string(REPLACE "|" ";" parts "${case_regex}")
     list(GET parts 0 case)
     list(GET parts 1 regex)
@@ -382,6 +400,11 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       ${PROJECT_SOURCE_DIR}/tools/test_tum_walks.py
       ${PHASESYNC_TUM_WALKS_DIR})
     set_tests_properties(tum_walks_converter PROPERTIES LABELS sim SKIP_RETURN_CODE 77)
+    # The changing-gait error breakdown (tools/phase_error_breakdown.py, docs/changing-gait.md)
+    # on series with a known split.
+    add_test(NAME phase_error_breakdown COMMAND ${Python3_EXECUTABLE}
+      ${PROJECT_SOURCE_DIR}/tools/test_phase_error_breakdown.py)
+    set_tests_properties(phase_error_breakdown PROPERTIES LABELS sim)
     # The TUM oscillator beside phasesync on one walk: both pooled RMSEs must be below 3 % of a
     # cycle (measured: 1.13 % for the oscillator; a random phase gives 29 %). Without the
     # oscillator's source (../shared) or numpy it exits 77: skipped, never passed.
