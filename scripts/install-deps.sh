@@ -19,6 +19,8 @@
 #                                         rsl_rl checkpoint converter's tests (python3-torch is
 #                                         large, about 800 MB installed); python3-git, which
 #                                         rsl_rl 2.3.3 imports (the round-trip tests)
+#   ./scripts/install-deps.sh --cluster   also Slurm, munge and GNU parallel, for the single-node
+#                                         Slurm test of scripts/slurm/ (docs/scale-out.md)
 set -euo pipefail
 
 # clang and libclang-rt-14-dev: the libFuzzer harnesses of tests/fuzz/ (docs/fuzzing.md).
@@ -31,13 +33,14 @@ for arg in "$@"; do
         qemu-system-arm)
       ;;
     --checks) packages+=(clang-format) ;;
+    --cluster) packages+=(slurm-wlm munge parallel) ;;
     --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
     --python)
       packages+=(pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
         python3-torch python3-git)
       ;;
     *)
-      echo "install-deps: unknown option $arg (expected --firmware, --checks, --trainer or --python)" >&2
+      echo "install-deps: unknown option $arg (expected --firmware, --checks, --trainer, --python or --cluster)" >&2
       exit 2
       ;;
   esac

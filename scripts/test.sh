@@ -9,7 +9,10 @@
 #                    optional libtorch trainers forced ON; the same tests again at optimized speed,
 #                    except the consumer builds, plus the trainers' smoke trainings (label
 #                    trainer: a few iterations on small networks, losses finite, checkpoints and
-#                    exported weights reload); then pytest over tests/python (docs/python.md).
+#                    exported weights reload), and the Slurm job-array test (label cluster: a
+#                    single-node Slurm of its own, tests/cluster/slurm_test.sh, run in this stage
+#                    only, since it tests the scripts, not the build type); then pytest over
+#                    tests/python (docs/python.md).
 #  3. build-fuzz:    clang, libFuzzer, ASan + UBSan: the six loader harnesses of tests/fuzz/, each
 #                    replaying its regression inputs and then fuzzing for PHASESYNC_FUZZ_SECONDS
 #                    (default 8; docs/fuzzing.md has the command for long runs).
@@ -22,7 +25,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-./scripts/install-deps.sh --firmware --checks --trainer --python
+./scripts/install-deps.sh --firmware --checks --trainer --python --cluster
 
 property_cases="${PHASESYNC_PROPERTY_CASES:-100000}"
 sanitized_property_cases="${PHASESYNC_SANITIZED_PROPERTY_CASES:-20000}"
@@ -93,7 +96,7 @@ cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O
 cmake --build build-test -j "$jobs"
 stage_done "build-test build"
 PHASESYNC_PROPERTY_CASES="$sanitized_property_cases" \
-  run_ctest --test-dir build-test --output-on-failure -j "$jobs"
+  run_ctest --test-dir build-test --output-on-failure -j "$jobs" --label-exclude cluster
 stage_done "build-test tests"
 
 echo "== build-release: Release, -Werror, examples, benchmarks and trainers =="
