@@ -10,7 +10,9 @@
 #   ./scripts/install-deps.sh --checks    also clang-format, for test.sh's format check
 #                                         (CONTRIBUTING.md)
 #   ./scripts/install-deps.sh --trainer   also the optional libtorch trainers (docs/training.md):
-#                                         libtorch-dev (about 490 MB installed) and OpenBLAS, the
+#                                         libtorch-dev (about 490 MB installed), libgloo-dev (the
+#                                         Gloo headers c10d's ProcessGroupGloo.hpp includes, for
+#                                         data-parallel training) and OpenBLAS, the
 #                                         OpenMP build (the pthread one oversubscribes the cores;
 #                                         without either, torch falls back to the reference BLAS,
 #                                         10-20x slower)
@@ -34,7 +36,7 @@ for arg in "$@"; do
       ;;
     --checks) packages+=(clang-format) ;;
     --cluster) packages+=(slurm-wlm munge parallel) ;;
-    --trainer) packages+=(libtorch-dev libopenblas0-openmp) ;;
+    --trainer) packages+=(libtorch-dev libgloo-dev libopenblas0-openmp) ;;
     --python)
       packages+=(pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
         python3-torch python3-git)

@@ -29,7 +29,7 @@ add_library(phasesync_train_ppo STATIC
   modules/gemm.cpp modules/mlp.cpp modules/gru_sequence.cpp modules/gru_kernels.cpp
   modules/actor_critic.cpp storage/rollout_storage.cpp algorithms/ppo.cpp
   runners/on_policy_runner.cpp runners/checkpoint.cpp runners/training_log.cpp
-  export/policy_export.cpp train_options.cpp)
+  export/policy_export.cpp train_options.cpp distributed/process_group.cpp)
 # The GRU step kernels' loops vectorize only without trapping math (gru_kernels.cpp says why).
 set_source_files_properties(modules/gru_kernels.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
 target_link_libraries(phasesync_train_ppo PUBLIC phasesync_sim torch CLI11::CLI11 Threads::Threads
@@ -113,6 +113,21 @@ add_test(NAME trainer_fresh_keeps_foreign_folder
     -P ${PROJECT_SOURCE_DIR}/sim/tests/out_folder_test.cmake --
     $<TARGET_FILE:phasesync-train> --smoke --fresh --out "${CMAKE_CURRENT_BINARY_DIR}/fresh_foreign")
 set_tests_properties(trainer_fresh_keeps_foreign_folder PROPERTIES LABELS trainer TIMEOUT 60)
+# Data-parallel PPO over Gloo on 127.0.0.1 (docs/scale-out.md): two ranks against one process,
+# resumes across world sizes, mismatched ranks and a killed peer (tests/distributed_test.sh).
+add_test(NAME trainer_distributed COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/distributed_test.sh
+  $<TARGET_FILE:phasesync-train> "${CMAKE_CURRENT_BINARY_DIR}/distributed")
+set_tests_properties(trainer_distributed PROPERTIES LABELS trainer TIMEOUT 180)
+# --distributed without a rank 0 to reach, or with a rank outside the world: refused before
+# anything is written.
+phasesync_add_expect_test(NAME trainer_distributed_needs_master_addr EXIT nonzero LABELS trainer
+  MATCHES "phasesync-train: MASTER_ADDR is not set"
+  COMMAND ${CMAKE_COMMAND} -E env --unset=MASTER_ADDR RANK=0 WORLD_SIZE=2
+    $<TARGET_FILE:phasesync-train> --distributed --out "${CMAKE_CURRENT_BINARY_DIR}/dist_bad")
+phasesync_add_expect_test(NAME trainer_distributed_rank_in_world EXIT nonzero LABELS trainer
+  MATCHES "phasesync-train: RANK=2 is not below WORLD_SIZE=2"
+  COMMAND ${CMAKE_COMMAND} -E env MASTER_ADDR=127.0.0.1 RANK=2 WORLD_SIZE=2
+    $<TARGET_FILE:phasesync-train> --distributed --out "${CMAKE_CURRENT_BINARY_DIR}/dist_bad")
 
 # The joint-angle reconstructor trainer phasesync-train-recon (Section IV;
 # docs/reconstruction.md): libtorch, the IMU recording loader of the library and the simulator's

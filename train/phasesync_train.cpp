@@ -11,14 +11,19 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "common/process_setup.hpp"
+#include "distributed/process_group.hpp"
 #include "modules/gemm.hpp"
 #include "runners/checkpoint.hpp"
 #include "runners/on_policy_runner.hpp"
@@ -77,6 +82,52 @@ int probe_checkpoint(const Options& o, const fs::path& ckpt, bool& have_ckpt, Tr
   return 0;
 }
 
+// What every rank of a data-parallel run must agree on: the network's sizes, the total number of
+// environments and the rest of the run's configuration (a mismatch would all-reduce gradients of
+// different shapes, or train different problems under one log).
+std::uint64_t config_hash(const Options& o) {
+  std::ostringstream s;
+  s << "envs=" << o.envs << " hidden=" << o.hidden << " mlp=";
+  for (int w : o.mlp) s << w << ',';
+  s << " steps=" << o.steps << " epochs=" << o.epochs << " minibatches=" << o.minibatches
+    << " seed=" << o.seed << " curriculum=" << o.curriculum << " rule=" << o.rule
+    << " iterations=" << o.iterations << " bc=" << o.bc_iterations << " lr=" << o.lr
+    << " entropy=" << o.entropy << " schedule=" << o.schedule << " init_std=" << o.init_std
+    << " action_clip=" << o.action_clip << " randomization=" << !o.no_randomization;
+  const std::string text = s.str();
+  return fnv1a(text.data(), text.size());
+}
+
+// The process group of --distributed (world size 1 without it); nullptr after printing the
+// one-line reason.
+std::unique_ptr<ProcessGroup> join_group(const Options& o) {
+  DistributedConfig dc;
+  if (o.distributed) {
+    if (const std::string e = distributed_config_from_env(dc); !e.empty()) {
+      std::cerr << "phasesync-train: " << e << "\n";
+      return nullptr;
+    }
+    dc.timeout = std::chrono::seconds(o.dist_timeout_s);
+    if (o.envs % dc.world_size != 0) {
+      std::cerr << "phasesync-train: --envs " << o.envs << " is not a multiple of the world size "
+                << dc.world_size << "\n";
+      return nullptr;
+    }
+  }
+  try {
+    auto group = std::make_unique<ProcessGroup>(dc);
+    group->require_same(config_hash(o),
+                        "their configuration (--envs, --hidden, --mlp, --steps, --seed, ...: give "
+                        "every rank the same options)");
+    return group;
+  } catch (const std::exception& e) {
+    std::cerr << "phasesync-train: rank " << dc.rank << ": " << e.what() << "\n";
+    return nullptr;
+  }
+}
+
+int run(const Options& o, ProcessGroup& group);
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -90,12 +141,29 @@ int main(int argc, char** argv) {
   torch::set_num_threads(std::max(1, o.torch_threads));
   if (!select_gemm(o.gemm)) std::cerr << "note: dnnl_sgemm not found, --gemm torch\n";
   torch::manual_seed(o.seed);
+  const std::unique_ptr<ProcessGroup> group = join_group(o);
+  if (!group) return 2;
+  try {
+    return run(o, *group);
+  } catch (const std::exception& e) {
+    // A collective that failed: a peer died or stalled past --dist-timeout.
+    std::cerr << "phasesync-train: rank " << group->rank() << ": " << e.what() << "\n";
+    return 1;
+  }
+}
+
+namespace {
+
+int run(const Options& o, ProcessGroup& group) {
+  const bool writer = group.rank() == 0;
   phasesync_sim::WalkEnvConfig ec;
   // Before --fresh deletes anything.
   if (const std::string e = env_config(o, ec); !e.empty()) {
     std::cerr << "phasesync-train: " << e << "\n";
     return 2;
   }
+  ec.num_envs = o.envs / group.world_size();
+  ec.first_env_index = ec.num_envs * group.rank();
   const fs::path out(o.out);
   const fs::path ckpt = out / "checkpoint";
   if (o.fresh && o.resume) {
@@ -107,33 +175,47 @@ int main(int argc, char** argv) {
               << "; it is left untouched, with or without --fresh (give another --out)\n";
     return 2;
   }
-  if (o.fresh) {
+  if (o.fresh && writer) {
     fs::remove_all(ckpt);
     fs::remove(out / "log.csv");
   }
-  fs::create_directories(out);
+  if (writer) fs::create_directories(out);
+  // The other ranks read the checkpoint after rank 0's --fresh (a barrier).
+  group.require_same(0, "nothing (a barrier)");
 
   // A resumed run re-seeds the environments with the iteration so it does not replay episodes.
   TrainState resumed;
   bool have_ckpt = false;
   if (const int rc = probe_checkpoint(o, ckpt, have_ckpt, resumed); rc != 0) return rc;
+  group.require_same(have_ckpt ? std::uint64_t(resumed.iteration) + 1 : 0,
+                     "the checkpoint they resume from (--out must be on a file system every rank "
+                     "sees)");
   if (have_ckpt) ec.seed = o.seed + std::uint64_t(resumed.iteration) * 1000003ull;
-  OnPolicyRunner trainer(o, ec);
+  OnPolicyRunner trainer(o, ec, group);
   if (have_ckpt) {
     load_checkpoint(ckpt, trainer.net(), trainer.adam(), trainer.state());
     if (o.schedule == "fixed") trainer.state().lr = o.lr;
     set_lr(trainer.adam(), trainer.state().lr);
-    if (!o.quiet) {
+    if (!o.quiet && writer) {
       std::cout << "resumed " << ckpt << " at iteration " << trainer.state().iteration << " ("
                 << trainer.state().samples << " samples)\n";
     }
   }
-  if (o.selfcheck) return export_and_check(trainer, o, out / "policy.safetensors") ? 0 : 1;
+  trainer.broadcast_from_rank0();
+  if (!o.quiet && writer && group.distributed()) {
+    std::cout << "data parallel: " << group.world_size() << " ranks of " << ec.num_envs
+              << " environments\n";
+  }
+  if (o.selfcheck) {
+    return !writer || export_and_check(trainer, o, out / "policy.safetensors") ? 0 : 1;
+  }
   // --smoke's own verdict is the losses' and the export's (learn); train/tests/ check the run's
   // checkpoint and export further (trainer_smoke_outputs).
   const bool ok = learn(trainer, o, out, ckpt);
-  if (o.smoke)
+  if (o.smoke && writer)
     std::cout << "smoke: " << (ok ? "OK" : "FAILED")
               << " (losses finite, export matches RecurrentActor)\n";
   return ok ? 0 : 1;
 }
+
+}  // namespace

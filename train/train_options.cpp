@@ -143,6 +143,13 @@ void add_options(CLI::App& app, Options& o) {
       ->type_name("GEMM")
       ->check(CLI::IsMember({"dnnl", "torch"}, CLI::ignore_case));
   app.add_flag("--quiet", o.quiet, "Print no progress lines (iterations, exports, resumption)");
+  app.add_flag("--distributed", o.distributed,
+               "Data-parallel PPO over Gloo: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT from the "
+               "environment (or SLURM_PROCID, SLURM_NTASKS under srun); --envs is the total");
+  app.add_option("--dist-timeout", o.dist_timeout_s,
+                 "Seconds a rank waits for the others (joining, and each collective) before it "
+                 "stops with an error")
+      ->check(CLI::Range(1, 86400));
 }
 
 void apply_defaults(Options& o) {

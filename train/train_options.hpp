@@ -50,6 +50,10 @@ struct Options {
   phasesync_sim::CurriculumConfig curriculum_cfg{};
   double action_clip = phasesync_sim::kActionClip;  // WalkEnvConfig::action_clip
   double max_minutes = 0;  // stop (with a checkpoint) after this wall time; 0 = no limit
+  // Data parallel over c10d/Gloo (distributed/process_group.hpp): --envs is then the total over
+  // the ranks, each stepping --envs / WORLD_SIZE of them.
+  bool distributed = false;
+  int dist_timeout_s = 60;  // Gloo's timeout: a peer gone or stalled longer stops every rank
 };
 
 // The command line, bound to Options.

@@ -89,7 +89,10 @@ double selfcheck_export(ActorCritic& net, const std::string& path, double action
     return std::numeric_limits<double>::infinity();
   }
   torch::NoGradGuard ng;
-  torch::manual_seed(seed);
+  // A generator of its own: reseeding the global one here would replay the same exploration noise
+  // after every checkpoint, and desynchronize the ranks of a data-parallel run (only rank 0
+  // exports).
+  at::Generator gen = at::detail::createCPUGenerator(seed);
   const int dim = WalkEnv::kActorObsDim;
   torch::Tensor h = torch::zeros({1, 1, net->hidden_size});
   const torch::Tensor mean = net->actor_norm->mean;
@@ -97,7 +100,7 @@ double selfcheck_export(ActorCritic& net, const std::string& path, double action
   double worst = 0;
   phasesync::VectorX<double> obs(dim), action(WalkEnv::kActionDim);
   for (int k = 0; k < steps; ++k) {
-    const torch::Tensor x = mean + sd * torch::randn({dim}) * 1.5;
+    const torch::Tensor x = mean + sd * torch::randn({dim}, gen) * 1.5;
     auto [y, hn] = gru_step(net->actor_rnn, net->actor_norm->normalize(x).unsqueeze(0), h);
     h = hn;
     const torch::Tensor mu = net->actor->forward(y).clamp(-action_clip, action_clip).squeeze(0);

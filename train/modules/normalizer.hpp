@@ -18,11 +18,15 @@ struct NormalizerImpl : torch::nn::Module {
   }
   void update(const torch::Tensor& x) {  // x [B, dim]
     torch::NoGradGuard ng;
+    update_moments(double(x.size(0)), x.mean(0), x.var(0, /*unbiased=*/false));
+  }
+  // The same update from a batch's size, mean and (biased) variance: a data-parallel run's are
+  // those of every rank's rows together (OnPolicyRunner::update_normalizers).
+  void update_moments(double n_new, const torch::Tensor& batch_mean,
+                      const torch::Tensor& batch_var) {
+    torch::NoGradGuard ng;
     const double n_old = count.item<double>();
-    const double n_new = double(x.size(0));
     const double n = n_old + n_new;
-    const torch::Tensor batch_mean = x.mean(0);
-    const torch::Tensor batch_var = x.var(0, /*unbiased=*/false);
     const torch::Tensor delta = batch_mean - mean;
     const double r = n_new / n;
     mean.add_(delta * r);

@@ -23,12 +23,20 @@ ActorCritic make_actor_critic(const Options& o);
 
 class OnPolicyRunner {
  public:
-  OnPolicyRunner(const Options& o, const phasesync_sim::WalkEnvConfig& env_cfg);
+  // env_cfg.num_envs is this rank's share of o.envs; group must outlive the runner.
+  OnPolicyRunner(const Options& o, const phasesync_sim::WalkEnvConfig& env_cfg,
+                 ProcessGroup& group);
 
   ActorCritic& net() { return net_; }
   torch::optim::Adam& adam() { return adam_; }
   TrainState& state() { return state_; }
   const TrainState& state() const { return state_; }
+  ProcessGroup& group() { return group_; }
+  // Rank 0's parameters and buffers (the normalizers) on every rank: the start of a data-parallel
+  // run, fresh or resumed.
+  void broadcast_from_rank0();
+  // Throws unless every rank holds bit-identical parameters and buffers.
+  void require_same_parameters();
 
   // Resets the environments and the GRU states for the first iteration.
   void start();
@@ -40,10 +48,13 @@ class OnPolicyRunner {
 
  private:
   RolloutStorage collect(bool bc, IterationLog& log);
+  torch::Tensor noise_like(const torch::Tensor& mean);
+  void update_normalizers(const torch::Tensor& xa, const torch::Tensor& xc);
   torch::Tensor last_value();
   void finish_log(const RolloutStorage& r, IterationLog& log);
 
   Options opt_;
+  ProcessGroup& group_;
   phasesync_sim::WalkEnv env_;
   ActorCritic net_;
   torch::optim::Adam adam_;
@@ -54,7 +65,8 @@ class OnPolicyRunner {
 };
 
 // The iterations up to --iterations or --max-minutes, with log.csv, checkpoints in ckpt and the
-// exports; false on a non-finite loss or a failed export.
+// exports (rank 0 only: the other ranks write nothing); false on a non-finite loss or a failed
+// export.
 bool learn(OnPolicyRunner& runner, const Options& o, const std::filesystem::path& out,
            const std::filesystem::path& ckpt);
 // Exports the actor to path with the runner's iteration and samples and checks RecurrentActor

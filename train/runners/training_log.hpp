@@ -22,6 +22,8 @@ struct IterationLog {
   double collect_s = 0, learn_s = 0, env_s = 0, gae_s = 0;
   // CPU seconds of the whole process (every thread): rollout, of it the environment, and update.
   double rollout_cpu_s = 0, env_cpu_s = 0, learn_cpu_s = 0;
+  // Data parallel: the bytes this rank passed to the collectives and the wall time in them.
+  double comm_bytes = 0, comm_s = 0;
 };
 
 std::string csv_header();

@@ -1,5 +1,6 @@
 #include "rollout_storage.hpp"
 
+#include <cmath>
 #include <cstdint>
 
 namespace phasesync_train {
@@ -15,7 +16,8 @@ torch::Tensor stack_field(const std::vector<RolloutStorage::Step>& steps,
 
 }  // namespace
 
-void RolloutStorage::compute_returns(const torch::Tensor& last_value, double gamma, double lambda) {
+void RolloutStorage::compute_returns(const torch::Tensor& last_value, double gamma, double lambda,
+                                     ProcessGroup* group) {
   const auto T = std::int64_t(steps_.size());
   values = stack_field(steps_, &Step::value);  // [T, N]
   const std::int64_t N = values.size(1);
@@ -33,7 +35,20 @@ void RolloutStorage::compute_returns(const torch::Tensor& last_value, double gam
     }
   }
   returns = adv + values;
-  advantages = (adv - adv.mean()) / (adv.std() + 1e-8);
+  if (group != nullptr && group->distributed()) {
+    // Two passes in double, as adv.mean() and adv.std() (unbiased) over every rank's steps.
+    const torch::Tensor a = adv.to(torch::kFloat64);
+    torch::Tensor sum = a.sum().reshape({1});
+    group->all_reduce_sum(sum);
+    const double n = double(adv.numel()) * group->world_size();
+    const double mean = sum.item<double>() / n;
+    torch::Tensor ss = (a - mean).pow(2).sum().reshape({1});
+    group->all_reduce_sum(ss);
+    const double sd = std::sqrt(ss.item<double>() / (n - 1.0));
+    advantages = ((a - mean) / (sd + 1e-8)).to(torch::kFloat32);
+  } else {
+    advantages = (adv - adv.mean()) / (adv.std() + 1e-8);
+  }
   actor_obs = stack_field(steps_, &Step::actor_obs);
   critic_obs = stack_field(steps_, &Step::critic_obs);
   actions = stack_field(steps_, &Step::action);

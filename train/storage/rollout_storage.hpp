@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "../distributed/process_group.hpp"
+
 namespace phasesync_train {
 
 struct RolloutStorage {
@@ -30,8 +32,10 @@ struct RolloutStorage {
 
   // Generalized advantage estimation (Schulman et al.) backwards over the steps, from the critic's
   // value of the observation after the last step; then the returns (advantages + values), the
-  // advantages normalized over the whole rollout, the stacked steps and the episode masks.
-  void compute_returns(const torch::Tensor& last_value, double gamma, double lambda);
+  // advantages normalized over the whole rollout, the stacked steps and the episode masks. With a
+  // distributed group, the rollout is every rank's: the mean and std are over all their steps.
+  void compute_returns(const torch::Tensor& last_value, double gamma, double lambda,
+                       ProcessGroup* group = nullptr);
 
   // Set by the runner before the first step.
   torch::Tensor actor_h0, critic_h0;  // [1, N, H] the GRU states at the rollout's start

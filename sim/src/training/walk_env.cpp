@@ -508,9 +508,10 @@ WalkEnv::WalkEnv(const WalkEnvConfig& config, const phasesync::MotionBankView<do
   s.envs.reserve(std::size_t(n));
   for (int i = 0; i < n; ++i) {
     SimConfig sc = config.sim;
-    sc.seed = mix_seed(config.seed, std::uint64_t(i), 1);
+    const auto index = std::uint64_t(config.first_env_index) + std::uint64_t(i);
+    sc.seed = mix_seed(config.seed, index, 1);
     s.envs.push_back(std::make_unique<Env>(sc));
-    s.envs.back()->rng.reseed(mix_seed(config.seed, std::uint64_t(i), 2));
+    s.envs.back()->rng.reseed(mix_seed(config.seed, index, 2));
   }
   s.actor.setZero(n, kActorObsDim);
   s.critic.setZero(n, kCriticObsDim);

@@ -200,6 +200,10 @@ struct WalkEnvConfig {
   int num_envs = 64;
   int num_threads = 2;
   std::uint64_t seed = 1;
+  // The index of this object's first environment among all of a data-parallel run's: environment
+  // i is seeded as environment first_env_index + i, so that R processes of N environments step
+  // exactly the environments of one process of R N (docs/scale-out.md).
+  int first_env_index = 0;
   double episode_length_s = 10.0;
   // Synchronizer rule. Training default: FC with the human and delivered clocks aligned (same
   // start phase and cadence): the delivered reference is then exactly the human clock. HCA is
