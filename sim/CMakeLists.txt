@@ -136,11 +136,11 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   set_tests_properties(sim_cli_interrupt sim_cli_merge_refusals PROPERTIES LABELS sim)
   # The Slurm job-array scripts on a single-node Slurm the test starts and stops itself
   # (scripts/slurm/, docs/scale-out.md); exit 77 without slurm-wlm and munge. Label cluster:
-  # scripts/test.sh runs it in build-release only.
+  # scripts/test.sh runs it in build-release only. At most 2 minutes (about 20 s here).
   add_test(NAME sim_slurm_job_array COMMAND ${PROJECT_SOURCE_DIR}/tests/cluster/slurm_test.sh
     $<TARGET_FILE:phasesync-sim> ${PROJECT_SOURCE_DIR}/scripts/slurm ${PHASESYNC_SIM_SMOKE}/slurm)
   set_tests_properties(sim_slurm_job_array PROPERTIES LABELS cluster SKIP_RETURN_CODE 77
-    TIMEOUT 150)
+    TIMEOUT 120)
   # The human-side chain alone on the shipped reconstructor (docs/human-phase.md).
   add_test(NAME sim_cli_human COMMAND phasesync-sim human --repeats 1 --quiet --overwrite
     --out ${PHASESYNC_SIM_SMOKE}/human)
