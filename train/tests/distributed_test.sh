@@ -76,7 +76,9 @@ two_ranks two "${small[@]}" --hidden 32 --iterations 3 --out "$work/two"
 [ -f "$work/two/checkpoint/current/model.pt" ] || fail "rank 0 wrote no checkpoint"
 [ "$(ls "$work")" = "$(printf '%s\n' one one.txt two two.rank0.txt two.rank1.txt)" ] \
   || fail "a rank other than 0 wrote files: $(ls "$work")"
-echo "world 2 against world 1: $(same_losses "$work/one/log.csv" "$work/two/log.csv" 1)"
+# (An assignment, not inside echo's arguments: a failed comparison must stop the test.)
+result=$(same_losses "$work/one/log.csv" "$work/two/log.csv" 1)
+echo "world 2 against world 1: $result"
 
 # Resume across world sizes: both from a 2-iteration checkpoint, to iteration 3.
 "$train" "${small[@]}" --hidden 32 --iterations 2 --out "$work/from1" > /dev/null 2>&1
@@ -85,7 +87,8 @@ two_ranks resume_at2 "${small[@]}" --hidden 32 --iterations 3 --resume --out "$w
 "$train" "${small[@]}" --hidden 32 --iterations 3 --resume --out "$work/from2" > "$work/resume_at1.txt" 2>&1
 [ "$(tail -n 1 "$work/from2/log.csv" | cut -d, -f1)" = 3 ] || fail "the resume at world 1 did not reach iteration 3"
 [ "$(tail -n 1 "$work/from1/log.csv" | cut -d, -f1)" = 3 ] || fail "the resume at world 2 did not reach iteration 3"
-echo "resumed 1 -> 2 against 2 -> 1: $(same_losses "$work/from1/log.csv" "$work/from2/log.csv" 3)"
+result=$(same_losses "$work/from1/log.csv" "$work/from2/log.csv" 3)
+echo "resumed 1 -> 2 against 2 -> 1: $result"
 
 # Ranks with different network sizes: both refuse at start-up, and write nothing.
 port=$(free_port)
