@@ -22,6 +22,7 @@ rm -rf "$work"
 mkdir -p "$work"
 S=$(realpath "$work")
 daemons=()  # "name pidfile" of what this test started
+mrun=""
 stop_daemons() {
   local rc=$? entry pid file left=()
   # Our jobs first, so that no slurmstepd outlives slurmd; then the daemons, newest first.
@@ -45,19 +46,24 @@ stop_daemons() {
   else
     rm -rf "$S"
   fi
+  [ -n "${mrun:-}" ] && rm -rf "$mrun"
   exit "$rc"
 }
 trap stop_daemons EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 # munge with a fresh key and its own socket (never /etc/munge or /run/munge).
-mkdir -m 700 "$S/munge" "$S/mrun"
+# The socket in a short temporary path: a Unix socket's path has at most 107 bytes, and the build
+# tree's may be longer.
+mrun=$(mktemp -d "${TMPDIR:-/tmp}/phasesync-munge.XXXXXX")
+chmod 700 "$mrun"
+mkdir -m 700 "$S/munge"
 dd if=/dev/urandom of="$S/munge/munge.key" bs=1024 count=1 status=none
 chmod 400 "$S/munge/munge.key"
-munged --key-file="$S/munge/munge.key" --socket="$S/mrun/munge.socket" \
-  --pid-file="$S/mrun/munged.pid" --log-file="$S/munge/munged.log" \
+munged --key-file="$S/munge/munge.key" --socket="$mrun/munge.socket" \
+  --pid-file="$mrun/munged.pid" --log-file="$S/munge/munged.log" \
   --seed-file="$S/munge/munged.seed" --force
-daemons+=("munged $S/mrun/munged.pid")
+daemons+=("munged $mrun/munged.pid")
 
 # Two free TCP ports, so that runs of this test (or another Slurm) side by side do not collide.
 read -r ctld_port slurmd_port < <(python3 -c '
@@ -77,7 +83,7 @@ SlurmctldPort=$ctld_port
 SlurmdPort=$slurmd_port
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket=$S/mrun/munge.socket
+AuthInfo=socket=$mrun/munge.socket
 StateSaveLocation=$S/state
 SlurmdSpoolDir=$S/spool
 SlurmctldPidFile=$S/slurmctld.pid
