@@ -35,9 +35,9 @@ jobs="${PHASESYNC_JOBS:-2}"
 # first python3 on PATH, which may lack numpy.
 python=/usr/bin/python3
 # A skip is not a pass: this script installs every test's precondition itself (numpy and scipy,
-# the ARM toolchain, QEMU), so any skipped test fails the run. The exceptions are sources this
-# script cannot install: the TUM walks and their oscillator in ../shared (docs/real-data.md), and
-# rsl_rl 2.3.3 in ../shared/vendor (the pytest stage).
+# the ARM toolchain, QEMU, Slurm and munge), so any skipped test fails the run. The exceptions are
+# sources this script cannot install: the TUM walks and their oscillator in ../shared
+# (docs/real-data.md), and rsl_rl 2.3.3 in ../shared/vendor (the pytest stage).
 tum_source=../shared/data/real/tum-aries-walks
 # run_no_skips SKIP_PATTERN SOURCE EXEMPT_PATTERN COMMAND...: runs COMMAND (output teed) and fails
 # when it fails or when an output line matches SKIP_PATTERN (a skipped test), except the lines
