@@ -91,6 +91,27 @@ TEST_CASE("WalkEnv is deterministic per seed whatever the thread count", "[walk_
   CHECK(other.actor_obs() != one.actor_obs());
 }
 
+// A data-parallel trainer's rank steps a slice of the environments (docs/scale-out.md).
+TEST_CASE("first_env_index: a slice of environments steps as those rows of the whole",
+          "[walk_env]") {
+  const auto view = bank().view();
+  WalkEnv whole(small_config(5, 1), &view);
+  WalkEnvConfig c = small_config(2, 1);
+  c.first_env_index = 3;
+  WalkEnv slice(c, &view);
+  whole.reset_all();
+  slice.reset_all();
+  for (int k = 0; k < 90; ++k) {
+    REQUIRE(slice.actor_obs() == whole.actor_obs().middleRows(3, 2));
+    REQUIRE(slice.critic_obs() == whole.critic_obs().middleRows(3, 2));
+    const Eigen::MatrixXd a = feed_through(whole.actor_obs()) * 0.9;
+    whole.step(a);
+    slice.step(a.middleRows(3, 2));
+    REQUIRE(slice.rewards() == whole.rewards().segment(3, 2));
+    REQUIRE(slice.dones() == whole.dones().segment(3, 2));
+  }
+}
+
 TEST_CASE("A fall ends the episode and the environment resets itself", "[walk_env]") {
   const auto view = bank().view();
   WalkEnvConfig c = small_config(2, 2);
