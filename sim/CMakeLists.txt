@@ -16,11 +16,15 @@ option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ${PHASESYN
 # sim/src/cli/, each named after its binary (docs/architecture.md, "sim/").
 file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp")
 list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/src/cli/phasesync-[^/]*\\.cpp$")
+# The physics engines behind ExoSim, one folder each (docs/engines.md); MuJoCo only with
+# PHASESYNC_WITH_MUJOCO.
+file(GLOB PHASESYNC_SIM_BULLET_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/physics/bullet/*.cpp")
+list(APPEND PHASESYNC_SIM_SOURCES ${PHASESYNC_SIM_BULLET_SOURCES})
 add_library(phasesync_sim STATIC ${PHASESYNC_SIM_SOURCES})
 add_library(phasesync::sim ALIAS phasesync_sim)
 target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-# The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer; only
-# the private sim/src/physics/exo_sim_impl.hpp, included by the physics sources alone, does), so
+# The public headers do not include Bullet (ExoSim keeps its engine behind a pointer; only the
+# private sim/src/physics/bullet/bullet_engine.hpp, included by bullet/ alone, does), so
 # Bullet is a private dependency; CMake still links it into consumers of the static library.
 # The simulator's outputs use nlohmann/json (json_output.hpp) and its studies declare their
 # options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.

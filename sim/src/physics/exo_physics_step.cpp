@@ -1,5 +1,6 @@
-// One 240 Hz physics substep: PD torque on the motor-side angle, the torque-speed envelope
-// (actuator.hpp), speculative joint stops, the harness, then contacts and falls after the step.
+// One 240 Hz physics substep, the same for every engine: PD torque on the motor-side angle and the
+// torque-speed envelope (actuator.hpp), the harness force law, the push, then contacts and falls
+// after the engine's step.
 #include "exo_sim_impl.hpp"
 
 #include <algorithm>
@@ -10,23 +11,9 @@ namespace phasesync_sim {
 
 using namespace exo_detail;
 
-// Speculative joint stops. Bullet's limit constraint creates its row only once a stop has been
-// passed, so a joint arriving at speed w overshoots by up to w h (0.1 rad for an ankle at no-load
-// speed) before the limit acts. Moving the bound the constraint sees towards the joint by this
-// substep's travel w h makes the row act in the step that would cross the stop; at rest the bound
-// is the true stop.
-void ExoSim::Impl::update_joint_stops(const JointVector& qdj) {
-  const Model& m = cfg.model;
-  for (int j = 0; j < kNumJoints; ++j) {
-    auto& c = *limits[static_cast<std::size_t>(j)];
-    c.setLowerBound(m.joint_lower_rad[j] + std::max(0.0, -qdj[j]) * kPhysicsDt);
-    c.setUpperBound(m.joint_upper_rad[j] - std::max(0.0, qdj[j]) * kPhysicsDt);
-  }
-}
-
-void ExoSim::Impl::apply_harness() {
+RootForce ExoSim::Impl::harness_force() const {
   const HarnessConfig& h = cfg.harness;
-  if (!h.enabled) return;
+  if (!h.enabled) return {};
   const RootState r = root();
   const double weight = cfg.model.total_mass_kg() * kGravity;
   const double height = h.height_m ? *h.height_m : standing_height_m(cfg.model);
@@ -37,11 +24,7 @@ void ExoSim::Impl::apply_harness() {
                     h.vertical_damping_Ns_per_m * r.z_velocity_mps;
   const double tp = h.pitch_stiffness_Nm_per_rad * (h.pitch_target_rad - r.pitch_rad) -
                     h.pitch_damping_Nms_per_rad * r.pitch_velocity_radps;
-  // The virtual joints are world-aligned at the torso frame origin, so their generalized forces
-  // are exactly a world force on that point and a pitch torque on the torso.
-  body->addJointTorque(kLinkX, fx);
-  body->addJointTorque(kLinkZ, fz);
-  body->addJointTorque(kLinkTorso, tp);
+  return {true, fx, fz, tp};
 }
 
 void ExoSim::Impl::substep(int k, const JointVector& q_des, const Vec3& push_force_N) {
@@ -50,11 +33,7 @@ void ExoSim::Impl::substep(int k, const JointVector& q_des, const Vec3& push_for
   const JointVector q_motor = qj + episode.motor_zero_offset_rad;
   const JointVector tau_cmd = pd_torques(cfg.gains, q_des, q_motor, qdj);
   const JointVector tau = clip_joint_torques(cfg.model, tau_cmd, qdj, capability);
-  for (int j = 0; j < kNumJoints; ++j) body->addJointTorque(link_of_joint(j), tau[j]);
-  update_joint_stops(qdj);
-  apply_harness();
-  if (!push_force_N.isZero()) body->addLinkForce(kLinkTorso, to_bt(push_force_N));
-  world->stepSimulation(kPhysicsDt, 0, kPhysicsDt);
+  engine->step(tau, harness_force(), push_force_N);
   bodies_cache.reset();
   time_s += kPhysicsDt;
 
@@ -69,33 +48,10 @@ void ExoSim::Impl::substep(int k, const JointVector& q_des, const Vec3& push_for
 }
 
 void ExoSim::Impl::scan_contacts() {
-  feet = {};
-  const int n = dispatcher->getNumManifolds();
-  for (int i = 0; i < n; ++i) {
-    const btPersistentManifold* man = dispatcher->getManifoldByIndexInternal(i);
-    const auto* a = btMultiBodyLinkCollider::upcast(man->getBody0());
-    const auto* b = btMultiBodyLinkCollider::upcast(man->getBody1());
-    const btMultiBodyLinkCollider* link = a ? a : b;
-    if (!link || (a && b)) continue;  // robot-ground pairs only
-    const int bi = body_of_link(link->m_link);
-    if (bi < 0) continue;
-    for (int p = 0; p < man->getNumContacts(); ++p) {
-      const btManifoldPoint& pt = man->getContactPoint(p);
-      const double impulse = pt.getAppliedImpulse();
-      const bool touching = pt.getDistance() <= 0.0 || impulse > 0.0;
-      if (!touching) continue;
-      if (is_foot_body(bi)) {
-        FootContact& f = feet[bi == phasesync::index(phasesync::Body::LeftFoot) ? 0 : 1];
-        f.normal_force_N += impulse / kPhysicsDt;
-        if (impulse > 0.0) {
-          f.in_contact = true;
-          ++f.pads_in_contact;
-        }
-      } else if (cfg.falls.non_foot_contact && !fall.fallen) {
-        fall = {true, FallReason::NonFootContact, time_s, bi};
-      }
-    }
-  }
+  const GroundContacts c = engine->contacts();
+  feet = c.feet;
+  if (c.non_foot_body >= 0 && cfg.falls.non_foot_contact && !fall.fallen)
+    fall = {true, FallReason::NonFootContact, time_s, c.non_foot_body};
 }
 
 void ExoSim::Impl::check_falls() {

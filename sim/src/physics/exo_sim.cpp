@@ -191,31 +191,14 @@ const SensorReading& ExoSim::sensors() const noexcept {
 }
 
 std::array<double, kNumBodies> ExoSim::bullet_body_masses() const {
-  std::array<double, kNumBodies> m{};
-  for (int b = 0; b < kNumBodies; ++b)
-    m[static_cast<std::size_t>(b)] = impl_->body->getLinkMass(link_of_body(b));
-  return m;
+  return impl_->engine->body_masses();
 }
 double ExoSim::bullet_virtual_mass_kg() const {
-  return impl_->body->getLinkMass(kLinkX) + impl_->body->getLinkMass(kLinkZ);
+  return impl_->engine->virtual_mass_kg();
 }
 
 JointVector ExoSim::effective_joint_inertia() const {
-  const btMultiBody& mb = *impl_->body;
-  const int n = 6 + mb.getNumDofs();
-  std::vector<btScalar> force(static_cast<std::size_t>(n), 0.0);
-  std::vector<btScalar> accel(static_cast<std::size_t>(n), 0.0);
-  btAlignedObjectArray<btScalar> scratch_r;
-  btAlignedObjectArray<btVector3> scratch_v;
-  JointVector inertia;
-  for (int j = 0; j < kNumJoints; ++j) {
-    const int dof = 6 + mb.getLink(link_of_joint(j)).m_dofOffset;
-    std::fill(force.begin(), force.end(), 0.0);
-    force[static_cast<std::size_t>(dof)] = 1.0;
-    mb.calcAccelerationDeltasMultiDof(force.data(), accel.data(), scratch_r, scratch_v);
-    inertia[j] = 1.0 / accel[static_cast<std::size_t>(dof)];
-  }
-  return inertia;
+  return impl_->engine->effective_joint_inertia();
 }
 
 }  // namespace phasesync_sim

@@ -1,6 +1,5 @@
-// The true state read back from Bullet (its link COM frames converted to the library's body frames
-// at the proximal joints) and the sensors a policy sees: encoders and torso IMU with the episode's
-// bias, per-reading noise and delay.
+// The true body states (read from the engine once per state) and the sensors a policy sees:
+// encoders and torso IMU with the episode's bias, per-reading noise and delay.
 #include "exo_sim_impl.hpp"
 
 #include <cstddef>
@@ -9,57 +8,9 @@ namespace phasesync_sim {
 
 using namespace exo_detail;
 
-JointVector ExoSim::Impl::q() const {
-  JointVector v;
-  for (int j = 0; j < kNumJoints; ++j) v[j] = body->getJointPos(link_of_joint(j));
-  return v;
-}
-
-JointVector ExoSim::Impl::qd() const {
-  JointVector v;
-  for (int j = 0; j < kNumJoints; ++j) v[j] = body->getJointVel(link_of_joint(j));
-  return v;
-}
-
-RootState ExoSim::Impl::root() const {
-  RootState r;
-  r.x_m = body->getJointPos(kLinkX);
-  r.z_m = body->getJointPos(kLinkZ);
-  r.pitch_rad = body->getJointPos(kLinkTorso);
-  r.x_velocity_mps = body->getJointVel(kLinkX);
-  r.z_velocity_mps = body->getJointVel(kLinkZ);
-  r.pitch_velocity_radps = body->getJointVel(kLinkTorso);
-  return r;
-}
-
 const BodyStates& ExoSim::Impl::bodies() const {
-  if (!bodies_cache) bodies_cache = compute_bodies();
+  if (!bodies_cache) bodies_cache = engine->bodies();
   return *bodies_cache;
-}
-
-BodyStates ExoSim::Impl::compute_bodies() const {
-  std::array<btVector3, kNumLinks + 1> omega;
-  std::array<btVector3, kNumLinks + 1> vel;
-  body->compTreeLinkVelocities(omega.data(), vel.data());  // link (COM) frames
-  BodyStates out;
-  for (int b = 0; b < kNumBodies; ++b) {
-    const int link = link_of_body(b);
-    const Vec3& com = com_m[static_cast<std::size_t>(b)];
-    const btMatrix3x3 basis = body->localFrameToWorld(link, btMatrix3x3::getIdentity());
-    Eigen::Matrix3d r;
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) r(i, k) = basis[i][k];
-    const Vec3 com_world = to_eigen(body->localPosToWorld(link, btVector3(0, 0, 0)));
-    const Vec3 w = r * to_eigen(omega[static_cast<std::size_t>(link + 1)]);
-    const Vec3 v_com = r * to_eigen(vel[static_cast<std::size_t>(link + 1)]);
-    BodyState& s = out[static_cast<std::size_t>(b)];
-    const Vec3 com_to_origin = -(r * com);
-    s.position_m = com_world + com_to_origin;
-    s.orientation = Quat(r).normalized();
-    s.linear_velocity_mps = v_com + w.cross(com_to_origin);
-    s.angular_velocity_radps = w;
-  }
-  return out;
 }
 
 SensorReading ExoSim::Impl::make_reading() {

@@ -35,6 +35,7 @@
 #include "phasesync/paper_defaults.hpp"
 #include "phasesync_sim/common/random.hpp"
 #include "phasesync_sim/physics/actuator.hpp"
+#include "phasesync_sim/physics/engine.hpp"
 
 namespace phasesync_sim {
 
@@ -126,7 +127,8 @@ struct SimConfig {
   FallConfig falls{};
   DomainRandomization randomization{};
   std::uint64_t seed = 0;
-  int solver_iterations = 20;  // Bullet sequential-impulse iterations per physics step
+  Engine engine = Engine::Bullet;  // the physics behind the simulator (docs/engines.md)
+  int solver_iterations = 20;      // Bullet sequential-impulse iterations per physics step
 };
 
 // The parameters realized for the current episode (nominal values when randomization is off).

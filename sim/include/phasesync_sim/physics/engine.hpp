@@ -1,0 +1,31 @@
+// The physics engine behind ExoSim (docs/engines.md): Bullet, the reference the shipped policy was
+// trained in and the default, or MuJoCo, loaded from the MJCF exported from the same model. Only
+// the names are public; neither engine's headers leave sim/src/physics/<engine>/.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string_view>
+
+namespace phasesync_sim {
+
+enum class Engine : int { Bullet = 0, Mujoco };
+
+inline constexpr std::array<Engine, 2> kEngines{Engine::Bullet, Engine::Mujoco};
+
+// "bullet" / "mujoco": the spelling of --engine, summary.json and WalkEnv(engine=...).
+constexpr const char* engine_name(Engine engine) noexcept {
+  return engine == Engine::Mujoco ? "mujoco" : "bullet";
+}
+
+// The engine of a name, or nothing for a name that is none of engine_name()'s.
+constexpr std::optional<Engine> parse_engine(std::string_view name) noexcept {
+  for (Engine e : kEngines)
+    if (name == engine_name(e)) return e;
+  return std::nullopt;
+}
+
+// Whether this build has the engine (MuJoCo needs the CMake option PHASESYNC_WITH_MUJOCO).
+bool engine_available(Engine engine) noexcept;
+
+}  // namespace phasesync_sim
