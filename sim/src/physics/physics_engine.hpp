@@ -18,7 +18,7 @@ using phasesync::kNumBodies;
 using phasesync::kNumJoints;
 using phasesync::kPadsPerFoot;
 
-inline constexpr double kGravity = 9.81;
+inline constexpr double kGravity = kGravityMps2;
 
 constexpr bool is_foot_body(int body) noexcept {
   return body == phasesync::index(phasesync::Body::LeftFoot) ||
