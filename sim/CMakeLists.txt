@@ -38,6 +38,14 @@ endif()
 target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
   nlohmann_json::nlohmann_json phasesync_native_options PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
+# ExoSim's MuJoCo engine (sim/src/physics/mujoco/, docs/engines.md): MuJoCo stays private to
+# those files; PHASESYNC_WITH_MUJOCO tells the engine factory (physics_engine.cpp) it is there.
+if(PHASESYNC_WITH_MUJOCO)
+  file(GLOB PHASESYNC_SIM_MUJOCO_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/physics/mujoco/*.cpp")
+  target_sources(phasesync_sim PRIVATE ${PHASESYNC_SIM_MUJOCO_SOURCES})
+  target_link_libraries(phasesync_sim PRIVATE mujoco::mujoco)
+  target_compile_definitions(phasesync_sim PRIVATE PHASESYNC_WITH_MUJOCO=1)
+endif()
 
 if(PHASESYNC_BUILD_SIM_TESTS)
   find_package(Catch2 2 REQUIRED)
