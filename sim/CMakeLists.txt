@@ -180,6 +180,13 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   phasesync_add_expect_test(NAME sim_cli_bad_shard EXIT nonzero
     MATCHES "--shard: expected K/N with integers 1 <= K <= N <= 100000, got .3/2."
     COMMAND phasesync-sim consistency --shard 3/2)
+  # --engine names what it accepts (docs/engines.md); the summary records the engine.
+  phasesync_add_expect_test(NAME sim_cli_bad_engine EXIT nonzero
+    MATCHES "--engine: expected bullet or mujoco, got .ode."
+    COMMAND phasesync-sim grid --engine ode)
+  phasesync_add_expect_test(NAME sim_cli_grid_engine EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_grid MATCHES "\"engine\": \"bullet\""
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/grid/summary.json)
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)

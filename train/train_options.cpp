@@ -5,6 +5,8 @@
 #include <sstream>
 #include <string>
 
+#include "phasesync_sim/cli/engine_option.hpp"
+
 namespace phasesync_train {
 
 namespace {
@@ -89,6 +91,7 @@ void add_options(CLI::App& app, Options& o) {
                  "Stop with a checkpoint after this wall time (0: no limit)")
       ->check(CLI::Range(0.0, 1e7));
   app.add_flag("--no-randomization", o.no_randomization, "Train without domain randomization");
+  phasesync_sim::add_engine_option(app, o.engine);
   app.add_option("--phase-shift-prob", o.perturbation.phase_shift_probability,
                  "Per-episode probability of a common reference phase jump")
       ->check(CLI::Range(0.0, 1.0));
@@ -168,6 +171,7 @@ std::string env_config(const Options& o, phasesync_sim::WalkEnvConfig& ec) {
   ec.rule =
       o.rule == "HCA" ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClock;
   if (o.no_randomization) ec.sim.randomization = phasesync_sim::DomainRandomization{};
+  ec.sim.engine = o.engine;
   ec.perturbation = o.perturbation;
   ec.action_clip = o.action_clip;
   ec.curriculum = o.curriculum_cfg;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "phasesync_sim/physics/engine.hpp"
 #include "phasesync_sim/training/walk_env.hpp"
 
 namespace phasesync_train {
@@ -44,6 +45,7 @@ struct Options {
   int bc_iterations = 0;  // behaviour-cloning warm start from the reference feed-through actions
   std::string rule = "FC";
   bool no_randomization = false;
+  phasesync_sim::Engine engine = phasesync_sim::Engine::Bullet;  // docs/engines.md
   // The CLI binds straight to these, so their defaults are the environment's own
   // (docs/training.md, "Reference perturbations" and "High-cadence oversampling").
   phasesync_sim::PerturbationConfig perturbation{};

@@ -1,17 +1,20 @@
 // Raw physics throughput of ExoSim: physics substeps per second (240 Hz steps) for a walking-like
-// rollout in free mode (reset after each fall) and in harness mode.
-// Usage: phasesync_sim_bench_physics [simulated_seconds=60] [solver_iterations=20]
+// rollout in free mode (reset after each fall) and in harness mode, for every engine of the build
+// in the same run (docs/engines.md). solver_iterations is Bullet's; MuJoCo keeps the MJCF's solver.
+// Usage: phasesync_sim_bench_physics [simulated_seconds=60] [solver_iterations=20] [engine=all]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include "phasesync_sim/physics/exo_sim.hpp"
 
 namespace {
 
-double run(bool harness, double sim_seconds, int iterations) {
+double run(phasesync_sim::Engine engine, bool harness, double sim_seconds, int iterations) {
   phasesync_sim::SimConfig cfg;
+  cfg.engine = engine;
   cfg.solver_iterations = iterations;
   cfg.harness.enabled = harness;
   phasesync_sim::ExoSim sim(cfg);
@@ -40,12 +43,23 @@ double run(bool harness, double sim_seconds, int iterations) {
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 60.0;
   const int iterations = argc > 2 ? std::atoi(argv[2]) : 20;
-  run(false, 2.0, iterations);  // warm-up
-  const double free_rate = run(false, seconds, iterations);
-  const double harness_rate = run(true, seconds, iterations);
-  std::printf("solver iterations %d, %.0f s simulated per mode\n", iterations, seconds);
-  std::printf(
-      "physics substeps/s (240 Hz steps): free %.0f (%.0fx real time), harness %.0f (%.0fx)\n",
-      free_rate, free_rate / 240.0, harness_rate, harness_rate / 240.0);
+  const std::string only = argc > 3 ? argv[3] : "all";
+  if (only != "all" && !phasesync_sim::parse_engine(only)) {
+    std::fprintf(stderr, "engine: expected all, bullet or mujoco, got '%s'\n", only.c_str());
+    return 2;
+  }
+  std::printf("solver iterations %d (Bullet), %.0f s simulated per mode\n", iterations, seconds);
+  for (const phasesync_sim::Engine engine : phasesync_sim::kEngines) {
+    if (!phasesync_sim::engine_available(engine)) continue;
+    if (only != "all" && only != phasesync_sim::engine_name(engine)) continue;
+    run(engine, false, 2.0, iterations);  // warm-up
+    const double free_rate = run(engine, false, seconds, iterations);
+    const double harness_rate = run(engine, true, seconds, iterations);
+    std::printf(
+        "%-6s physics substeps/s (240 Hz steps): free %.0f (%.0fx real time), harness %.0f "
+        "(%.0fx)\n",
+        phasesync_sim::engine_name(engine), free_rate, free_rate / 240.0, harness_rate,
+        harness_rate / 240.0);
+  }
   return 0;
 }

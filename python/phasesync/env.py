@@ -28,6 +28,7 @@ if not _core.HAS_SIM:
     raise ImportError("phasesync was built without the simulator (PHASESYNC_BUILD_SIM=OFF)")
 
 REWARD_TERM_NAMES = _core.REWARD_TERM_NAMES
+ENGINES = _core.ENGINES  # the physics engines of this build (docs/engines.md)
 ACTOR_OBSERVATION_DIM = _core.ACTOR_OBSERVATION_DIM
 CRITIC_OBSERVATION_DIM = _core.CRITIC_OBSERVATION_DIM
 ACTION_DIM = _core.NUM_JOINTS
@@ -94,6 +95,7 @@ class WalkEnv:
     action_clip: the bound of the actions before Eq. 7.
     curriculum, curriculum_progress: "WFC" or "ACC" and its progress in [0, 1].
     early_termination: False ends episodes only at the time limit (no fall or tracking rule).
+    engine: the physics, "bullet" (the default, the shipped policy's) or "mujoco" (docs/engines.md).
     """
 
     metadata = {"autoreset_mode": AUTORESET_MODE, "render_modes": []}
@@ -101,7 +103,7 @@ class WalkEnv:
 
     def __init__(self, num_envs=1, num_threads=1, harness=False, randomize=True, rule="FC",
                  episode_length_s=10.0, action_clip=_core.ACTION_CLIP, curriculum="WFC",
-                 curriculum_progress=0.0, seed=1, early_termination=True):
+                 curriculum_progress=0.0, seed=1, early_termination=True, engine="bullet"):
         self._seed = check_seed(seed)
         self.num_envs = int(num_envs)
         self._kwargs = dict(num_envs=self.num_envs, num_threads=int(num_threads),
@@ -109,7 +111,7 @@ class WalkEnv:
                             episode_length_s=float(episode_length_s),
                             action_clip=float(action_clip), curriculum=curriculum,
                             curriculum_progress=float(curriculum_progress),
-                            early_termination=bool(early_termination))
+                            early_termination=bool(early_termination), engine=str(engine))
         self.action_clip = float(action_clip)
         self._start = None
         self._core = _core.CoreWalkEnv(seed=self._seed, fixed_start=None, **self._kwargs)

@@ -7,6 +7,7 @@
 
 #include "common.hpp"
 #include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/physics/engine.hpp"
 #include "phasesync_sim/training/walk_env.hpp"
 
 namespace phasesync_python {
@@ -26,7 +27,7 @@ class CoreWalkEnv {
   CoreWalkEnv(int num_envs, int num_threads, std::uint64_t seed, bool harness, bool randomize,
               const std::string& rule, double episode_length_s, double action_clip,
               const std::string& curriculum, double curriculum_progress, py::object fixed_start,
-              bool early_termination) {
+              bool early_termination, const std::string& engine) {
     bank_ = phasesync_sim::build_paper_bank();
     WalkEnvConfig c;
     c.num_envs = num_envs;
@@ -34,6 +35,12 @@ class CoreWalkEnv {
     c.seed = seed;
     c.sim = randomize ? phasesync_sim::training_sim_config() : phasesync_sim::SimConfig{};
     c.sim.harness.enabled = harness;
+    const auto parsed_engine = phasesync_sim::parse_engine(engine);
+    if (!parsed_engine) throw py::value_error("engine: '" + engine + "' is not bullet or mujoco");
+    if (!phasesync_sim::engine_available(*parsed_engine))
+      throw py::value_error("engine: " + engine +
+                            " is not in this build (configure with -DPHASESYNC_WITH_MUJOCO=ON)");
+    c.sim.engine = *parsed_engine;
     c.rule = rule_from_name(rule);
     c.episode_length_s = episode_length_s;
     c.action_clip = action_clip;
@@ -135,11 +142,12 @@ void bind_sim(py::module_& m) {
   py::class_<CoreWalkEnv>(m, "CoreWalkEnv",
                           "The simulator's batched WalkEnv (use phasesync.env.WalkEnv).")
       .def(py::init<int, int, std::uint64_t, bool, bool, const std::string&, double, double,
-                    const std::string&, double, py::object, bool>(),
+                    const std::string&, double, py::object, bool, const std::string&>(),
            py::arg("num_envs"), py::arg("num_threads"), py::arg("seed"), py::arg("harness"),
            py::arg("randomize"), py::arg("rule"), py::arg("episode_length_s"),
            py::arg("action_clip"), py::arg("curriculum"), py::arg("curriculum_progress"),
-           py::arg("fixed_start"), py::arg("early_termination") = true)
+           py::arg("fixed_start"), py::arg("early_termination") = true,
+           py::arg("engine") = "bullet")
       .def_property_readonly("num_envs", &CoreWalkEnv::num_envs)
       .def("reset", &CoreWalkEnv::reset)
       .def("step", &CoreWalkEnv::step, py::arg("actions"))
@@ -152,6 +160,12 @@ void bind_sim(py::module_& m) {
     names.append(phasesync_sim::reward_term_name(k));
   }
   m.attr("REWARD_TERM_NAMES") = py::tuple(names);
+  // The engines of this build, for WalkEnv(engine=...) (docs/engines.md).
+  py::list engines;
+  for (const phasesync_sim::Engine e : phasesync_sim::kEngines) {
+    if (phasesync_sim::engine_available(e)) engines.append(phasesync_sim::engine_name(e));
+  }
+  m.attr("ENGINES") = py::tuple(engines);
 }
 
 }  // namespace phasesync_python

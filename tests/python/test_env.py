@@ -24,16 +24,20 @@ def read_rollout(path):
     return robot, action, torso
 
 
-def test_feed_through_rollout_matches_phasesync_sim(sim_exe, tmp_path):
+@pytest.mark.parametrize("engine", psenv.ENGINES)
+def test_feed_through_rollout_matches_phasesync_sim(sim_exe, tmp_path, engine):
     subprocess.run([sim_exe, "rollout", "--harness", "--quiet", "--policy", "feed-through",
                     "--rule", "FC", "--warmup", "0", "--length", str(LENGTH_S), "--cadence",
                     str(CADENCE), "--start-phase", str(START), "--seed", str(SEED),
-                    "--threads", "1", "--out", str(tmp_path)], check=True)
+                    "--threads", "1", "--engine", engine, "--out", str(tmp_path)], check=True)
     robot, action, torso = read_rollout(tmp_path / "rollouts" / "rollout_FC.csv")
     steps = int(round(LENGTH_S * 60))
     assert len(robot) == steps
 
-    env = psenv.WalkEnv(num_envs=1, harness=True, randomize=False, rule="FC")
+    # MuJoCo's limbs come within 1.5 cm of Bullet's here, but that crosses the training's 0.30 m
+    # tracking rule at step 74 (docs/engines.md); the comparison is with the rollout, not the rule.
+    env = psenv.WalkEnv(num_envs=1, harness=True, randomize=False, rule="FC", engine=engine,
+                        early_termination=engine == "bullet")
     obs, info = env.reset(seed=SEED, options={"start_phase_cycles": START,
                                               "cadence_scale": CADENCE, "variant": 0})
     worst_q = worst_a = 0.0
@@ -89,5 +93,7 @@ def test_episode_end_flags():
 def test_bad_configuration():
     with pytest.raises(ValueError, match="rule"):
         psenv.WalkEnv(rule="RRC")
+    with pytest.raises(ValueError, match="engine: 'ode' is not bullet or mujoco"):
+        psenv.WalkEnv(engine="ode")
     with pytest.raises(ValueError, match="fixed_start"):
         psenv.WalkEnv().reset(options={"variant": 99})

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "phasesync/paper_defaults.hpp"
+#include "phasesync_sim/cli/engine_option.hpp"
 #include "phasesync_sim/common/strict_number.hpp"
 #include "phasesync_sim/report/figures.hpp"
 
@@ -47,6 +48,7 @@ TrialSpec TrialList::start(const RuleSpec& rule) const {
   t.rule = rule.label;
   t.config.synchronizer = rule_config(rule, o.gains);
   t.config.sim.harness.enabled = o.harness;
+  t.config.sim.engine = o.engine;
   t.config.record = true;
   if (o.sensed_human) {
     if (!o.human_sensing_models.human || !o.human_sensing_models.reconstructor) {
@@ -134,6 +136,7 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
   add_number_option(app, "--bound", o.gains.bound, 0.0, 0.99, "rate bound b (default 0.10)")
       ->type_name("FRACTION");
   app.add_flag("--harness", o.harness, "test rig: body-weight support and pitch springs");
+  add_engine_option(app, o.engine);
   app.add_flag("--sensed-human", o.sensed_human,
                "end to end: phi_h estimated from two simulated IMUs (reconstruction + estimator) "
                "instead of the true clock");
@@ -251,6 +254,7 @@ ConfigList describe_options(const TrialStudy& study, const EvaluationOptions& o)
   kv.emplace_back("krrc", config_number(o.gains.krrc.value_or(defaults.rrc_gain)));
   kv.emplace_back("bound", config_number(o.gains.bound.value_or(defaults.bound)));
   kv.emplace_back("harness", o.harness ? "true" : "false");
+  kv.emplace_back("engine", engine_name(o.engine));
   const std::string real_reconstructor =
       o.reconstructor.empty() ? std::string("real-data reconstructor") : o.reconstructor;
   kv.emplace_back("human_phase", !o.real_human.empty()

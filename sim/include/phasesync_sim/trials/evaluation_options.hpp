@@ -12,6 +12,7 @@
 #include "phasesync_sim/control/policy.hpp"
 #include "phasesync_sim/human/human_sensing.hpp"
 #include "phasesync_sim/human/real_human.hpp"
+#include "phasesync_sim/physics/engine.hpp"
 
 namespace phasesync_sim {
 
@@ -30,6 +31,7 @@ struct EvaluationOptions {
   std::string rules;                    // empty: the study's default_rules()
   GainOverrides gains;
   bool harness = false;
+  Engine engine = Engine::Bullet;  // the physics of every rollout (docs/engines.md)
   std::uint64_t seed = 0;
   int threads = 2;
   // Rollouts each worker steps in lockstep (batched_rollouts.hpp): time only, never the numbers.
