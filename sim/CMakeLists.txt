@@ -187,6 +187,23 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   phasesync_add_expect_test(NAME sim_cli_grid_engine EXIT 0 LABELS sim
     FIXTURES_REQUIRED sim_cli_grid MATCHES "\"engine\": \"bullet\""
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/grid/summary.json)
+  # A short free-mode MuJoCo run of each study with the shipped policy (docs/engines.md).
+  if(PHASESYNC_WITH_MUJOCO)
+    set(PHASESYNC_SIM_MUJOCO_STUDIES grid consistency reacquisition derating)
+    foreach(study ${PHASESYNC_SIM_MUJOCO_STUDIES})
+      set(extra --trials-limit 2 --duration 2)
+      if(study STREQUAL "derating")
+        set(extra --starts 1 --duration 3 --derate-start 2.5 --derate-end 3.5)
+      endif()
+      add_test(NAME sim_cli_mujoco_${study} COMMAND phasesync-sim ${study} --engine mujoco --quiet
+        --no-csv --overwrite ${extra} --out ${PHASESYNC_SIM_SMOKE}/mujoco/${study})
+      set_tests_properties(sim_cli_mujoco_${study} PROPERTIES LABELS sim
+        FIXTURES_SETUP sim_cli_mujoco_${study})
+      phasesync_add_expect_test(NAME sim_cli_mujoco_${study}_summary EXIT 0 LABELS sim
+        FIXTURES_REQUIRED sim_cli_mujoco_${study} MATCHES "\"engine\": \"mujoco\""
+        COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/mujoco/${study}/summary.json)
+    endforeach()
+  endif()
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
