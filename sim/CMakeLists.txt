@@ -16,11 +16,15 @@ option(PHASESYNC_BUILD_SIM_TESTS "Build the simulator's Catch2 tests" ${PHASESYN
 # sim/src/cli/, each named after its binary (docs/architecture.md, "sim/").
 file(GLOB PHASESYNC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp")
 list(FILTER PHASESYNC_SIM_SOURCES EXCLUDE REGEX "/src/cli/phasesync-[^/]*\\.cpp$")
+# The physics engines behind ExoSim, one folder each (docs/engines.md); MuJoCo only with
+# PHASESYNC_WITH_MUJOCO.
+file(GLOB PHASESYNC_SIM_BULLET_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/physics/bullet/*.cpp")
+list(APPEND PHASESYNC_SIM_SOURCES ${PHASESYNC_SIM_BULLET_SOURCES})
 add_library(phasesync_sim STATIC ${PHASESYNC_SIM_SOURCES})
 add_library(phasesync::sim ALIAS phasesync_sim)
 target_include_directories(phasesync_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-# The public headers do not include Bullet (ExoSim keeps its Bullet world behind a pointer; only
-# the private sim/src/physics/exo_sim_impl.hpp, included by the physics sources alone, does), so
+# The public headers do not include Bullet (ExoSim keeps its engine behind a pointer; only the
+# private sim/src/physics/bullet/bullet_engine.hpp, included by bullet/ alone, does), so
 # Bullet is a private dependency; CMake still links it into consumers of the static library.
 # The simulator's outputs use nlohmann/json (json_output.hpp) and its studies declare their
 # options with CLI11 (study.hpp); both are header-only and stay out of include/phasesync/.
@@ -34,6 +38,14 @@ endif()
 target_link_libraries(phasesync_sim PUBLIC phasesync::phasesync CLI11::CLI11
   nlohmann_json::nlohmann_json phasesync_native_options PRIVATE PkgConfig::BULLET64 phasesync_project_options)
 target_compile_features(phasesync_sim PUBLIC cxx_std_17)
+# ExoSim's MuJoCo engine (sim/src/physics/mujoco/, docs/engines.md): MuJoCo stays private to
+# those files; PHASESYNC_WITH_MUJOCO tells the engine factory (physics_engine.cpp) it is there.
+if(PHASESYNC_WITH_MUJOCO)
+  file(GLOB PHASESYNC_SIM_MUJOCO_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/physics/mujoco/*.cpp")
+  target_sources(phasesync_sim PRIVATE ${PHASESYNC_SIM_MUJOCO_SOURCES})
+  target_link_libraries(phasesync_sim PRIVATE mujoco::mujoco)
+  target_compile_definitions(phasesync_sim PRIVATE PHASESYNC_WITH_MUJOCO=1)
+endif()
 
 if(PHASESYNC_BUILD_SIM_TESTS)
   find_package(Catch2 2 REQUIRED)
@@ -183,6 +195,30 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   phasesync_add_expect_test(NAME sim_cli_bad_shard EXIT nonzero
     MATCHES "--shard: expected K/N with integers 1 <= K <= N <= 100000, got .3/2."
     COMMAND phasesync-sim consistency --shard 3/2)
+  # --engine names what it accepts (docs/engines.md); the summary records the engine.
+  phasesync_add_expect_test(NAME sim_cli_bad_engine EXIT nonzero
+    MATCHES "--engine: expected bullet or mujoco, got .ode."
+    COMMAND phasesync-sim grid --engine ode)
+  phasesync_add_expect_test(NAME sim_cli_grid_engine EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_grid MATCHES "\"engine\": \"bullet\""
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/grid/summary.json)
+  # A short free-mode MuJoCo run of each study with the shipped policy (docs/engines.md).
+  if(PHASESYNC_WITH_MUJOCO)
+    set(PHASESYNC_SIM_MUJOCO_STUDIES grid consistency reacquisition derating)
+    foreach(study ${PHASESYNC_SIM_MUJOCO_STUDIES})
+      set(extra --trials-limit 2 --duration 2)
+      if(study STREQUAL "derating")
+        set(extra --starts 1 --duration 3 --derate-start 2.5 --derate-end 3.5)
+      endif()
+      add_test(NAME sim_cli_mujoco_${study} COMMAND phasesync-sim ${study} --engine mujoco --quiet
+        --no-csv --overwrite ${extra} --out ${PHASESYNC_SIM_SMOKE}/mujoco/${study})
+      set_tests_properties(sim_cli_mujoco_${study} PROPERTIES LABELS sim
+        FIXTURES_SETUP sim_cli_mujoco_${study})
+      phasesync_add_expect_test(NAME sim_cli_mujoco_${study}_summary EXIT 0 LABELS sim
+        FIXTURES_REQUIRED sim_cli_mujoco_${study} MATCHES "\"engine\": \"mujoco\""
+        COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/mujoco/${study}/summary.json)
+    endforeach()
+  endif()
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)
