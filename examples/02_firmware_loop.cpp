@@ -211,6 +211,8 @@ int main(int argc, char** argv) {
       case Result::ErrorInvalidConfig:
       case Result::ErrorNotInitialized:
       case Result::ErrorMagnitudeOutOfRange:
+      case Result::ResumedAfterHold:      // GaitController::step_or_hold only, never
+      case Result::ErrorWatchdogTripped:  // returned by PhaseSynchronizer::step
         ++faults;  // programming or configuration errors: a real controller stops here
         std::printf("t = %5.2f s  %s: stop\n", t, to_string(r));
         break;

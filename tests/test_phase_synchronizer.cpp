@@ -381,3 +381,50 @@ TEMPLATE_TEST_CASE("invalid configurations are explained at set-up", "[phase_syn
   CHECK_FALSE(sync.initialized());
   CHECK_FALSE(PhaseSynchronizer<S>::validate(MotionBankView<S>{}, SynchronizerConfig<S>{}));
 }
+
+TEMPLATE_TEST_CASE(
+    "a phi_h jump moves e_h by the jump at once, while HCA's bound keeps the cursor's rate "
+    "within (1 +- b): the reference never jumps",
+    "[phase_synchronizer][faults]", float, double) {
+  using S = TestType;
+  auto bank = make_synthetic_bank<S>();
+  for (const double jump : {0.1, 0.25, 0.45, -0.1, -0.25, -0.45}) {
+    SynchronizerConfig<S> cfg;  // HCA, paper gains, b = 0.10
+    PhaseSynchronizer<S> sync;
+    REQUIRE(sync.init(bank->view(), cfg) == Result::Ok);
+    SynchronizerInput<S> in;
+    SynchronizerOutput<S> out;
+    double human = 0.0;
+    double e_before = 0.0;
+    int settled_after = -1;
+    for (int k = 0; k < 1200; ++k) {
+      if (k == 300) human += jump;  // the glitch: phi_h jumps and stays (a new clock)
+      in.human_phase_cycles = S(human - std::floor(human));
+      robot_at_offset(sync, 0.0, 1.0, in);
+      const double u0 = sync.cursor().unwrapped_frames(62);
+      REQUIRE(sync.step(in, out) == Result::Ok);
+      const double adv = sync.cursor().unwrapped_frames(62) - u0;
+      CAPTURE(jump, k);
+      REQUIRE_FALSE(out.jumped);
+      REQUIRE(std::fabs(double(out.delta)) <= double(cfg.rate.bound) + 1e-6);
+      REQUIRE(adv >= 0.9 - 1e-4);
+      REQUIRE(adv <= 1.1 + 1e-4);
+      if (k == 299) e_before = double(out.human_error_cycles);
+      if (k == 300) {
+        // e_h takes the whole jump at once (Eq. 3), wrapped into [-0.5, 0.5).
+        double expected = e_before + jump;
+        expected -= std::floor(expected + 0.5);
+        CHECK(std::fabs(double(out.human_error_cycles) - expected) < 1e-3);
+      }
+      if (k > 300 && settled_after < 0 && std::fabs(double(out.human_error_cycles)) < 5.0 / 360.0) {
+        settled_after = k - 300;
+      }
+      human += 1.0 / 62.0;
+    }
+    // The rate bound sets the time: at most b cycles of catch-up per cycle, so a jump of |J|
+    // takes at least |J| / b cycles (62 steps each) to absorb.
+    CAPTURE(jump, settled_after);
+    REQUIRE(settled_after > 0);
+    CHECK(double(settled_after) >= (std::fabs(jump) - 5.0 / 360.0) / 0.1 * 62.0 - 2.0);
+  }
+}

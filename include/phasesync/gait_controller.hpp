@@ -19,6 +19,15 @@
 // HumanPhaseUnavailable is not an error: the step runs with the synchronizer's fallback and
 // returns it. Real-time: noexcept, no heap, no I/O; float and double.
 //
+// Hold and watchdog (docs/decisions.md, "Hold and watchdog"): step_or_hold() is the loop's path
+// for rejected inputs. A rejected step holds the last committed joint targets (before any step,
+// the neutral pose q0) in `out.joint_target_rad` and returns the error; the first good step after
+// a hold returns ResumedAfterHold, so no recovery (from a NaN, a stale sensor) is silent. After
+// `max_consecutive_errors` rejected steps in a row the watchdog trips: every call returns
+// ErrorWatchdogTripped and holds, running nothing, until the caller decides (clear_watchdog(),
+// reset(), or its own stop). A split caller (prepare/commit) takes the same path with hold() after
+// a rejection and resumed() after a commit.
+//
 // The stages are public too (observe(), joint_targets()), for a training environment that takes
 // its action from outside the step (sim/src/training/walk_env.cpp), and the step itself splits into
 // prepare() (synchronizer + observation, staged) and commit() (Eq. 7, state), for a caller that
@@ -76,6 +85,9 @@ struct GaitControllerConfig {
   SynchronizerConfig<S> synchronizer{};
   // q0 and limits (from the model), action scale; action_clip is replaced by the actor's bound.
   JointTargetMap<S> joint_targets{};
+  // Rejected steps in a row that step_or_hold() holds through before its watchdog trips: 6 steps
+  // = 0.1 s at 60 Hz, the synchronizer's own human-phase age limit (docs/decisions.md).
+  int max_consecutive_errors = 6;
 };
 
 // Fills the synchronizer's input from a controller input.
@@ -130,6 +142,7 @@ class GaitController {
     JointTargetMap<S> map = config.joint_targets;
     map.action_clip = static_cast<S>(actor->action_clip());
     if (const Validation v = map.validate(); !v) return v.result;
+    if (config.max_consecutive_errors < 1) return Result::ErrorInvalidConfig;
     Synchronizer sync;
     if (const Result r = sync.init(bank, config.synchronizer); is_error(r)) return r;
     sync_ = sync;
@@ -137,6 +150,11 @@ class GaitController {
     actor_ = actor;
     previous_action_.setZero();
     prepared_ = false;
+    max_consecutive_errors_ = config.max_consecutive_errors;
+    clear_watchdog();
+    holding_ = false;
+    last_error_ = Result::Ok;
+    held_target_ = action_to_joint_targets(map_, previous_action_);
     actor_->reset();
     return Result::Ok;
   }
@@ -146,6 +164,9 @@ class GaitController {
     sync_.reset(phase_cycles);
     previous_action_.setZero();
     prepared_ = false;
+    clear_watchdog();
+    holding_ = false;
+    held_target_ = action_to_joint_targets(map_, previous_action_);
     if (actor_ != nullptr) actor_->reset();
   }
 
@@ -172,6 +193,53 @@ class GaitController {
     commit(action, out);
     return prepared;
   }
+
+  // step() with the hold and the watchdog (see the header comment): the loop's path. Returns
+  // step()'s result, ResumedAfterHold for the first good step after a hold, a rejected step's
+  // error (the joint targets held), or ErrorWatchdogTripped (held, nothing run).
+  Result step_or_hold(const GaitControllerInput<S>& in, GaitControllerOutput<S>& out) noexcept {
+    if (watchdog_tripped_) return hold(Result::ErrorWatchdogTripped, out);
+    const Result r = step(in, out);
+    if (is_error(r)) return hold(r, out);
+    return resumed(r);
+  }
+
+  // The hold path after a rejected step (or prepare()): `out.joint_target_rad` gets the last
+  // committed targets, nothing else changes but the watchdog's count. Returns `rejected`, or
+  // ErrorWatchdogTripped once the count reaches the limit (and from then on).
+  Result hold(Result rejected, GaitControllerOutput<S>& out) noexcept {
+    out.joint_target_rad = held_target_;
+    if (watchdog_tripped_) return Result::ErrorWatchdogTripped;
+    last_error_ = rejected;
+    holding_ = true;
+    if (++consecutive_errors_ >= max_consecutive_errors_) {
+      watchdog_tripped_ = true;
+      return Result::ErrorWatchdogTripped;
+    }
+    return rejected;
+  }
+
+  // After a successful step (or commit()) with result r: ResumedAfterHold if it ends a hold, r
+  // otherwise.
+  Result resumed(Result r) noexcept {
+    if (!holding_) return r;
+    holding_ = false;
+    consecutive_errors_ = 0;
+    return Result::ResumedAfterHold;
+  }
+
+  // The caller's decision after a trip: steps run again, with a fresh count (the next good one
+  // returns ResumedAfterHold). last_error() keeps the rejection that tripped it.
+  void clear_watchdog() noexcept {
+    watchdog_tripped_ = false;
+    consecutive_errors_ = 0;
+  }
+  bool holding() const noexcept { return holding_; }
+  bool watchdog_tripped() const noexcept { return watchdog_tripped_; }
+  int consecutive_errors() const noexcept { return consecutive_errors_; }
+  Result last_error() const noexcept { return last_error_; }
+  // The joint targets a hold sends: the last committed ones (q0 before the first step).
+  const JointVector<S>& held_joint_target() const noexcept { return held_target_; }
 
   // The half before the actor: the synchronizer on a staged copy and the observation, both kept in
   // staging. Returns the synchronizer's result (Ok or HumanPhaseUnavailable) or the first error;
@@ -206,6 +274,7 @@ class GaitController {
     out.joint_target_rad = action_to_joint_targets(map_, action);
     sync_ = staged_sync_;
     previous_action_ = action;
+    held_target_ = out.joint_target_rad;
     prepared_ = false;
     return Result::Ok;
   }
@@ -235,6 +304,12 @@ class GaitController {
   bool prepared_ = false;  // the staging holds a step that commit() may apply
   JointTargetMap<S> map_{};
   JointVector<S> previous_action_ = JointVector<S>::Zero();
+  JointVector<S> held_target_ = JointVector<S>::Zero();  // last committed q_des (the hold)
+  int max_consecutive_errors_ = 6;
+  int consecutive_errors_ = 0;  // rejected steps since the last good one
+  bool watchdog_tripped_ = false;
+  bool holding_ = false;            // a step was rejected since the last good one
+  Result last_error_ = Result::Ok;  // the latest rejection
   Actor* actor_ = nullptr;
 };
 

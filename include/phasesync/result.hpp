@@ -12,6 +12,10 @@ enum class Result : int {
   // The human phase was flagged invalid or is older than the configured staleness limit; the
   // synchronizer followed its documented fallback (see SynchronizerConfig::human_phase_loss).
   HumanPhaseUnavailable = 1,
+  // GaitController::step_or_hold: the step ran normally after one or more rejected inputs that the
+  // controller held through (docs/decisions.md, "Hold and watchdog"): reported once, so that a
+  // recovery from a NaN or a stale sensor is never silent.
+  ResumedAfterHold = 2,
 
   ErrorNonFinite = -1,            // NaN or Inf in an input field.
   ErrorNonPositiveTimeStep = -2,  // dt <= 0.
@@ -23,6 +27,10 @@ enum class Result : int {
   // A finite input beyond its documented limit (a magnitude that would overflow a later step or
   // cost the cursor its meaning); the limits are the configs' max_* fields.
   ErrorMagnitudeOutOfRange = -8,
+  // GaitController::step_or_hold: more consecutive rejected inputs than the configured limit. The
+  // controller holds its last joint targets and runs no step until the caller decides
+  // (clear_watchdog() to resume, reset() to restart, or a stop of its own).
+  ErrorWatchdogTripped = -9,
 };
 
 constexpr bool is_error(Result r) noexcept {
@@ -35,6 +43,8 @@ constexpr const char* to_string(Result r) noexcept {
       return "Ok";
     case Result::HumanPhaseUnavailable:
       return "HumanPhaseUnavailable";
+    case Result::ResumedAfterHold:
+      return "ResumedAfterHold";
     case Result::ErrorNonFinite:
       return "ErrorNonFinite";
     case Result::ErrorNonPositiveTimeStep:
@@ -51,6 +61,8 @@ constexpr const char* to_string(Result r) noexcept {
       return "ErrorNotInitialized";
     case Result::ErrorMagnitudeOutOfRange:
       return "ErrorMagnitudeOutOfRange";
+    case Result::ErrorWatchdogTripped:
+      return "ErrorWatchdogTripped";
   }
   return "Unknown";
 }

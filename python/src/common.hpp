@@ -38,6 +38,8 @@ inline const char* describe(phasesync::Result r) noexcept {
       return "ok";
     case Result::HumanPhaseUnavailable:
       return "the human phase is flagged invalid or stale; the fallback rule ran";
+    case Result::ResumedAfterHold:
+      return "the step ran normally after rejected inputs the controller held through";
     case Result::ErrorNonFinite:
       return "NaN or Inf in an input field";
     case Result::ErrorNonPositiveTimeStep:
@@ -54,6 +56,8 @@ inline const char* describe(phasesync::Result r) noexcept {
       return "the configuration was rejected";
     case Result::ErrorNotInitialized:
       return "the object is not initialized";
+    case Result::ErrorWatchdogTripped:
+      return "too many consecutive rejected inputs: the controller holds until the caller decides";
   }
   return "unknown result";
 }

@@ -14,6 +14,7 @@ void bind_enums(py::module_& m) {
   py::enum_<Result>(m, "Result")
       .value("Ok", Result::Ok)
       .value("HumanPhaseUnavailable", Result::HumanPhaseUnavailable)
+      .value("ResumedAfterHold", Result::ResumedAfterHold)
       .value("ErrorNonFinite", Result::ErrorNonFinite)
       .value("ErrorNonPositiveTimeStep", Result::ErrorNonPositiveTimeStep)
       .value("ErrorNonPositiveCadence", Result::ErrorNonPositiveCadence)
@@ -21,7 +22,8 @@ void bind_enums(py::module_& m) {
       .value("ErrorMagnitudeOutOfRange", Result::ErrorMagnitudeOutOfRange)
       .value("ErrorStaleSensor", Result::ErrorStaleSensor)
       .value("ErrorInvalidConfig", Result::ErrorInvalidConfig)
-      .value("ErrorNotInitialized", Result::ErrorNotInitialized);
+      .value("ErrorNotInitialized", Result::ErrorNotInitialized)
+      .value("ErrorWatchdogTripped", Result::ErrorWatchdogTripped);
   py::enum_<RateRule>(m, "RateRule")
       .value("FC", RateRule::FixedClock)
       .value("FC_RESET", RateRule::FixedClockReset)
