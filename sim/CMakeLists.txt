@@ -121,6 +121,16 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     FIXTURES_REQUIRED sim_cli_derating
     MATCHES "\"derating\": [{].*\"walking_continues\": 1,\n *\"recovered\": 1,\n *\"recovery_time_s_mean\": [0-9]"
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/derating/summary.json)
+  # The faults study's CI version (docs/faults/): an encoder NaN of one step is held and
+  # reported as resumed; one of 0.1 s trips the watchdog; HCA walks on without a reference jump.
+  add_test(NAME sim_cli_faults COMMAND phasesync-sim faults --quiet --no-csv --overwrite
+    --faults encoder_nan --levels 2 --onsets 1 --rule HCA --before 2 --after 3
+    --out ${PHASESYNC_SIM_SMOKE}/faults)
+  set_tests_properties(sim_cli_faults PROPERTIES FIXTURES_SETUP sim_cli_faults LABELS sim)
+  phasesync_add_expect_test(NAME sim_cli_faults_summary EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_faults
+    MATCHES "\"walking_continues\": 1,\n *\"trials_with_reference_jumps\": 0,.*\"result_codes\": \"ErrorNonFinite, Ok, ResumedAfterHold\".*\"result_codes\": \"ErrorWatchdogTripped, ErrorNonFinite, Ok, ResumedAfterHold\".*\"faults_envelope_hca\""
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/faults/summary.json)
   add_test(NAME sim_cli_rollout COMMAND phasesync-sim rollout --harness --quiet --rule RRC --overwrite
     --cadence 1.1 --warmup 1 --length 2 --out ${PHASESYNC_SIM_SMOKE}/rollout)
   set_tests_properties(sim_cli_rollout PROPERTIES FIXTURES_SETUP sim_cli_rollout)

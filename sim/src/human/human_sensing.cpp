@@ -6,6 +6,7 @@
 #include "phasesync/circular_phase.hpp"
 #include "phasesync/exoskeleton_model.hpp"
 #include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/faults/fault_injector.hpp"
 
 namespace phasesync_sim {
 
@@ -88,15 +89,16 @@ HumanPhaseEstimate SensedHuman::update(double t_s) {
   const double walk_t = t_s + config_.preroll_s;
   while (next_ < recording_.size() && recording_.time_s[next_] <= walk_t) {
     const std::size_t k = next_++;
+    std::array<double, phasesync::kImuChannels> sample = recording_.imu[k];
+    if (faults_ && !faults_->imu_sample(recording_.time_s[k] - config_.preroll_s, sample)) continue;
     phasesync::ReconstructorInput<double> rin;
-    for (int c = 0; c < phasesync::kImuChannels; ++c)
-      rin.imu[c] = recording_.imu[k][std::size_t(c)];
+    for (int c = 0; c < phasesync::kImuChannels; ++c) rin.imu[c] = sample[std::size_t(c)];
     phasesync::ReconstructorOutput<double> rout;
     if (phasesync::is_error(reconstructor_.step(rin, rout)) || !rout.valid) continue;
     phasesync::HumanPhaseEstimatorInput<double> ein;
     ein.hip_angle_rad = rout.hip_rad();
     ein.has_thigh_angular_velocity = config_.use_thigh_gyro;
-    ein.thigh_angular_velocity_radps = gyro_sign_ * recording_.imu[k][kThighGyroY];
+    ein.thigh_angular_velocity_radps = gyro_sign_ * sample[kThighGyroY];
     ein.dt_s =
         fed_any_ ? recording_.time_s[k] - last_sample_time_s_ : 1.0 / config_.imu.sample_rate_hz;
     if (!(ein.dt_s > 0)) continue;

@@ -13,6 +13,7 @@
 #include "phasesync/frame_query.hpp"
 #include "phasesync/gait_controller.hpp"
 #include "phasesync_sim/common/sample_stats.hpp"
+#include "phasesync_sim/faults/fault_injector.hpp"
 #include "phasesync_sim/rollout/hip_phase_observer.hpp"
 
 namespace phasesync_sim {
@@ -141,6 +142,10 @@ class HumanPhaseSource {
   void advance(double cadence, double dt) { unwrapped_ += cadence * f_nominal_hz_ * dt; }
 
   double true_unwrapped() const { return unwrapped_; }
+  // IMU faults into the chain (a no-op with the true clock or a real recording).
+  void set_faults(FaultInjector* faults) {
+    if (sensed_) sensed_->set_faults(faults);
+  }
   // The chain's estimate of this step; null with the true clock.
   const HumanPhaseEstimate* estimate() const {
     return sensed_ || cfg_.real_human.replay ? &estimate_ : nullptr;
@@ -360,15 +365,20 @@ RolloutSample sample_at(double t, double human_unwrapped, double delivered_unwra
   return s;
 }
 
-// Actuator derating at t, then one control step of physics towards the Eq. 7 targets.
-void step_physics(ExoSim& sim, const RolloutConfig& cfg, double t,
+// Actuator derating and actuator faults at t, then one control step of physics towards the
+// Eq. 7 targets.
+void step_physics(ExoSim& sim, const RolloutConfig& cfg, const FaultInjector& faults, double t,
                   const JointVector& joint_target_rad, RolloutSample& s) {
-  if (cfg.derating.enabled) {
-    const bool derated = t >= cfg.derating.start_s && t < cfg.derating.end_s;
-    sim.set_torque_capability(derated ? cfg.derating.scale : JointVector::Constant(1.0));
-    s.torque_capability = derated ? cfg.derating.scale.minCoeff() : 1.0;
+  JointVector q_des = joint_target_rad;
+  if (cfg.derating.enabled || !faults.empty()) {
+    const bool derated =
+        cfg.derating.enabled && t >= cfg.derating.start_s && t < cfg.derating.end_s;
+    JointVector capability = derated ? cfg.derating.scale : JointVector::Constant(1.0);
+    faults.actuators(t, sim.model(), capability, q_des);
+    sim.set_torque_capability(capability);
+    s.torque_capability = capability.minCoeff();
   }
-  sim.step(joint_target_rad);
+  sim.step(q_des);
 }
 
 }  // namespace
@@ -392,11 +402,15 @@ struct Rollout::State {
   Controller control;
   phasesync::PhaseUnwrapper<double> delivered_unwrap;
   HumanPhaseSource human;
+  FaultInjector faults;
   RobotPhaseTracker robot_phase;
   RolloutMetricsAccumulator metrics;
   phasesync::GaitControllerInput<double> in;
   phasesync::GaitControllerOutput<double> out;
   bool prepared = false;  // this step's observation waits for the actor
+  bool missed = false;    // this step's control is missed (a timing fault)
+  phasesync::Result step_result = phasesync::Result::Ok;    // prepare()'s, or the rejection
+  phasesync::Result caller_result = phasesync::Result::Ok;  // what the step reported
 };
 
 namespace {
@@ -449,10 +463,12 @@ Rollout::State::State(const phasesync::MotionBankView<double>& bank_in, const Ro
       sim(cfg.sim),
       actor(action_clip),
       human(cfg, f_nominal, double(total_steps) * kControlDt + 1.0),
+      faults(cfg.faults),
       robot_phase(bank, cfg),
       metrics(cfg) {
   reset_sim(sim, bank, cfg);
   init_controller(control, actor, bank, cfg, sim);
+  human.set_faults(&faults);
   delivered_unwrap.update(cfg.start_phase_cycles);
   finished = total_steps <= 0;
 }
@@ -483,14 +499,35 @@ bool Rollout::begin_step() {
     st.human.at_onset();
   }
   const SensorReading& sensors = st.sim.sensors();
+  st.in.human.age_s = 0.0;
   st.human.fill(t, cadence, st.k >= st.onset_step, st.in.human);
   st.in.variant = cfg.variant;
   st.in.sensors.torso_orientation = sensors.imu_orientation;
   st.in.sensors.torso_angular_velocity_radps = sensors.imu_angular_velocity_radps;
   st.in.sensors.joint_position_rad = sensors.joint_position_rad;
   st.in.sensors.joint_velocity_radps = sensors.joint_velocity_radps;
+  st.in.sensors.encoder_age_s = 0.0;
   st.in.dt_s = kControlDt;
-  st.prepared = !phasesync::is_error(st.control.prepare(st.in));
+  st.prepared = false;
+  st.missed = false;
+  if (!st.faults.empty()) {
+    st.faults.human(t, st.in.human);
+    st.faults.sensors(t, st.in.sensors);
+    st.in.dt_s = st.faults.control_dt(t, kControlDt);
+    st.missed = st.faults.missed_step(t);
+    if (st.missed) return false;
+  }
+  // The caller's decision after a trip (docs/decisions.md, "Hold and watchdog"): resume at the
+  // first input the controller accepts.
+  if (st.control.watchdog_tripped()) {
+    if (phasesync::is_error(st.control.check_input(st.in))) {
+      st.step_result = phasesync::Result::ErrorWatchdogTripped;
+      return false;
+    }
+    st.control.clear_watchdog();
+  }
+  st.step_result = st.control.prepare(st.in);
+  st.prepared = !phasesync::is_error(st.step_result);
   return st.prepared;
 }
 
@@ -500,16 +537,28 @@ const ActorObservation& Rollout::observation() const noexcept {
 
 void Rollout::finish_step(const JointVector* action) {
   State& st = *s_;
+  if (st.missed || (!st.prepared && phasesync::is_error(st.step_result))) {
+    // A missed step sends nothing new; a rejected input takes the hold path. The reference held is
+    // the last one: it did not jump again.
+    st.caller_result = st.missed ? phasesync::Result::Ok : st.control.hold(st.step_result, st.out);
+    if (st.missed) st.out.joint_target_rad = st.control.held_joint_target();
+    st.out.reference.jumped = false;
+    st.out.reference.jump_cycles = 0.0;
+    st.prepared = false;
+    record_step(true);
+    return;
+  }
   const bool usable = st.prepared && action != nullptr && action->allFinite();
   if (!usable || phasesync::is_error(st.control.commit(*action, st.out))) {
     fallback_step(st.control, st.in, st.out, st.result.metrics);
   }
+  st.caller_result = st.control.resumed(st.step_result);
   st.prepared = false;
-  record_step();
+  record_step(false);
 }
 
 // The step's sample, metrics and physics, then the end conditions.
-void Rollout::record_step() {
+void Rollout::record_step(bool held) {
   State& st = *s_;
   const RolloutConfig& cfg = st.cfg;
   RolloutMetrics& m = st.result.metrics;
@@ -522,8 +571,10 @@ void Rollout::record_step() {
   s.robot_phase_observer =
       st.robot_phase.update(st.k, s.q_robot, cadence * st.f_nominal, kControlDt);
   s.evaluating = st.metrics.evaluating(t);
+  s.result = static_cast<int>(st.caller_result);
+  s.held = held;
   st.metrics.add(s, out, st.k >= st.onset_step, st.human.estimate(), m);
-  step_physics(st.sim, cfg, t, st.out.joint_target_rad, s);
+  step_physics(st.sim, cfg, st.faults, t, st.out.joint_target_rad, s);
   st.human.advance(cadence, kControlDt);
   st.result.samples.push_back(s);
   ++m.steps;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "phasesync_sim/studies/derating.hpp"
+#include "phasesync_sim/studies/faults.hpp"
 #include "phasesync_sim/studies/study.hpp"
 
 namespace phasesync_sim {
@@ -16,6 +17,7 @@ namespace phasesync_sim {
   X(reacquisition,                                                                          \
     "phase reacquisition: FC cont./FC reset/HCA x (80 + 20 shams) (Table V, Fig. 9)", true) \
   X(derating, "temporary actuator derating mid-walk", false)                                \
+  X(faults, "faults while walking: fault models x rules x onsets", false)                   \
   X(rollout, "one configurable rollout with its CSV time series", false)                    \
   X(human,                                                                                  \
     "the human-side chain alone: kinematic human -> two IMUs -> reconstruction -> phase "   \
@@ -38,9 +40,13 @@ std::vector<StudyEntry>& registry() {
 }  // namespace
 
 const std::vector<StudyColumn>& study_columns() {
-  // Only the derating study analyses its trials; another study with per-trial figures of its own
-  // appends its columns here, so every trials.csv keeps one layout.
-  static const std::vector<StudyColumn> columns = derating_columns();
+  // The derating and faults studies analyse their trials; another study with per-trial figures of
+  // its own appends its columns here, so every trials.csv keeps one layout.
+  static const std::vector<StudyColumn> columns = [] {
+    std::vector<StudyColumn> c = derating_columns();
+    for (StudyColumn& f : fault_columns()) c.push_back(f);
+    return c;
+  }();
   return columns;
 }
 

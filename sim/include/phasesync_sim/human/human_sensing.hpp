@@ -28,6 +28,8 @@
 
 namespace phasesync_sim {
 
+class FaultInjector;
+
 // Shared, read-only parts of the chain: built once per evaluation, used by every rollout.
 struct HumanSensingModels {
   std::shared_ptr<const KinematicHuman> human;
@@ -89,6 +91,9 @@ class SensedHuman {
   double walk_phase_cycles(double walk_t_s) const { return walk_->phase_cycles(walk_t_s); }
   // Sign that turns thigh_gyro_y into d(hip angle)/dt for the estimator (from the model).
   double thigh_gyro_sign() const { return gyro_sign_; }
+  // IMU faults (fault_injector.hpp) applied to each sample before the reconstruction; null: none.
+  // The injector must outlive the updates.
+  void set_faults(FaultInjector* faults) { faults_ = faults; }
 
  private:
   HumanSensingConfig config_;
@@ -104,6 +109,7 @@ class SensedHuman {
   double last_hip_rad_ = 0;
   double last_true_hip_rad_ = 0;
   double nominal_frequency_hz_ = 1;
+  FaultInjector* faults_ = nullptr;
 };
 
 }  // namespace phasesync_sim

@@ -24,6 +24,7 @@
 #include "phasesync/motion_bank.hpp"
 #include "phasesync/phase_synchronizer.hpp"
 #include "phasesync_sim/control/policy.hpp"
+#include "phasesync_sim/faults/fault.hpp"
 #include "phasesync_sim/human/human_sensing.hpp"
 #include "phasesync_sim/human/real_human.hpp"
 #include "phasesync_sim/physics/exo_sim.hpp"
@@ -59,6 +60,10 @@ struct RolloutConfig {
   double onset_human_offset_cycles = 0.0;
   CadenceProfile cadence{};
   DeratingProfile derating{};
+  // Faults while walking (faults/fault.hpp, docs/faults/): applied where each enters the loop. A
+  // rejected step takes GaitController's hold path; a tripped watchdog is cleared at the first
+  // input the controller accepts again (docs/decisions.md, "Hold and watchdog").
+  FaultSchedule faults{};
   SimConfig sim{};     // harness, gains, randomization (off), seed
   bool record = true;  // keep the per-step time series
   // Run the independent hip phase observer (the timing studies' phase metrics need it; the
@@ -90,6 +95,11 @@ struct RolloutSample {
   double lag_cycles = 0;  // unwrapped human - unwrapped delivered
   bool jumped = false;
   bool evaluating = false;  // inside the statistics window
+  // What the step's caller saw (phasesync::Result as int): the controller's code, a rejected
+  // input's error or ErrorWatchdogTripped when held; `held`: the targets were the held ones
+  // (rejected or missed step).
+  int result = 0;
+  bool held = false;
   double torque_capability = 1;
   JointVector q_robot = JointVector::Zero();
   JointVector q_ref = JointVector::Zero();
@@ -164,7 +174,7 @@ class Rollout {
   RolloutResult take_result();
 
  private:
-  void record_step();
+  void record_step(bool held);
 
   struct State;
   std::unique_ptr<State> s_;
