@@ -9,11 +9,16 @@
 //                                              samples + HumanPhaseEstimator feeding phi_h)
 // The inputs are built from + and * only (no libm), so both builds see bit-identical inputs; the
 // robot reaches each command one step later (as in example 02), which closes the loop through the
-// encoders. One NaN encoder sample at step 300 must be refused (and change nothing).
+// encoders. One NaN encoder sample at step 300 must be refused (and change nothing). Configurations
+// 2 and 3 run GaitController::step_or_hold (docs/decisions.md, "Hold and watchdog"): the refused
+// step holds the last targets and the next one reports ResumedAfterHold; a burst of NaN samples
+// (steps 360-367) outlasts the watchdog (6 steps), which trips, and the loop (the caller) clears it
+// at the first input the controller accepts again.
 //
 // Output, one line per step: "s <step> <result> <q0> ... <q5>" with q the joint targets (config 1:
-// the reference joint positions) as the hex bits of the float, then "n <step> <ticks>" when the
-// platform counts, and "end <steps> <ok> <degraded> <errors> <fault_refused>".
+// the reference joint positions; 0 on an error) as the hex bits of the float, then "n <step>
+// <ticks>" when the platform counts, and "end <steps> <ok> <degraded> <errors> <fault_refused>
+// <trips>".
 #pragma once
 
 #ifndef PHASESYNC_FIRMWARE_CONFIG
@@ -32,8 +37,10 @@
 namespace firmware {
 
 using S = float;
-inline constexpr int kSteps = 600;      // 10 s at 60 Hz, through the human-phase loss window
-inline constexpr int kFaultStep = 300;  // NaN encoder sample
+inline constexpr int kSteps = 600;       // 10 s at 60 Hz, through the human-phase loss window
+inline constexpr int kFaultStep = 300;   // NaN encoder sample
+inline constexpr int kBurstBegin = 360;  // NaN encoder samples, longer than the watchdog
+inline constexpr int kBurstEnd = 368;
 inline constexpr int kLossBegin = 420;  // human phase flagged invalid for 1 s
 inline constexpr int kLossEnd = 480;
 inline constexpr int kImuEvery = 3;  // one IMU sample per 3 control steps (20 Hz)
@@ -135,7 +142,7 @@ inline int run(State& st, const Platform& platform) {
   S human_phase = S(0.1);
   JointVector<S> q_sensed = bank.frame(0, 0).joint_position_rad;
   JointVector<S> qd_sensed = JointVector<S>::Zero();
-  long ok = 0, degraded = 0, errors = 0, fault_refused = 0;
+  long ok = 0, degraded = 0, errors = 0, fault_refused = 0, trips = 0;
   char line[160];
 
   for (int k = 0; k < kSteps; ++k) {
@@ -150,7 +157,7 @@ inline int run(State& st, const Platform& platform) {
     in.sensors.torso_orientation = Quat<S>(S(1), S(0), sway, S(0));
     in.sensors.torso_angular_velocity_radps = Vec3<S>(S(0), S(0.1) * sway, S(0));
     in.dt_s = dt;
-    if (k == kFaultStep) {
+    if (k == kFaultStep || (k >= kBurstBegin && k < kBurstEnd)) {
       in.sensors.joint_velocity_radps[2] = __builtin_nanf("");
     }
 
@@ -181,7 +188,13 @@ inline int run(State& st, const Platform& platform) {
     const JointVector<S>& q_out = st.sync_out.current.joint_position_rad;
     const JointVector<S>& qd_out = st.sync_out.current.joint_velocity_radps;
 #else
-    const Result r = st.control.step(in, st.out);
+    // The caller's decision after a trip: resume once the controller accepts the input again.
+    if (st.control.watchdog_tripped() && !is_error(st.control.check_input(in))) {
+      st.control.clear_watchdog();
+    }
+    const bool was_tripped = st.control.watchdog_tripped();
+    const Result r = st.control.step_or_hold(in, st.out);
+    if (!was_tripped && st.control.watchdog_tripped()) ++trips;
     const JointVector<S>& q_out = st.out.joint_target_rad;
     const JointVector<S>& qd_out = st.out.reference.current.joint_velocity_radps;
 #endif
@@ -206,7 +219,11 @@ inline int run(State& st, const Platform& platform) {
     p = detail::put_int(p, static_cast<long>(r));
     for (int j = 0; j < kNumJoints; ++j) {
       *p++ = ' ';
+#if PHASESYNC_FIRMWARE_CONFIG == 1
       p = detail::put_hex(p, detail::bits(is_error(r) ? S(0) : q_out[j]));
+#else
+      p = detail::put_hex(p, detail::bits(q_out[j]));  // new, or held on an error
+#endif
     }
     *p++ = '\n';
     *p = '\0';
@@ -236,10 +253,21 @@ inline int run(State& st, const Platform& platform) {
   p = detail::put_int(p, errors);
   *p++ = ' ';
   p = detail::put_int(p, fault_refused);
+  *p++ = ' ';
+  p = detail::put_int(p, trips);
   *p++ = '\n';
   *p = '\0';
   platform.write(line);
-  return (errors == 1 && fault_refused == 1) ? 0 : 20;
+  // The single NaN and the burst refused; with the watchdog (configurations 2, 3) the burst trips
+  // it once and both the hold after step 300 and the clear after the burst are reported as
+  // ResumedAfterHold (counted with the degraded steps).
+  constexpr long kBurst = kBurstEnd - kBurstBegin;
+#if PHASESYNC_FIRMWARE_CONFIG == 1
+  const bool as_designed = errors == 1 + kBurst && trips == 0;
+#else
+  const bool as_designed = errors == 1 + kBurst && trips == 1;
+#endif
+  return (as_designed && fault_refused == 1) ? 0 : 20;
 }
 
 }  // namespace firmware
