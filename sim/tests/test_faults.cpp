@@ -9,6 +9,7 @@
 #include "phasesync_sim/common/paper_bank.hpp"
 #include "phasesync_sim/control/policy.hpp"
 #include "phasesync_sim/faults/fault_injector.hpp"
+#include "phasesync_sim/human/human_sensing.hpp"
 #include "phasesync_sim/physics/exo_sim.hpp"
 #include "phasesync_sim/rollout/rollout.hpp"
 #include "phasesync_sim/studies/faults.hpp"
@@ -248,4 +249,36 @@ TEST_CASE(
   // The held cursor: the human ran 0.25 s ahead, which HCA takes back within its bound.
   CHECK(a.during.clock_mae_deg > a.before.clock_mae_deg);
   CHECK(a.max_abs_delta <= 0.10 + 1e-12);
+}
+
+TEST_CASE(
+    "IMU faults reach the reconstruction chain: identical before the onset, different "
+    "during",
+    "[faults][human_sensing]") {
+  static const auto bank = build_paper_bank();
+  const std::string here = __FILE__;  // <root>/sim/tests/test_faults.cpp
+  HumanSensingConfig c;
+  c.enabled = true;
+  c.models =
+      load_human_sensing_models(bank->view(), here.substr(0, here.rfind("/sim/tests/")) +
+                                                  "/tests/data/test_reconstructor.safetensors");
+  c.imu = ImuModelConfig::noiseless();
+  SensedHuman clean(c, 0, 0.0, 1.0, 1.0, 0.0, 8.0, 1), faulted(c, 0, 0.0, 1.0, 1.0, 0.0, 8.0, 1);
+  FaultSchedule s;
+  for (int ch = 0; ch < phasesync::kImuChannels; ++ch) {
+    s.faults.push_back({FaultKind::ImuChannelStuck, 4.0, 2.0, 0, ch});
+  }
+  FaultInjector f(s);
+  faulted.set_faults(&f);
+  long differ = 0;
+  for (double t = 0.0; t < 6.0; t += 1.0 / 60.0) {
+    const HumanPhaseEstimate a = clean.update(t), b = faulted.update(t);
+    if (t < 4.0) {
+      REQUIRE(a.reconstructed_hip_rad == b.reconstructed_hip_rad);
+      REQUIRE(a.phase_cycles == b.phase_cycles);
+    } else {
+      differ += a.reconstructed_hip_rad != b.reconstructed_hip_rad;
+    }
+  }
+  CHECK(differ > 60);
 }
