@@ -3,10 +3,12 @@
 // encoder fault longer than the watchdog takes the hold path, trips, resumes and reports each.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <set>
 
 #include "phasesync/result.hpp"
 #include "phasesync_sim/common/paper_bank.hpp"
+#include "phasesync_sim/common/random.hpp"
 #include "phasesync_sim/control/policy.hpp"
 #include "phasesync_sim/faults/fault_injector.hpp"
 #include "phasesync_sim/human/human_sensing.hpp"
@@ -281,4 +283,50 @@ TEST_CASE(
     }
   }
   CHECK(differ > 60);
+}
+
+TEST_CASE(
+    "property: under random composed fault schedules no step the controller ran returns "
+    "a non-error code with a NaN or Inf reference",
+    "[faults][rollout][property]") {
+  static const auto bank = build_paper_bank();
+  FeedThroughPolicy policy;
+  Rng rng(3202);
+  long ran = 0, rejected = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    RolloutConfig c;
+    c.warmup_s = 1.0;
+    c.duration_s = 3.0;
+    c.sim.harness.enabled = true;
+    c.synchronizer.rate.rule =
+        trial % 2 ? phasesync::RateRule::HumanClockAnchored : phasesync::RateRule::FixedClockReset;
+    c.faults.seed = std::uint64_t(trial);
+    for (int k = 0; k < 4; ++k) {
+      Fault f;
+      f.kind = FaultKind(rng.uniform_int(0, kFaultKinds - 1));
+      f.onset_s = rng.uniform(1.0, 3.5);
+      f.duration_s = rng.uniform(0.0, 0.6);
+      const double wild[] = {0.45, -0.45, 3.0, 0.2, 2.0, 12.0, -1.0, 1e6};
+      f.magnitude = wild[rng.uniform_int(0, 7)];
+      f.target = int(rng.uniform_int(0, 17));
+      c.faults.faults.push_back(f);
+    }
+    const RolloutResult r = run_rollout(bank->view(), policy, c);
+    for (const RolloutSample& s : r.samples) {
+      if (phasesync::is_error(phasesync::Result(s.result)) || s.held) {
+        ++rejected;
+        REQUIRE(s.q_ref.allFinite());  // the reference held is the last good one
+        continue;
+      }
+      ++ran;
+      CAPTURE(trial, s.time_s, s.result);
+      REQUIRE(s.q_ref.allFinite());
+      REQUIRE(std::isfinite(s.delta));
+      REQUIRE(std::isfinite(s.delivered_phase));
+      REQUIRE(std::isfinite(s.human_error));
+      REQUIRE(std::isfinite(s.filtered_robot_error));
+    }
+  }
+  CHECK(ran > 1000);
+  CHECK(rejected > 0);
 }
