@@ -220,7 +220,7 @@ TEST_CASE("IMU faults: dropped, saturated, stuck channel, bias step, the rate ha
 
 TEST_CASE(
     "a rollout under an encoder NaN longer than the watchdog holds, trips, resumes and "
-    "keeps walking; the analysis sees it",
+    "keeps walking, and the analysis sees it",
     "[faults][rollout]") {
   static const auto bank = build_paper_bank();
   FeedThroughPolicy policy;
