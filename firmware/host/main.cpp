@@ -68,7 +68,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s [--compare arm_output.txt [tolerance_rad]]\n", argv[0]);
     return 2;
   }
-  const double tolerance = argc > 3 ? std::atof(argv[3]) : 1e-5;
+  // Float on both sides, but newlib's and glibc's sinf/cosf/expf differ by an ulp or two, and the
+  // human-phase estimator's phase loop integrates the difference over the run: 1.25e-5 rad after
+  // 600 steps with the changing-gait gains (docs/decisions.md, "Changing gait"). 1e-4 rad
+  // (0.006 deg) keeps an 8x margin and stays far below any bug, which moves targets by degrees.
+  const double tolerance = argc > 3 ? std::atof(argv[3]) : 1e-4;
   std::ifstream f(argv[2]);
   std::stringstream arm_text;
   arm_text << f.rdbuf();
