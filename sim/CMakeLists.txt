@@ -209,6 +209,20 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   phasesync_add_expect_test(NAME sim_cli_bad_engine EXIT nonzero
     MATCHES "--engine: expected bullet or mujoco, got .ode."
     COMMAND phasesync-sim grid --engine ode)
+  # The contact a sweep varies (docs/engines.md, "Contact parameters"): each value refused by
+  # name, MuJoCo's only with --engine mujoco, and recorded in the summary when set.
+  phasesync_add_expect_test(NAME sim_cli_bad_mujoco_solref EXIT nonzero
+    MATCHES "--mujoco-solref: item 1: expected a number in \\[0.008333[0-9]*, 1\\], got .0.001."
+    COMMAND phasesync-sim consistency --engine mujoco --mujoco-solref 0.001,1)
+  phasesync_add_expect_test(NAME sim_cli_bad_mujoco_solimp EXIT nonzero
+    MATCHES "--mujoco-solimp: expected 3 comma-separated numbers, got .0.9,0.95."
+    COMMAND phasesync-sim consistency --engine mujoco --mujoco-solimp 0.9,0.95)
+  phasesync_add_expect_test(NAME sim_cli_solref_needs_mujoco EXIT nonzero
+    MATCHES "MuJoCo's contact; add --engine mujoco"
+    COMMAND phasesync-sim consistency --mujoco-solref 0.01,1 --trials-limit 1)
+  phasesync_add_expect_test(NAME sim_cli_bad_ground_friction EXIT nonzero
+    MATCHES "--ground-friction: expected a number in \\[0.05, 3\\], got .nan."
+    COMMAND phasesync-sim grid --ground-friction nan)
   phasesync_add_expect_test(NAME sim_cli_grid_engine EXIT 0 LABELS sim
     FIXTURES_REQUIRED sim_cli_grid MATCHES "\"engine\": \"bullet\""
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/grid/summary.json)
@@ -228,6 +242,29 @@ if(PHASESYNC_BUILD_SIM_TESTS)
         FIXTURES_REQUIRED sim_cli_mujoco_${study} MATCHES "\"engine\": \"mujoco\""
         COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/mujoco/${study}/summary.json)
     endforeach()
+    # The contact sweep's tool (tools/mujoco_contact_sweep.py) end to end, cut to seconds.
+    find_package(Python3 COMPONENTS Interpreter)
+    if(Python3_Interpreter_FOUND)
+      add_test(NAME mujoco_contact_sweep_clean COMMAND ${CMAKE_COMMAND} -E rm -rf
+        ${PHASESYNC_SIM_SMOKE}/mujoco/sweep ${PHASESYNC_SIM_SMOKE}/mujoco/sweep.incomplete)
+      set_tests_properties(mujoco_contact_sweep_clean PROPERTIES LABELS sim
+        FIXTURES_SETUP mujoco_contact_sweep)
+      phasesync_add_expect_test(NAME mujoco_contact_sweep EXIT 0 LABELS sim
+        FIXTURES_REQUIRED mujoco_contact_sweep
+        MATCHES "\\| nominal \\| 2/2 \\| [0-9.]+ \\| 0/3 \\|.*\\| friction 0.6 \\| 2/2 \\|"
+        COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/mujoco_contact_sweep.py
+        --sim $<TARGET_FILE:phasesync-sim> --quick --out ${PHASESYNC_SIM_SMOKE}/mujoco/sweep)
+    endif()
+    add_test(NAME sim_cli_mujoco_contact COMMAND phasesync-sim consistency --engine mujoco --quiet
+      --no-csv --overwrite --trials-limit 1 --duration 2 --ground-friction 0.8
+      --mujoco-solref 0.01,1 --mujoco-solimp 0.8,0.95,0.002
+      --out ${PHASESYNC_SIM_SMOKE}/mujoco/contact)
+    set_tests_properties(sim_cli_mujoco_contact PROPERTIES LABELS sim
+      FIXTURES_SETUP sim_cli_mujoco_contact)
+    phasesync_add_expect_test(NAME sim_cli_mujoco_contact_summary EXIT 0 LABELS sim
+      FIXTURES_REQUIRED sim_cli_mujoco_contact
+      MATCHES "\"ground_friction\": \"0.8\",\n *\"mujoco_solref\": \"0.01,1\",\n *\"mujoco_solimp\": \"0.8,0.95,0.002\""
+      COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/mujoco/contact/summary.json)
   endif()
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh

@@ -207,6 +207,39 @@ TEST_CASE("standing still on the pads: nothing starts in the ground, the pads ca
   }
 }
 
+// The contact a sweep varies reaches MuJoCo: standing on the pads, a softer solref (a longer time
+// constant) lets them sink deeper, by about the ratio of the squared time constants (a spring of
+// stiffness ~ 1 / timeconst^2 under the same weight), and a wider solimp transition deeper still.
+TEST_CASE("MuJoCo's solref and solimp set the pads' contact", "[engine_parity]") {
+  if (!engine_available(Engine::Mujoco)) return;
+  const auto sink_m = [](const MujocoContact& contact) {
+    SimConfig cfg = config_for(Engine::Mujoco);
+    cfg.mujoco_contact = contact;
+    cfg.harness.enabled = true;
+    cfg.harness.weight_support_fraction = 0.0;
+    cfg.harness.vertical_stiffness_N_per_m = 0.0;
+    cfg.harness.vertical_damping_Ns_per_m = 0.0;
+    ExoSim sim(cfg);
+    for (int s = 0; s < 90; ++s) sim.step(kModel.neutral_pose_rad);
+    const BodyStates bodies = sim.body_states();
+    return -std::min(
+        phasesync::foot_sole_height_m(kModel, bodies[phasesync::index(phasesync::Body::LeftFoot)]),
+        phasesync::foot_sole_height_m(kModel,
+                                      bodies[phasesync::index(phasesync::Body::RightFoot)]));
+  };
+  MujocoContact stiff, soft, wide;
+  stiff.solref_timeconst_s = 0.01;
+  soft.solref_timeconst_s = 0.04;
+  wide.solimp_width_m = 0.01;
+  const double d_stiff = sink_m(stiff), d_nominal = sink_m(MujocoContact{}), d_soft = sink_m(soft);
+  INFO("sink stiff " << d_stiff << " m, nominal " << d_nominal << " m, soft " << d_soft << " m");
+  CHECK(d_stiff > 0.0);
+  CHECK(d_stiff < d_nominal);
+  CHECK(d_nominal < d_soft);
+  CHECK(d_soft / d_stiff > 4.0);  // (0.04 / 0.01)^2 = 16 for a pure spring; impedance blurs it
+  CHECK(sink_m(wide) > d_nominal);
+}
+
 TEST_CASE("a body dropped from a height falls at g until it touches", "[engine_parity]") {
   for (Engine engine : engines()) {
     ExoSim sim(config_for(engine));

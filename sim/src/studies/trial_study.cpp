@@ -49,6 +49,8 @@ TrialSpec TrialList::start(const RuleSpec& rule) const {
   t.config.synchronizer = rule_config(rule, o.gains);
   t.config.sim.harness.enabled = o.harness;
   t.config.sim.engine = o.engine;
+  if (o.ground_friction) t.config.sim.ground.friction = *o.ground_friction;
+  if (o.mujoco_contact) t.config.sim.mujoco_contact = *o.mujoco_contact;
   t.config.record = true;
   if (o.sensed_human) {
     if (!o.human_sensing_models.human || !o.human_sensing_models.reconstructor) {
@@ -137,6 +139,7 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
       ->type_name("FRACTION");
   app.add_flag("--harness", o.harness, "test rig: body-weight support and pitch springs");
   add_engine_option(app, o.engine);
+  add_contact_options(app, o.ground_friction, o.mujoco_contact);
   app.add_flag("--sensed-human", o.sensed_human,
                "end to end: phi_h estimated from two simulated IMUs (reconstruction + estimator) "
                "instead of the true clock");
@@ -201,6 +204,11 @@ void add_common_options(CLI::App& app, EvaluationOptions& o, std::string& shard_
 void finish_common_options(EvaluationOptions& o, const std::string& shard_text) {
   o.policy = resolve_policy_spec(o.policy, o.harness);
   parse_shard(shard_text, o.shard_index, o.shard_count);
+  if (o.mujoco_contact && o.engine != Engine::Mujoco) {
+    throw std::invalid_argument(
+        "--mujoco-solref/--mujoco-solimp: MuJoCo's contact; add --engine "
+        "mujoco");
+  }
 }
 
 void TrialStudy::add_options(CLI::App& command) {
@@ -255,6 +263,16 @@ ConfigList describe_options(const TrialStudy& study, const EvaluationOptions& o)
   kv.emplace_back("bound", config_number(o.gains.bound.value_or(defaults.bound)));
   kv.emplace_back("harness", o.harness ? "true" : "false");
   kv.emplace_back("engine", engine_name(o.engine));
+  // Recorded only when set, so the default runs' summaries stay as they were.
+  if (o.ground_friction) kv.emplace_back("ground_friction", config_number(*o.ground_friction));
+  if (o.mujoco_contact) {
+    const MujocoContact& c = *o.mujoco_contact;
+    kv.emplace_back("mujoco_solref",
+                    config_number(c.solref_timeconst_s) + "," + config_number(c.solref_dampratio));
+    kv.emplace_back("mujoco_solimp", config_number(c.solimp_d0) + "," +
+                                         config_number(c.solimp_dmax) + "," +
+                                         config_number(c.solimp_width_m));
+  }
   const std::string real_reconstructor =
       o.reconstructor.empty() ? std::string("real-data reconstructor") : o.reconstructor;
   kv.emplace_back("human_phase", !o.real_human.empty()

@@ -25,6 +25,18 @@ constexpr std::optional<Engine> parse_engine(std::string_view name) noexcept {
   return std::nullopt;
 }
 
+// MuJoCo's soft contact, the same for every geom so that a pair's mix is these values exactly
+// (docs/engines.md, "Contact parameters"): solref = (time constant, damping ratio), solimp = (d0,
+// dmax, width); the defaults are MuJoCo's own, which the exported MJCF leaves in place. Bullet's
+// contacts are hard and read none of them.
+struct MujocoContact {
+  double solref_timeconst_s = 0.02;
+  double solref_dampratio = 1.0;
+  double solimp_d0 = 0.9;
+  double solimp_dmax = 0.95;
+  double solimp_width_m = 0.001;
+};
+
 // Whether this build has the engine (MuJoCo needs the CMake option PHASESYNC_WITH_MUJOCO).
 bool engine_available(Engine engine) noexcept;
 

@@ -135,6 +135,7 @@ struct SimConfig {
   DomainRandomization randomization{};
   std::uint64_t seed = 0;
   Engine engine = Engine::Bullet;  // the physics behind the simulator (docs/engines.md)
+  MujocoContact mujoco_contact{};  // read by the MuJoCo engine only
   int solver_iterations = 20;      // Bullet sequential-impulse iterations per physics step
 };
 

@@ -32,6 +32,10 @@ struct EvaluationOptions {
   GainOverrides gains;
   bool harness = false;
   Engine engine = Engine::Bullet;  // the physics of every rollout (docs/engines.md)
+  // The contact a sweep varies (docs/engines.md, "Contact parameters"): the pad-ground friction
+  // in either engine, MuJoCo's solref/solimp with --engine mujoco only. Unset: the defaults.
+  std::optional<double> ground_friction;
+  std::optional<MujocoContact> mujoco_contact;
   std::uint64_t seed = 0;
   int threads = 2;
   // Rollouts each worker steps in lockstep (batched_rollouts.hpp): time only, never the numbers.

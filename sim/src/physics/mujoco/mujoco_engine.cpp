@@ -85,6 +85,7 @@ MujocoEngine::MujocoEngine(const SimConfig& config) {
               id_of(model_, mjOBJ_GEOM, robot_pad_geom_name(b, p)))] = true;
     }
     ground_geom_ = id_of(model_, mjOBJ_GEOM, kRobotGroundGeomName);
+    apply_contact(config.mujoco_contact);
     const int torso = body_id_[0];
     torso_nominal_ipos_ = Vec3(model_->body_ipos[3 * torso], model_->body_ipos[3 * torso + 1],
                                model_->body_ipos[3 * torso + 2]);
@@ -92,6 +93,19 @@ MujocoEngine::MujocoEngine(const SimConfig& config) {
     mj_deleteData(data_);
     mj_deleteModel(model_);
     throw;
+  }
+}
+
+// Every geom the same solref and solimp: MuJoCo mixes a pair's by their solmix weights, so equal
+// values make each robot-ground contact exactly these. solimp's last two entries (the transition's
+// midpoint and power) keep the exported defaults.
+void MujocoEngine::apply_contact(const MujocoContact& c) {
+  for (int g = 0; g < model_->ngeom; ++g) {
+    model_->geom_solref[mjNREF * g] = c.solref_timeconst_s;
+    model_->geom_solref[mjNREF * g + 1] = c.solref_dampratio;
+    model_->geom_solimp[mjNIMP * g] = c.solimp_d0;
+    model_->geom_solimp[mjNIMP * g + 1] = c.solimp_dmax;
+    model_->geom_solimp[mjNIMP * g + 2] = c.solimp_width_m;
   }
 }
 

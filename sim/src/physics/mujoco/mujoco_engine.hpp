@@ -45,6 +45,7 @@ class MujocoEngine final : public PhysicsEngine {
   // The position kinematics and velocities (xpos, xquat, cvel) of the current qpos, qvel: mj_step
   // leaves them at the state before its integration.
   void refresh_kinematics();
+  void apply_contact(const MujocoContact& contact);
 
   mjModel* model_ = nullptr;
   mjData* data_ = nullptr;
