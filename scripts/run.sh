@@ -16,10 +16,13 @@
 #     the estimator on the recorded hip, the 18-channel chain, the time-based baseline, against
 #     the foot heel-strike truth; docs/real-data.md), and the TUM adaptive oscillator beside it
 #     when its source (../shared/data/real/tum-aries-walks/src) is present.
-# It prints the tables and the acceptance check of the shipped policy (tools/check_acceptance.py,
-# the 11 criteria of docs/results.md). Summaries (JSON), tables, SVG figures and per-trial CSVs
+#   - the paper's evaluations, the derating and the sensed-human consistency again in MuJoCo
+#     (--engine mujoco, the exported MJCF of data/robot/; docs/engines.md), the policy unchanged.
+# It prints the tables, the acceptance check of the shipped policy (tools/check_acceptance.py,
+# the 11 criteria of docs/results.md) and the sim-to-sim table, Bullet beside MuJoCo
+# (tools/sim_to_sim.py). Summaries (JSON), tables, SVG figures and per-trial CSVs
 # land in out/paper/{grid,consistency,reacquisition}, out/derating, out/consistency-sensed,
-# out/consistency-real and out/real.
+# out/consistency-real, out/real, out/mujoco/ and out/sim-to-sim/ (table.md, sim_to_sim.json).
 # Extra options go to every phasesync-sim run (e.g. --threads 2, --seed 1, --policy file.safetensors,
 # or --harness for the test rig with the feed-through policy; see
 # ./build/sim/phasesync-sim consistency --help).
@@ -48,6 +51,12 @@ sim=./build/sim/phasesync-sim
 "$sim" consistency --no-csv --real-human data/real/walk_5_left.csv --real-starts 5 --overwrite \
   --out out/consistency-real "$@"
 ./build/sim/phasesync-real-eval data/real/walk_*.csv --quiet --overwrite --out out/real
+# The same policy, unchanged, in the second physics engine (docs/engines.md): the evaluations the
+# acceptance reads, and the sensed-human consistency, for the sim-to-sim table below.
+"$sim" paper --no-csv --engine mujoco --overwrite --out out/mujoco/paper "$@"
+"$sim" derating --no-csv --engine mujoco --overwrite --out out/mujoco/derating "$@"
+"$sim" consistency --no-csv --sensed-human --engine mujoco --overwrite \
+  --out out/mujoco/consistency-sensed "$@"
 for dir in paper/grid paper/consistency paper/reacquisition derating consistency-sensed \
   consistency-real real; do
   echo
@@ -70,4 +79,22 @@ if [ -x "$python" ]; then
   echo
   echo "Acceptance (free mode, shipped policy):"
   "$python" tools/check_acceptance.py out/acceptance --json out/acceptance/acceptance.json || true
+fi
+# Sim-to-sim: each engine's outputs laid out as check_acceptance reads them.
+for engine in bullet mujoco; do
+  mkdir -p "out/sim-to-sim/$engine"
+done
+for study in grid consistency reacquisition; do
+  ln -sfn "../../paper/$study" "out/sim-to-sim/bullet/$study"
+  ln -sfn "../../mujoco/paper/$study" "out/sim-to-sim/mujoco/$study"
+done
+ln -sfn ../../derating out/sim-to-sim/bullet/derating
+ln -sfn ../../consistency-sensed out/sim-to-sim/bullet/consistency-sensed
+ln -sfn ../../mujoco/derating out/sim-to-sim/mujoco/derating
+ln -sfn ../../mujoco/consistency-sensed out/sim-to-sim/mujoco/consistency-sensed
+if [ -x "$python" ]; then
+  echo
+  echo "Sim-to-sim (the shipped policy unchanged, Bullet beside MuJoCo; docs/engines.md):"
+  "$python" tools/sim_to_sim.py bullet=out/sim-to-sim/bullet mujoco=out/sim-to-sim/mujoco \
+    --json out/sim-to-sim/sim_to_sim.json --md out/sim-to-sim/table.md || true
 fi
