@@ -228,11 +228,15 @@ if(PHASESYNC_BUILD_SIM_TESTS)
     COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/grid/summary.json)
   # A short free-mode MuJoCo run of each study with the shipped policy (docs/engines.md).
   if(PHASESYNC_WITH_MUJOCO)
-    set(PHASESYNC_SIM_MUJOCO_STUDIES grid consistency reacquisition derating)
+    set(PHASESYNC_SIM_MUJOCO_STUDIES grid consistency reacquisition derating faults rollout)
     foreach(study ${PHASESYNC_SIM_MUJOCO_STUDIES})
       set(extra --trials-limit 2 --duration 2)
       if(study STREQUAL "derating")
         set(extra --starts 1 --duration 3 --derate-start 2.5 --derate-end 3.5)
+      elseif(study STREQUAL "faults")
+        set(extra --faults encoder_nan --levels 2 --onsets 1 --rule HCA --before 2 --after 3)
+      elseif(study STREQUAL "rollout")
+        set(extra --rule HCA --warmup 1 --length 2)
       endif()
       add_test(NAME sim_cli_mujoco_${study} COMMAND phasesync-sim ${study} --engine mujoco --quiet
         --no-csv --overwrite ${extra} --out ${PHASESYNC_SIM_SMOKE}/mujoco/${study})
@@ -369,7 +373,7 @@ if(PHASESYNC_BUILD_SIM_TESTS)
   # Shards of two studies: the message says the inputs mix studies (sim_cli_consistency_shard1
   # holds 1 of 2 consistency trials; sim_cli_reacquisition is a whole reacquisition run).
   phasesync_add_expect_test(NAME sim_cli_merge_two_studies EXIT 1 LABELS sim
-    FIXTURES_REQUIRED "sim_cli_shards;sim_cli_reacquisition"
+    FIXTURES_REQUIRED sim_cli_shards sim_cli_reacquisition
     MATCHES "merge: the shards hold 1 of 2 trials of consistency; the inputs come from 2 studies \\(consistency: [^;]*shard1; reacquisition: [^)]*reacquisition\\)"
     COMMAND phasesync-sim merge --quiet ${PHASESYNC_SIM_SMOKE}/shard1
       ${PHASESYNC_SIM_SMOKE}/reacquisition --out ${PHASESYNC_SIM_SMOKE}/merged_two_studies)
