@@ -270,6 +270,38 @@ if(PHASESYNC_BUILD_SIM_TESTS)
       MATCHES "\"ground_friction\": \"0.8\",\n *\"mujoco_solref\": \"0.01,1\",\n *\"mujoco_solimp\": \"0.8,0.95,0.002\""
       COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/mujoco/contact/summary.json)
   endif()
+  # The consistency study while the walk changes (docs/changing-gait.md): the cadence targets and
+  # the kinematic human's ramp, recorded in the summary; the ramp needs the sensed human.
+  add_test(NAME sim_cli_consistency_cadence_ramp COMMAND phasesync-sim consistency --sensed-human
+    --quiet --no-csv --overwrite --cadence-to 0.7 --cadence-ramp-s 5 --trials-limit 3
+    --duration 2 --out ${PHASESYNC_SIM_SMOKE}/cadence_ramp)
+  set_tests_properties(sim_cli_consistency_cadence_ramp PROPERTIES LABELS sim
+    FIXTURES_SETUP sim_cli_cadence_ramp)
+  phasesync_add_expect_test(NAME sim_cli_consistency_cadence_ramp_summary EXIT 0 LABELS sim
+    FIXTURES_REQUIRED sim_cli_cadence_ramp
+    MATCHES "\"cadence_to\": \"0.7\",\n *\"cadence_ramp_s\": \"5\""
+    COMMAND ${CMAKE_COMMAND} -E cat ${PHASESYNC_SIM_SMOKE}/cadence_ramp/summary.json)
+  # The ramp reaches the human: a near-instant change (0.05 s) scores differently from 5 s.
+  find_package(Python3 COMPONENTS Interpreter)
+  add_test(NAME sim_cli_consistency_cadence_step COMMAND phasesync-sim consistency --sensed-human
+    --quiet --no-csv --overwrite --cadence-to 0.7 --cadence-ramp-s 0.05 --trials-limit 3
+    --duration 2 --out ${PHASESYNC_SIM_SMOKE}/cadence_step)
+  set_tests_properties(sim_cli_consistency_cadence_step PROPERTIES LABELS sim
+    FIXTURES_SETUP sim_cli_cadence_step)
+  if(Python3_Interpreter_FOUND)
+    phasesync_add_expect_test(NAME sim_cli_cadence_ramp_acts EXIT 1 LABELS sim
+      FIXTURES_REQUIRED sim_cli_cadence_ramp sim_cli_cadence_step
+      MATCHES "DIFFERENT +summary.json\n.*/rules/HCA/phase_mae_deg: "
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/compare_summaries.py --no-csv
+      --ignore-key cadence_ramp_s ${PHASESYNC_SIM_SMOKE}/cadence_ramp
+      ${PHASESYNC_SIM_SMOKE}/cadence_step)
+  endif()
+  phasesync_add_expect_test(NAME sim_cli_cadence_ramp_needs_sensed EXIT nonzero
+    MATCHES "--cadence-ramp-s: the ramp is the kinematic human's; add --sensed-human"
+    COMMAND phasesync-sim consistency --cadence-ramp-s 5 --trials-limit 1)
+  phasesync_add_expect_test(NAME sim_cli_bad_cadence_to EXIT nonzero
+    MATCHES "--cadence-to: expected a number in \\[0.4, 2\\], got .nan."
+    COMMAND phasesync-sim consistency --cadence-to 0.6,nan)
   # Complete or absent: SIGINT and SIGKILL at several points of a run (output_directory.hpp).
   add_test(NAME sim_cli_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/interrupt_test.sh
     $<TARGET_FILE:phasesync-sim> ${PHASESYNC_SIM_SMOKE}/interrupt)

@@ -2,6 +2,12 @@
 // (10 start phases x a common shift of -0.15/+0.15 cycle x a cadence step 1.0 -> 0.9/1.1 at the
 // onset) with initially coincident clocks; 2 s warm-up + 20 s.
 //
+// --cadence-to C,... replaces the step's targets 0.9/1.1, and with --sensed-human --cadence-ramp-s
+// sets how long the kinematic human takes to change (human_sensing.hpp; the truth is then its own
+// phase, so a slow ramp is scored exactly): the consistency of the rules while the walk changes
+// (docs/changing-gait.md). The true clock without --sensed-human steps instantly, so the ramp is
+// refused there.
+//
 // With --real-human (real_human.hpp, docs/real-data.md) the human clock is a real recording's
 // heel-strike truth and the rules get the chain's estimate from its IMUs. The start phases and the
 // cadence step do not apply to a person's clock (it has its own phase and cadence); the conditions
@@ -11,6 +17,7 @@
 // rollouts see different stretches of the walk), times the common shift -0.15/+0.15 cycle.
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -36,10 +43,15 @@ class ConsistencyStudy final : public TrialStudy {
       make_real_trials(trials);
       return;
     }
+    if (cadence_ramp_s_ && !trials.options().sensed_human) {
+      throw std::invalid_argument(
+          "--cadence-ramp-s: the ramp is the kinematic human's; add --sensed-human (the true "
+          "clock steps instantly)");
+    }
     long condition = 0;
     for (int s = 0; s < 10; ++s) {
       for (double shift : {-0.15, 0.15}) {
-        for (double cadence_after : {0.9, 1.1}) {
+        for (double cadence_after : cadence_to_) {
           for (const RuleSpec& rule : trials.rules()) {
             TrialSpec t = trials.start(rule);
             t.condition = condition;
@@ -47,6 +59,7 @@ class ConsistencyStudy final : public TrialStudy {
             t.common_shift = shift;
             t.cadence = 1.0;
             t.cadence_after = cadence_after;
+            if (cadence_ramp_s_) t.config.human_sensing.cadence_ramp_s = *cadence_ramp_s_;
             t.name = "consistency_" + rule.label + "_s" + std::to_string(s) + "_shift" +
                      signed_fixed(shift, 2) + "_cad" + fixed(cadence_after, 2);
             apply_timing_window(t, trials.options());
@@ -95,6 +108,13 @@ class ConsistencyStudy final : public TrialStudy {
 
   void describe(ConfigList& kv) const override {
     const EvaluationOptions& o = options();
+    // Recorded only when changed, so the protocol's summaries stay as they were.
+    if (cadence_to_ != kProtocolCadenceTo) {
+      std::string list;
+      for (double c : cadence_to_) list += (list.empty() ? "" : ",") + config_number(c);
+      kv.emplace_back("cadence_to", list);
+    }
+    if (cadence_ramp_s_) kv.emplace_back("cadence_ramp_s", config_number(*cadence_ramp_s_));
     if (o.real_human.empty()) return;
     std::string files;
     for (const std::string& f : o.real_human) files += (files.empty() ? "" : ",") + f;
@@ -125,6 +145,23 @@ class ConsistencyStudy final : public TrialStudy {
     add_number_option(sub, "--real-starts", real_starts_, 1, 100,
                       "start instants per recording with --real-human")
         ->type_name("COUNT");
+    sub.add_option("--cadence-to", cadence_to_,
+                   "cadences the human steps to at the onset, comma-separated (default 0.9,1.1; "
+                   "not with --real-human)")
+        ->type_name("LIST")
+        ->delimiter(',')
+        ->check(
+            [](const std::string& text) {
+              double v = 0;
+              if (parse_number(std::string_view(text), v) && v >= 0.4 && v <= 2.0)
+                return std::string();
+              return "expected a number in [0.4, 2], got '" + text.substr(0, 64) + "'";
+            },
+            "CADENCE");
+    add_number_option(sub, "--cadence-ramp-s", cadence_ramp_s_, 0.05, 30.0,
+                      "with --sensed-human: the kinematic human's change of cadence takes this "
+                      "long (default 1)")
+        ->type_name("SECONDS");
   }
 
  private:
@@ -169,6 +206,9 @@ class ConsistencyStudy final : public TrialStudy {
   }
 
   int real_starts_ = 10;
+  static inline const std::vector<double> kProtocolCadenceTo{0.9, 1.1};
+  std::vector<double> cadence_to_ = kProtocolCadenceTo;
+  std::optional<double> cadence_ramp_s_;
 };
 
 }  // namespace
